@@ -1,0 +1,576 @@
+//! The ShapeWrap body model: which tape regions measure which bone, homing, and the solve
+//! from region angles to a [`BodyPose`].
+//!
+//! Each tape is one or more chains (a glove is five, one per digit). A chain's base is
+//! clamped to a parent bone at a fixed rotation; its regions are grouped into segments,
+//! one per bone it runs along. The tape frame at the end of a segment, `F`, is the bone's
+//! orientation times a mounting rotation `C` (how the tape happens to sit on that bone):
+//! `R_bone = F · C⁻¹`. Homing finds every `C` from the known homing pose. Joint positions
+//! come from the bone orientations and the subject's link lengths, hips first; the body
+//! then stands on its lowest foot joint (the suit has no global position sensor: the hips
+//! stay above the spot where homing was done).
+
+use crate::calibration::RegionAngles;
+use crate::kinematics::{solve_chain, ChainBase, ChainShape};
+use crate::skeleton::{BodyPart, Digit, Joint, Side, JOINT_COUNT};
+use crate::subject::Subject;
+use bevy_ecs::resource::Resource;
+use glam::{Mat3A, Quat, Vec3, Vec3A};
+use std::f32::consts::FRAC_PI_2;
+
+/// A run of regions along one bone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// The joint whose bone the segment measures.
+    pub joint: Joint,
+    pub regions: usize,
+    /// The tape length over this segment (mm), split evenly among its regions.
+    pub length: f32,
+}
+
+/// One chain of regions and where it is clamped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainLayout {
+    /// The bone the chain's base is clamped to.
+    pub parent: Joint,
+    /// The base's rotation in the parent bone's frame.
+    pub base_rotation: Quat,
+    /// The base's position in the parent bone's frame, from the parent joint (mm).
+    pub base_offset: Vec3,
+    pub first_region: usize,
+    pub segments: Vec<Segment>,
+}
+
+impl ChainLayout {
+    pub fn region_count(&self) -> usize {
+        self.segments.iter().map(|s| s.regions).sum()
+    }
+}
+
+/// Which regions of a tape measure what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TapeLayout {
+    pub part: BodyPart,
+    /// All regions of the tape, spare ones included.
+    pub regions: usize,
+    pub chains: Vec<ChainLayout>,
+}
+
+/// Regions on every tape and glove of the suit: 32 sensors, 4 LED groups.
+pub const REGIONS_PER_TAPE: usize = 16;
+
+impl TapeLayout {
+    /// The standard ShapeWrap II layout of a 16-region tape for this part.
+    pub fn standard(part: BodyPart, subject: &Subject) -> TapeLayout {
+        use Joint::*;
+        let seg = |joint, regions, length| Segment {
+            joint,
+            regions,
+            length,
+        };
+        let side = |left| if left { Side::Left } else { Side::Right };
+        let lateral = |s: Side| if s == Side::Left { -1.0 } else { 1.0 };
+        let up = Quat::from_rotation_z(FRAC_PI_2);
+        let chain = |parent, base_rotation, base_offset, segments| ChainLayout {
+            parent,
+            base_rotation,
+            base_offset,
+            first_region: 0,
+            segments,
+        };
+        let chains = match part {
+            BodyPart::Back => vec![chain(
+                Hips,
+                up,
+                Vec3::new(-100.0, 0.0, 0.0),
+                vec![seg(Spine, 8, subject.lumbar), seg(Thoracic, 8, subject.thoracic)],
+            )],
+            BodyPart::Head => vec![chain(
+                Thoracic,
+                Quat::IDENTITY,
+                Vec3::new(subject.thoracic, 60.0, 0.0),
+                vec![seg(Neck, 8, subject.neck), seg(Head, 8, subject.head)],
+            )],
+            BodyPart::LeftArm | BodyPart::RightArm => {
+                let s = side(part == BodyPart::LeftArm);
+                let [collar, shoulder, elbow, wrist, knuckle, _] = Joint::arm(s);
+                vec![chain(
+                    Hips,
+                    up,
+                    Vec3::new(-110.0, 60.0, 60.0 * lateral(s)),
+                    vec![
+                        seg(collar, 4, subject.lumbar + subject.thoracic),
+                        seg(shoulder, 3, subject.upper_arm),
+                        seg(elbow, 3, subject.forearm),
+                        seg(wrist, 3, subject.hand),
+                        seg(knuckle, 3, subject.finger),
+                    ],
+                )]
+            }
+            BodyPart::LeftLeg | BodyPart::RightLeg => {
+                let s = side(part == BodyPart::LeftLeg);
+                let [hip, knee, ankle, foot_knuckle, _] = Joint::leg(s);
+                vec![chain(
+                    Hips,
+                    Quat::from_rotation_z(-FRAC_PI_2),
+                    Vec3::new(0.0, 0.0, (subject.hip_width / 2.0 + 80.0) * lateral(s)),
+                    vec![
+                        seg(hip, 5, subject.thigh),
+                        seg(knee, 5, subject.shin),
+                        seg(ankle, 3, subject.foot),
+                        seg(foot_knuckle, 3, subject.toe),
+                    ],
+                )]
+            }
+            BodyPart::LeftHand | BodyPart::RightHand => {
+                let s = side(part == BodyPart::LeftHand);
+                let hand = &subject.hand_geometry;
+                Digit::ALL
+                    .iter()
+                    .enumerate()
+                    .map(|(d, digit)| {
+                        let joints = Joint::digit(s, *digit);
+                        let [along, thumbward] = hand.bases[d];
+                        chain(
+                            Joint::arm(s)[3],
+                            digit_base_rotation(s, hand.splay_degrees[d]),
+                            Vec3::new(along, thumbward, 0.0),
+                            (0..3).map(|b| seg(joints[b], 1, hand.bones[d][b])).collect(),
+                        )
+                    })
+                    .collect()
+            }
+        };
+        let mut layout = TapeLayout {
+            part,
+            regions: REGIONS_PER_TAPE,
+            chains,
+        };
+        let mut next = 0;
+        for chain in &mut layout.chains {
+            chain.first_region = next;
+            next += chain.region_count();
+        }
+        debug_assert!(next <= layout.regions);
+        layout
+    }
+
+    /// Region lengths (mm) for every region of the tape.
+    pub fn region_lengths(&self) -> Vec<f32> {
+        let mut lengths = vec![0.0; self.regions];
+        for chain in &self.chains {
+            let mut r = chain.first_region;
+            for segment in &chain.segments {
+                for _ in 0..segment.regions {
+                    lengths[r] = segment.length / segment.regions as f32;
+                    r += 1;
+                }
+            }
+        }
+        lengths
+    }
+}
+
+/// A digit's base bone in the hand's frame: fanned out by its splay about the palm
+/// normal, then turned so that its hinge lies across the palm.
+fn digit_base_rotation(side: Side, splay_degrees: f32) -> Quat {
+    let roll = if side == Side::Left { FRAC_PI_2 } else { -FRAC_PI_2 };
+    Quat::from_rotation_z(splay_degrees.to_radians()) * Quat::from_rotation_x(roll)
+}
+
+/// The solved shape of one tape, in the body frame (mm): one polyline per chain.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TapeShape {
+    pub chains: Vec<Vec<Vec3>>,
+}
+
+/// The performer's pose: every joint's position (mm) and bone orientation in the
+/// internal frame, plus each present tape's shape.
+#[derive(Resource, Clone, Debug, PartialEq)]
+pub struct BodyPose {
+    pub positions: [Vec3; JOINT_COUNT],
+    pub rotations: [Quat; JOINT_COUNT],
+    /// Which tapes fed this pose; the others' bones hold the homing pose.
+    pub present: [bool; BodyPart::ALL.len()],
+    pub tapes: [TapeShape; BodyPart::ALL.len()],
+    /// Counts solved poses, so that systems can tell a new one.
+    pub sequence: u64,
+}
+
+impl Default for BodyPose {
+    fn default() -> Self {
+        let model = BodyModel::new(Subject::default(), 5);
+        let mut pose = BodyPose {
+            positions: [Vec3::ZERO; JOINT_COUNT],
+            rotations: [Quat::IDENTITY; JOINT_COUNT],
+            present: [false; BodyPart::ALL.len()],
+            tapes: Default::default(),
+            sequence: 0,
+        };
+        model.homing_pose(&mut pose);
+        pose
+    }
+}
+
+impl BodyPose {
+    pub fn position(&self, joint: Joint) -> Vec3 {
+        self.positions[joint.index()]
+    }
+
+    pub fn rotation(&self, joint: Joint) -> Quat {
+        self.rotations[joint.index()]
+    }
+
+    pub fn is_present(&self, part: BodyPart) -> bool {
+        self.present[part.index()]
+    }
+}
+
+/// Region angles of each tape this sample, indexed by [`BodyPart::index`].
+pub type TapeAngles<'a> = [Option<&'a [RegionAngles]>; BodyPart::ALL.len()];
+
+/// The order tapes are solved in: a chain's parent bone is solved before it.
+const SOLVE_ORDER: [BodyPart; 8] = [
+    BodyPart::Back,
+    BodyPart::Head,
+    BodyPart::LeftArm,
+    BodyPart::RightArm,
+    BodyPart::LeftLeg,
+    BodyPart::RightLeg,
+    BodyPart::LeftHand,
+    BodyPart::RightHand,
+];
+
+/// The body model of one performer: layouts, homing mounts and the solve.
+#[derive(Resource, Clone, Debug)]
+pub struct BodyModel {
+    subject: Subject,
+    interval: u32,
+    layouts: Vec<TapeLayout>,
+    region_lengths: Vec<Vec<f32>>,
+    homing: [Quat; JOINT_COUNT],
+    /// `C⁻¹` per measured joint: identity until homing.
+    mounts_inv: [Quat; JOINT_COUNT],
+    homed: bool,
+    scratch: ChainShape,
+}
+
+impl BodyModel {
+    /// The model of `subject`, solving each region in `interval` sub-steps.
+    pub fn new(subject: Subject, interval: u32) -> Self {
+        let layouts: Vec<TapeLayout> = BodyPart::ALL
+            .iter()
+            .map(|p| TapeLayout::standard(*p, &subject))
+            .collect();
+        let region_lengths = layouts.iter().map(TapeLayout::region_lengths).collect();
+        let mut homing = [Quat::IDENTITY; JOINT_COUNT];
+        for joint in Joint::ALL {
+            homing[joint.index()] = joint.homing_rotation();
+        }
+        // digits fan out by the subject's splay
+        for layout in layouts.iter().filter(|l| l.part.is_hand()) {
+            for chain in &layout.chains {
+                let base = homing[chain.parent.index()] * chain.base_rotation;
+                for segment in &chain.segments {
+                    homing[segment.joint.index()] = base;
+                }
+            }
+        }
+        for joint in Joint::ALL.iter().filter(|j| j.is_end()) {
+            homing[joint.index()] = homing[joint.parent().unwrap().index()];
+        }
+        BodyModel {
+            subject,
+            interval: interval.max(1),
+            layouts,
+            region_lengths,
+            homing,
+            mounts_inv: [Quat::IDENTITY; JOINT_COUNT],
+            homed: false,
+            scratch: ChainShape::default(),
+        }
+    }
+
+    pub fn subject(&self) -> &Subject {
+        &self.subject
+    }
+
+    pub fn interval(&self) -> u32 {
+        self.interval
+    }
+
+    pub fn layout(&self, part: BodyPart) -> &TapeLayout {
+        &self.layouts[part.index()]
+    }
+
+    /// Bone orientations of the homing pose.
+    pub fn homing_rotations(&self) -> &[Quat; JOINT_COUNT] {
+        &self.homing
+    }
+
+    pub fn is_homed(&self) -> bool {
+        self.homed
+    }
+
+    /// Mounting rotations `C` found by homing, per measured joint.
+    pub fn mounts(&self) -> [Quat; JOINT_COUNT] {
+        self.mounts_inv.map(|q| q.inverse())
+    }
+
+    /// Writes the homing pose (no tape input) into `pose`.
+    pub fn homing_pose(&self, pose: &mut BodyPose) {
+        pose.rotations = self.homing;
+        pose.present = [false; BodyPart::ALL.len()];
+        for shape in &mut pose.tapes {
+            shape.chains.clear();
+        }
+        forward_kinematics(&self.subject, &pose.rotations, &mut pose.positions);
+    }
+
+    /// Captures homing: the performer holds the homing pose while `angles` are read.
+    /// Every present tape's mounting rotations are found from it.
+    pub fn capture_homing(&mut self, angles: &TapeAngles) {
+        for part in SOLVE_ORDER {
+            let Some(regions) = angles[part.index()] else {
+                continue;
+            };
+            for chain in &self.layouts[part.index()].chains {
+                let base = self.homing[chain.parent.index()] * chain.base_rotation;
+                let mut r = chain.first_region;
+                let mut frame = Mat3A::from_quat(base);
+                for segment in &chain.segments {
+                    frame = frame * segment_rotation(&regions[r..r + segment.regions], self.interval);
+                    r += segment.regions;
+                    let f = Quat::from_mat3a(&frame).normalize();
+                    self.mounts_inv[segment.joint.index()] =
+                        (f.inverse() * self.homing[segment.joint.index()]).normalize();
+                }
+            }
+        }
+        self.homed = true;
+    }
+
+    /// Forgets homing: tapes are taken to lie exactly along their bones.
+    pub fn clear_homing(&mut self) {
+        self.mounts_inv = [Quat::IDENTITY; JOINT_COUNT];
+        self.homed = false;
+    }
+
+    /// Solves one sample: bone orientations from the present tapes (the homing pose for
+    /// the rest), then joint positions, then the tape shapes.
+    pub fn solve(&mut self, angles: &TapeAngles, pose: &mut BodyPose) {
+        pose.rotations = self.homing;
+        for part in SOLVE_ORDER {
+            let i = part.index();
+            pose.present[i] = angles[i].is_some();
+            let shape = &mut pose.tapes[i];
+            let Some(regions) = angles[i] else {
+                shape.chains.clear();
+                continue;
+            };
+            let layout = &self.layouts[i];
+            shape.chains.resize_with(layout.chains.len(), Vec::new);
+            for (chain, points) in layout.chains.iter().zip(&mut shape.chains) {
+                let parent = pose.rotations[chain.parent.index()];
+                let base = ChainBase {
+                    rotation: Mat3A::from_quat(parent * chain.base_rotation),
+                    position: Vec3A::from(parent * chain.base_offset),
+                };
+                let n = chain.region_count();
+                let range = chain.first_region..chain.first_region + n;
+                solve_chain(
+                    base,
+                    &regions[range.clone()],
+                    &self.region_lengths[i][range],
+                    self.interval,
+                    &mut self.scratch,
+                );
+                let mut end = 0;
+                for segment in &chain.segments {
+                    end += segment.regions;
+                    let f = Quat::from_mat3a(&self.scratch.region_ends[end - 1]);
+                    let j = segment.joint.index();
+                    pose.rotations[j] = (f * self.mounts_inv[j]).normalize();
+                }
+                // positions are filled in below, once the parent joint is placed
+                points.clear();
+                points.extend_from_slice(&self.scratch.points);
+            }
+        }
+        for joint in Joint::ALL.iter().filter(|j| j.is_end()) {
+            pose.rotations[joint.index()] = pose.rotations[joint.parent().unwrap().index()];
+        }
+        forward_kinematics(&self.subject, &pose.rotations, &mut pose.positions);
+        for part in SOLVE_ORDER {
+            let i = part.index();
+            for (chain, points) in self.layouts[i].chains.iter().zip(&mut pose.tapes[i].chains) {
+                let origin = pose.positions[chain.parent.index()];
+                for p in points.iter_mut() {
+                    *p += origin;
+                }
+            }
+        }
+        pose.sequence += 1;
+    }
+}
+
+/// The rotation a run of regions makes, as the kinematics computes it.
+fn segment_rotation(regions: &[RegionAngles], interval: u32) -> Mat3A {
+    let mut shape = ChainShape::default();
+    let lengths = vec![1.0; regions.len()];
+    let base = ChainBase {
+        rotation: Mat3A::IDENTITY,
+        position: Vec3A::ZERO,
+    };
+    solve_chain(base, regions, &lengths, interval, &mut shape);
+    *shape.region_ends.last().expect("a segment has regions")
+}
+
+/// Where a joint sits in its parent bone's frame (mm).
+pub fn joint_offset(subject: &Subject, joint: Joint) -> Vec3 {
+    use Joint::*;
+    let along = |length: f32| Vec3::new(length, 0.0, 0.0);
+    let name = joint.name();
+    let left = name.starts_with("Left");
+    let lateral = if left { -1.0 } else { 1.0 };
+    match joint {
+        Hips | Spine => Vec3::ZERO,
+        Thoracic => along(subject.lumbar),
+        Neck | LeftCollar | RightCollar => along(subject.thoracic),
+        Head => along(subject.neck),
+        HeadTop => along(subject.head),
+        LeftShoulder | RightShoulder => along(subject.shoulder_width / 2.0),
+        LeftElbow | RightElbow => along(subject.upper_arm),
+        LeftWrist | RightWrist => along(subject.forearm),
+        LeftKnuckle | RightKnuckle => along(subject.hand),
+        LeftFingerTip | RightFingerTip => along(subject.finger),
+        LeftHip | RightHip => Vec3::new(0.0, 0.0, lateral * subject.hip_width / 2.0),
+        LeftKnee | RightKnee => along(subject.thigh),
+        LeftAnkle | RightAnkle => along(subject.shin),
+        LeftFootKnuckle | RightFootKnuckle => along(subject.foot),
+        LeftToeTip | RightToeTip => along(subject.toe),
+        _ => {
+            // a digit joint
+            let side = if left { Side::Left } else { Side::Right };
+            let (d, b) = Digit::ALL
+                .iter()
+                .enumerate()
+                .find_map(|(d, digit)| {
+                    let joints = Joint::digit(side, *digit);
+                    joints.iter().position(|j| *j == joint).map(|b| (d, b))
+                })
+                .expect("every other joint is a digit joint");
+            let hand = &subject.hand_geometry;
+            if b == 0 {
+                let [along_hand, thumbward] = hand.bases[d];
+                Vec3::new(along_hand, thumbward, 0.0)
+            } else {
+                along(hand.bones[d][b - 1])
+            }
+        }
+    }
+}
+
+/// The foot joints the body stands on.
+const FOOT_JOINTS: [Joint; 6] = [
+    Joint::LeftAnkle,
+    Joint::LeftFootKnuckle,
+    Joint::LeftToeTip,
+    Joint::RightAnkle,
+    Joint::RightFootKnuckle,
+    Joint::RightToeTip,
+];
+
+/// Joint positions from bone orientations: hips first, each joint at its offset in its
+/// parent's bone frame; then the whole body is raised or lowered so that its lowest foot
+/// joint is `ankle_height` above the floor (y = 0).
+pub fn forward_kinematics(
+    subject: &Subject,
+    rotations: &[Quat; JOINT_COUNT],
+    positions: &mut [Vec3; JOINT_COUNT],
+) {
+    positions[Joint::Hips.index()] = Vec3::new(0.0, subject.standing_hip_height(), 0.0);
+    for joint in &Joint::ALL[1..] {
+        let parent = joint.parent().expect("only the hips have no parent").index();
+        positions[joint.index()] =
+            positions[parent] + rotations[parent] * joint_offset(subject, *joint);
+    }
+    let lowest = FOOT_JOINTS
+        .iter()
+        .map(|j| positions[j.index()].y)
+        .fold(f32::INFINITY, f32::min);
+    let lift = subject.ankle_height - lowest;
+    for p in positions.iter_mut() {
+        p.y += lift;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_layout_fits_its_tape() {
+        let subject = Subject::default();
+        for part in BodyPart::ALL {
+            let layout = TapeLayout::standard(part, &subject);
+            let used: usize = layout.chains.iter().map(ChainLayout::region_count).sum();
+            assert!(used <= layout.regions, "{part}");
+            let lengths = layout.region_lengths();
+            assert_eq!(lengths.len(), REGIONS_PER_TAPE);
+        }
+    }
+
+    #[test]
+    fn the_homing_pose_stands_on_the_floor() {
+        let pose = BodyPose::default();
+        let subject = Subject::default();
+        let hips = pose.position(Joint::Hips);
+        assert!((hips.y - subject.standing_hip_height()).abs() < 1e-3);
+        let ankle = pose.position(Joint::LeftAnkle);
+        assert!((ankle.y - subject.ankle_height).abs() < 1e-3);
+        assert!(ankle.z < 0.0, "left is -Z");
+        let wrist = pose.position(Joint::RightWrist);
+        let shoulder = pose.position(Joint::RightShoulder);
+        let reach = wrist - shoulder;
+        assert!((reach.x - subject.upper_arm - subject.forearm).abs() < 1e-3, "{reach}");
+        assert!(pose.position(Joint::HeadTop).y > 1600.0);
+    }
+
+    #[test]
+    fn straight_tapes_solve_to_the_homing_pose_once_homed() {
+        let mut model = BodyModel::new(Subject::default(), 5);
+        let straight = vec![RegionAngles::default(); REGIONS_PER_TAPE];
+        let angles: TapeAngles = [Some(&straight[..]); 8];
+        model.capture_homing(&angles);
+        let mut pose = BodyPose::default();
+        model.solve(&angles, &mut pose);
+        let reference = BodyPose::default();
+        for joint in Joint::ALL {
+            let d = pose.position(*joint) - reference.position(*joint);
+            assert!(d.length() < 1e-2, "{joint}: {d}");
+        }
+        assert!(pose.tapes[BodyPart::LeftHand.index()].chains.len() == 5);
+    }
+
+    #[test]
+    fn a_bent_elbow_moves_only_what_hangs_from_it() {
+        let mut model = BodyModel::new(Subject::default(), 5);
+        let straight = vec![RegionAngles::default(); REGIONS_PER_TAPE];
+        let angles: TapeAngles = [Some(&straight[..]); 8];
+        model.capture_homing(&angles);
+        let mut bent = straight.clone();
+        // the left forearm segment is regions 7..10: bend it 90° in its middle region
+        bent[8].bend = FRAC_PI_2;
+        let mut input = angles;
+        input[BodyPart::LeftArm.index()] = Some(&bent[..]);
+        let mut pose = BodyPose::default();
+        model.solve(&input, &mut pose);
+        let reference = BodyPose::default();
+        let elbow = pose.position(Joint::LeftElbow) - reference.position(Joint::LeftElbow);
+        assert!(elbow.length() < 1e-3, "{elbow}");
+        let forearm = pose.position(Joint::LeftWrist) - pose.position(Joint::LeftElbow);
+        // left elbow flexion swings the forearm toward the midline (+Z)
+        assert!(forearm.normalize().abs_diff_eq(Vec3::Z, 1e-4), "{forearm}");
+    }
+}

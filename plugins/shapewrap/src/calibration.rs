@@ -1,0 +1,440 @@
+//! From raw counts to bend and twist per region.
+//!
+//! Region `r` reads channels `2r` (top fibre) and `2r + 1` (bottom fibre). After the flat
+//! offsets are subtracted, `bend = a·top + b·bottom` and `twist = c·top + d·bottom`
+//! (radians over the whole region), with one `(a, b, c, d)` set per sign quadrant of
+//! (bend, twist). The quadrant is chosen by a first estimate with the
+//! bend-up/twist-positive set, then the sums are taken again with the chosen set: a tape
+//! whose sets differ by gain only (the fibres answer bending up and down with different
+//! strength) is thereby decoded exactly.
+//!
+//! One TOML file per tape, named `tape-<serial>.toml`:
+//!
+//! ```toml
+//! serial = 5001
+//! bend_only = false
+//! flat_offsets = [32768.0, 32712.5, ...]   # two per region
+//! [[regions]]
+//! bend_up_twist_pos = [a, b, c, d]
+//! bend_up_twist_neg = [a, b, c, d]
+//! bend_down_twist_pos = [a, b, c, d]
+//! bend_down_twist_neg = [a, b, c, d]
+//! ```
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Bend and twist of one region, radians over the region.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RegionAngles {
+    pub bend: f32,
+    pub twist: f32,
+}
+
+/// `bend = a·top + b·bottom`, `twist = c·top + d·bottom`.
+pub type Coefficients = [f32; 4];
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RegionCalibration {
+    pub bend_up_twist_pos: Coefficients,
+    pub bend_up_twist_neg: Coefficients,
+    pub bend_down_twist_pos: Coefficients,
+    pub bend_down_twist_neg: Coefficients,
+}
+
+impl RegionCalibration {
+    /// The same coefficients in every quadrant.
+    pub fn uniform(coefficients: Coefficients) -> Self {
+        RegionCalibration {
+            bend_up_twist_pos: coefficients,
+            bend_up_twist_neg: coefficients,
+            bend_down_twist_pos: coefficients,
+            bend_down_twist_neg: coefficients,
+        }
+    }
+
+    fn quadrant(&self, bend_up: bool, twist_pos: bool) -> &Coefficients {
+        match (bend_up, twist_pos) {
+            (true, true) => &self.bend_up_twist_pos,
+            (true, false) => &self.bend_up_twist_neg,
+            (false, true) => &self.bend_down_twist_pos,
+            (false, false) => &self.bend_down_twist_neg,
+        }
+    }
+
+    /// Bend and twist from offset-corrected counts.
+    #[inline]
+    pub fn angles(&self, top: f32, bottom: f32) -> RegionAngles {
+        let first = apply(&self.bend_up_twist_pos, top, bottom);
+        let set = self.quadrant(first.bend >= 0.0, first.twist >= 0.0);
+        apply(set, top, bottom)
+    }
+
+    /// The offset-corrected counts that give these angles (what a tape would read).
+    pub fn counts_for(&self, angles: RegionAngles) -> Option<(f32, f32)> {
+        let [a, b, c, d] = *self.quadrant(angles.bend >= 0.0, angles.twist >= 0.0);
+        let det = a * d - b * c;
+        if det.abs() < f32::EPSILON * (a.abs() + b.abs()) * (c.abs() + d.abs()) {
+            return None;
+        }
+        let top = (d * angles.bend - b * angles.twist) / det;
+        let bottom = (a * angles.twist - c * angles.bend) / det;
+        Some((top, bottom))
+    }
+}
+
+#[inline]
+fn apply(c: &Coefficients, top: f32, bottom: f32) -> RegionAngles {
+    RegionAngles {
+        bend: c[0] * top + c[1] * bottom,
+        twist: c[2] * top + c[3] * bottom,
+    }
+}
+
+/// Everything needed to turn one tape's counts into angles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TapeCalibration {
+    pub serial: u16,
+    /// A bend-only tape reports no twist, whatever its coefficients say.
+    #[serde(default)]
+    pub bend_only: bool,
+    /// Counts with the tape lying flat and straight, one per sensor.
+    pub flat_offsets: Vec<f32>,
+    pub regions: Vec<RegionCalibration>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CalibrationError {
+    #[error("cannot read calibration file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write calibration file {path}: {source}")]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("calibration file {path} is not valid: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+    #[error("tape {serial} sends {sensors} sensors but its calibration covers {calibrated}")]
+    SensorCount {
+        serial: u16,
+        sensors: usize,
+        calibrated: usize,
+    },
+}
+
+impl TapeCalibration {
+    pub fn region_count(&self) -> usize {
+        self.regions.len()
+    }
+
+    /// Writes the angles of every region for these raw counts into `out`.
+    pub fn angles_into(
+        &self,
+        counts: &[u16],
+        out: &mut Vec<RegionAngles>,
+    ) -> Result<(), CalibrationError> {
+        if counts.len() < 2 * self.regions.len() {
+            return Err(CalibrationError::SensorCount {
+                serial: self.serial,
+                sensors: counts.len(),
+                calibrated: 2 * self.regions.len(),
+            });
+        }
+        out.clear();
+        out.extend(self.regions.iter().enumerate().map(|(r, region)| {
+            let top = counts[2 * r] as f32 - self.flat_offsets[2 * r];
+            let bottom = counts[2 * r + 1] as f32 - self.flat_offsets[2 * r + 1];
+            let mut angles = region.angles(top, bottom);
+            if self.bend_only {
+                angles.twist = 0.0;
+            }
+            angles
+        }));
+        Ok(())
+    }
+
+    pub fn angles(&self, counts: &[u16]) -> Result<Vec<RegionAngles>, CalibrationError> {
+        let mut out = Vec::with_capacity(self.regions.len());
+        self.angles_into(counts, &mut out)?;
+        Ok(out)
+    }
+
+    /// The raw counts a tape with this calibration reads at these angles, rounded to
+    /// whole counts and clamped to the u16 range. `sensors` pads to the tape's LED groups.
+    pub fn counts_for(&self, angles: &[RegionAngles], sensors: usize) -> Vec<u16> {
+        let mut counts: Vec<u16> = self
+            .flat_offsets
+            .iter()
+            .map(|o| o.round().clamp(0.0, 65535.0) as u16)
+            .collect();
+        counts.resize(sensors.max(counts.len()), 0);
+        for (r, (region, a)) in self.regions.iter().zip(angles).enumerate() {
+            let (top, bottom) = region.counts_for(*a).unwrap_or((0.0, 0.0));
+            counts[2 * r] = to_count(self.flat_offsets[2 * r] + top);
+            counts[2 * r + 1] = to_count(self.flat_offsets[2 * r + 1] + bottom);
+        }
+        counts
+    }
+
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, CalibrationError> {
+        let calibration: TapeCalibration =
+            toml::from_str(text).map_err(|e| CalibrationError::Invalid {
+                path: path.to_owned(),
+                reason: e.message().to_owned(),
+            })?;
+        calibration.validate(path)?;
+        Ok(calibration)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a calibration always serialises")
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), CalibrationError> {
+        let invalid = |reason: String| CalibrationError::Invalid {
+            path: path.to_owned(),
+            reason,
+        };
+        if self.regions.is_empty() || self.regions.len() > crate::protocol::MAX_SENSORS / 2 {
+            return Err(invalid(format!(
+                "{} regions (a tape has 1 to 24)",
+                self.regions.len()
+            )));
+        }
+        if self.flat_offsets.len() != 2 * self.regions.len() {
+            return Err(invalid(format!(
+                "{} flat offsets for {} regions (two per region)",
+                self.flat_offsets.len(),
+                self.regions.len()
+            )));
+        }
+        if let Some(i) = self.flat_offsets.iter().position(|o| !(0.0..=65535.0).contains(o)) {
+            return Err(invalid(format!(
+                "flat offset {i} is {} (counts are 0 to 65535)",
+                self.flat_offsets[i]
+            )));
+        }
+        for (r, region) in self.regions.iter().enumerate() {
+            let sets = [
+                region.bend_up_twist_pos,
+                region.bend_up_twist_neg,
+                region.bend_down_twist_pos,
+                region.bend_down_twist_neg,
+            ];
+            if sets.iter().flatten().any(|c| !c.is_finite()) {
+                return Err(invalid(format!("region {r} has a coefficient that is not a number")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The file name this tape's calibration lives under.
+    pub fn file_name(serial: u16) -> String {
+        format!("tape-{serial}.toml")
+    }
+
+    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CalibrationError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    /// Loads `tape-<serial>.toml` from `dir`.
+    pub fn load_for(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
+        let path = dir.join(Self::file_name(serial));
+        let calibration = Self::load(&path)?;
+        if calibration.serial != serial {
+            return Err(CalibrationError::Invalid {
+                path,
+                reason: format!("it is for tape {}, not {serial}", calibration.serial),
+            });
+        }
+        Ok(calibration)
+    }
+
+    /// Saves to `dir/tape-<serial>.toml`, through a temporary file so that a crash never
+    /// leaves half a calibration behind.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
+        let path = dir.join(Self::file_name(self.serial));
+        let write = |e| CalibrationError::Write {
+            path: path.clone(),
+            source: e,
+        };
+        std::fs::create_dir_all(dir).map_err(write)?;
+        let tmp = path.with_extension("toml.tmp");
+        std::fs::write(&tmp, self.to_toml()).map_err(write)?;
+        std::fs::rename(&tmp, &path).map_err(write)?;
+        Ok(path)
+    }
+}
+
+fn to_count(value: f32) -> u16 {
+    value.round().clamp(0.0, 65535.0) as u16
+}
+
+/// Averages frames taken with the tape lying flat and straight into flat offsets.
+#[derive(Clone, Debug, Default)]
+pub struct FlatCapture {
+    sums: Vec<f64>,
+    frames: usize,
+}
+
+impl FlatCapture {
+    pub fn add(&mut self, counts: &[u16]) {
+        if self.sums.len() != counts.len() {
+            self.sums = vec![0.0; counts.len()];
+            self.frames = 0;
+        }
+        for (sum, count) in self.sums.iter_mut().zip(counts) {
+            *sum += *count as f64;
+        }
+        self.frames += 1;
+    }
+
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// The mean count per sensor, once at least one frame was added.
+    pub fn offsets(&self) -> Option<Vec<f32>> {
+        (self.frames > 0).then(|| {
+            self.sums
+                .iter()
+                .map(|s| (s / self.frames as f64) as f32)
+                .collect()
+        })
+    }
+
+    /// Stores the captured offsets into a calibration (the sensors it covers).
+    pub fn apply_to(&self, calibration: &mut TapeCalibration) -> bool {
+        let Some(offsets) = self.offsets() else {
+            return false;
+        };
+        let n = calibration.flat_offsets.len();
+        if offsets.len() < n {
+            return false;
+        }
+        calibration.flat_offsets.copy_from_slice(&offsets[..n]);
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tape() -> TapeCalibration {
+        let region = RegionCalibration {
+            bend_up_twist_pos: [1.0e-4, -1.0e-4, 1.1e-4, 1.1e-4],
+            bend_up_twist_neg: [1.0e-4, -1.0e-4, 0.9e-4, 0.9e-4],
+            bend_down_twist_pos: [1.2e-4, -1.2e-4, 1.1e-4, 1.1e-4],
+            bend_down_twist_neg: [1.2e-4, -1.2e-4, 0.9e-4, 0.9e-4],
+        };
+        TapeCalibration {
+            serial: 5001,
+            bend_only: false,
+            flat_offsets: vec![32000.0, 33000.0, 31000.0, 34000.0],
+            regions: vec![region.clone(), region],
+        }
+    }
+
+    #[test]
+    fn quadrant_sets_round_trip_in_every_quadrant() {
+        let cal = tape();
+        for (bend, twist) in [(0.5, 0.7), (0.5, -0.7), (-0.5, 0.7), (-1.2, -2.0), (0.0, 0.0)] {
+            let angles = [RegionAngles { bend, twist }, RegionAngles { bend: -bend, twist }];
+            let counts = cal.counts_for(&angles, 8);
+            assert_eq!(counts.len(), 8);
+            let back = cal.angles(&counts).unwrap();
+            for (a, b) in angles.iter().zip(&back) {
+                // one count is 1e-4 rad: rounding costs at most that
+                assert!((a.bend - b.bend).abs() < 1.3e-4, "{a:?} {b:?}");
+                assert!((a.twist - b.twist).abs() < 1.3e-4, "{a:?} {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn flat_counts_read_as_straight() {
+        let cal = tape();
+        let counts = [32000, 33000, 31000, 34000];
+        for a in cal.angles(&counts).unwrap() {
+            assert_eq!(a, RegionAngles::default());
+        }
+    }
+
+    #[test]
+    fn bend_only_tapes_report_no_twist() {
+        let mut cal = tape();
+        cal.bend_only = true;
+        let counts = cal.counts_for(
+            &[
+                RegionAngles { bend: 0.3, twist: 0.0 },
+                RegionAngles { bend: -0.3, twist: 0.0 },
+            ],
+            4,
+        );
+        let mut counts = counts;
+        counts[0] += 500; // a twist the tape cannot sense
+        counts[1] += 500;
+        let angles = cal.angles(&counts).unwrap();
+        assert!(angles.iter().all(|a| a.twist == 0.0));
+        assert!((angles[1].bend + 0.3).abs() < 2e-4);
+    }
+
+    #[test]
+    fn flat_capture_averages_frames() {
+        let mut cal = tape();
+        let mut capture = FlatCapture::default();
+        capture.add(&[100, 200, 300, 400, 9, 9, 9, 9]);
+        capture.add(&[102, 202, 302, 402, 9, 9, 9, 9]);
+        assert!(capture.apply_to(&mut cal));
+        assert_eq!(cal.flat_offsets, vec![101.0, 201.0, 301.0, 401.0]);
+    }
+
+    #[test]
+    fn save_and_load_round_trip() {
+        let dir = std::env::temp_dir().join(format!("shapewrap-cal-{}", std::process::id()));
+        let cal = tape();
+        let path = cal.save(&dir).unwrap();
+        assert!(path.ends_with("tape-5001.toml"));
+        assert_eq!(TapeCalibration::load_for(&dir, 5001).unwrap(), cal);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_files_get_clear_errors() {
+        let path = Path::new("tape-5001.toml");
+        let err = TapeCalibration::from_toml("serial = 5001\nflat_offsets = [1.0]\n", path)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("tape-5001.toml") && err.contains("regions"), "{err}");
+
+        let mut text = tape().to_toml();
+        text = text.replacen("32000.0", "70000.0", 1);
+        let err = TapeCalibration::from_toml(&text, path).unwrap_err().to_string();
+        assert!(err.contains("flat offset 0 is 70000"), "{err}");
+
+        let mut cal = tape();
+        cal.flat_offsets.pop();
+        let err = TapeCalibration::from_toml(&cal.to_toml(), path)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("3 flat offsets for 2 regions"), "{err}");
+
+        let err = TapeCalibration::load(Path::new("/nonexistent/tape-1.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("cannot read") && err.contains("/nonexistent/tape-1.toml"));
+
+        let err = TapeCalibration::from_toml("this is = not [toml", path)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("is not valid"), "{err}");
+    }
+}

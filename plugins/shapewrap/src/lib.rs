@@ -1,0 +1,15 @@
+//! The ShapeWrap II suit: its serial protocol, port readers, a simulated suit,
+//! calibration, tape kinematics and the body model, as plain types and functions, and
+//! [`ShapeWrapPlugin`] moving their data through the ECS.
+
+pub mod body;
+pub mod calibration;
+pub mod kinematics;
+pub mod protocol;
+pub mod skeleton;
+pub mod subject;
+
+pub use body::{BodyModel, BodyPose};
+pub use calibration::{RegionAngles, TapeCalibration};
+pub use skeleton::{BodyPart, Joint};
+pub use subject::Subject;

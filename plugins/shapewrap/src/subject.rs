@@ -1,0 +1,206 @@
+//! The performer: link lengths (mm) and hand geometry, one TOML file per performer.
+//! Every field has a default (a 1.75 m adult), so a subject file names only what differs:
+//!
+//! ```toml
+//! name = "Ana"
+//! upper_arm = 310.0
+//! thigh = 450.0
+//! ```
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Subject {
+    pub name: String,
+    /// Hip centre to hip centre.
+    pub hip_width: f32,
+    /// Shoulder to shoulder (each collarbone is half of it).
+    pub shoulder_width: f32,
+    /// Hips centre to the thoracic joint.
+    pub lumbar: f32,
+    /// Thoracic joint to the base of the neck.
+    pub thoracic: f32,
+    /// Base of the neck to the centre of the head.
+    pub neck: f32,
+    /// Centre of the head to its top.
+    pub head: f32,
+    pub upper_arm: f32,
+    pub forearm: f32,
+    /// Wrist to the hand knuckle (middle-finger knuckle).
+    pub hand: f32,
+    /// Hand knuckle to the finger tip.
+    pub finger: f32,
+    pub thigh: f32,
+    pub shin: f32,
+    /// Ankle to the foot knuckle (ball of the foot).
+    pub foot: f32,
+    /// Foot knuckle to the toe tip.
+    pub toe: f32,
+    /// Height of the ankle above the sole when the foot is flat.
+    pub ankle_height: f32,
+    /// Hand geometry for ShapeHand gloves.
+    pub hand_geometry: HandGeometry,
+}
+
+/// The ShapeHand side of a performer's hand, thumb first. Positions are mm in the hand
+/// bone's frame, where +X runs from the wrist toward the knuckles and +Y toward the thumb.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HandGeometry {
+    /// Per digit: distance along the hand from the wrist, and sideways toward the thumb.
+    pub bases: [[f32; 2]; 5],
+    /// Per digit: the lengths of its three bones.
+    pub bones: [[f32; 3]; 5],
+    /// Per digit: how far it fans out from the hand's axis toward the thumb (degrees).
+    pub splay_degrees: [f32; 5],
+}
+
+impl Default for HandGeometry {
+    fn default() -> Self {
+        HandGeometry {
+            bases: [[25.0, 25.0], [90.0, 22.0], [92.0, 2.0], [88.0, -17.0], [80.0, -33.0]],
+            bones: [
+                [45.0, 32.0, 28.0],
+                [45.0, 25.0, 20.0],
+                [48.0, 29.0, 21.0],
+                [45.0, 28.0, 21.0],
+                [36.0, 20.0, 19.0],
+            ],
+            splay_degrees: [45.0, 6.0, 0.0, -6.0, -12.0],
+        }
+    }
+}
+
+impl Default for Subject {
+    fn default() -> Self {
+        Subject {
+            name: "default".into(),
+            hip_width: 350.0,
+            shoulder_width: 400.0,
+            lumbar: 250.0,
+            thoracic: 260.0,
+            neck: 110.0,
+            head: 130.0,
+            upper_arm: 300.0,
+            forearm: 260.0,
+            hand: 90.0,
+            finger: 90.0,
+            thigh: 440.0,
+            shin: 420.0,
+            foot: 140.0,
+            toe: 60.0,
+            ankle_height: 80.0,
+            hand_geometry: HandGeometry::default(),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SubjectError {
+    #[error("cannot read subject file {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot write subject file {path}: {source}")]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("subject file {path} is not valid: {reason}")]
+    Invalid { path: PathBuf, reason: String },
+}
+
+impl Subject {
+    /// Standing height of the hips centre above the floor.
+    pub fn standing_hip_height(&self) -> f32 {
+        self.ankle_height + self.shin + self.thigh
+    }
+
+    pub fn from_toml(text: &str, path: &Path) -> Result<Self, SubjectError> {
+        let subject: Subject = toml::from_str(text).map_err(|e| SubjectError::Invalid {
+            path: path.to_owned(),
+            reason: e.message().to_owned(),
+        })?;
+        let lengths = [
+            ("hip_width", subject.hip_width),
+            ("shoulder_width", subject.shoulder_width),
+            ("lumbar", subject.lumbar),
+            ("thoracic", subject.thoracic),
+            ("neck", subject.neck),
+            ("head", subject.head),
+            ("upper_arm", subject.upper_arm),
+            ("forearm", subject.forearm),
+            ("hand", subject.hand),
+            ("finger", subject.finger),
+            ("thigh", subject.thigh),
+            ("shin", subject.shin),
+            ("foot", subject.foot),
+            ("toe", subject.toe),
+            ("ankle_height", subject.ankle_height),
+        ];
+        let bones = subject.hand_geometry.bones.iter().flatten();
+        if let Some((field, value)) = lengths
+            .iter()
+            .copied()
+            .chain(bones.map(|b| ("hand_geometry.bones", *b)))
+            .find(|(_, v)| !(v.is_finite() && *v > 0.0 && *v < 3000.0))
+        {
+            return Err(SubjectError::Invalid {
+                path: path.to_owned(),
+                reason: format!("{field} is {value} mm (a length is above 0 and below 3000)"),
+            });
+        }
+        Ok(subject)
+    }
+
+    pub fn load(path: &Path) -> Result<Self, SubjectError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SubjectError::Read {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::from_toml(&text, path)
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), SubjectError> {
+        let text = toml::to_string(self).expect("a subject always serialises");
+        std::fs::write(path, text).map_err(|source| SubjectError::Write {
+            path: path.to_owned(),
+            source,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_names_only_what_differs() {
+        let s = Subject::from_toml("name = \"Ana\"\nthigh = 450.0\n", Path::new("ana.toml")).unwrap();
+        assert_eq!(s.name, "Ana");
+        assert_eq!(s.thigh, 450.0);
+        assert_eq!(s.shin, Subject::default().shin);
+    }
+
+    #[test]
+    fn round_trips_through_a_file() {
+        let path = std::env::temp_dir().join(format!("subject-{}.toml", std::process::id()));
+        let mut s = Subject::default();
+        s.forearm = 271.5;
+        s.save(&path).unwrap();
+        assert_eq!(Subject::load(&path).unwrap(), s);
+        std::fs::remove_file(path).unwrap();
+    }
+
+    #[test]
+    fn bad_values_and_fields_are_named() {
+        let p = Path::new("s.toml");
+        let err = Subject::from_toml("shin = -4.0", p).unwrap_err().to_string();
+        assert!(err.contains("s.toml") && err.contains("shin is -4"), "{err}");
+        let err = Subject::from_toml("shinn = 400.0", p).unwrap_err().to_string();
+        assert!(err.contains("shinn"), "{err}");
+    }
+}
