@@ -570,7 +570,11 @@ mod tests {
         let elbow = pose.position(Joint::LeftElbow) - reference.position(Joint::LeftElbow);
         assert!(elbow.length() < 1e-3, "{elbow}");
         let forearm = pose.position(Joint::LeftWrist) - pose.position(Joint::LeftElbow);
-        // left elbow flexion swings the forearm toward the midline (+Z)
-        assert!(forearm.normalize().abs_diff_eq(Vec3::Z, 1e-4), "{forearm}");
+        let upper = pose.position(Joint::LeftElbow) - pose.position(Joint::LeftShoulder);
+        assert!((forearm.length() - Subject::default().forearm).abs() < 1e-3);
+        assert!(forearm.dot(upper).abs() < 1e-2, "a right angle: {forearm} {upper}");
+        let hand = pose.position(Joint::LeftFingerTip) - pose.position(Joint::LeftWrist);
+        assert!(hand.normalize().abs_diff_eq(forearm.normalize(), 1e-4));
+        assert!((pose.position(Joint::RightWrist) - reference.position(Joint::RightWrist)).length() < 1e-2);
     }
 }

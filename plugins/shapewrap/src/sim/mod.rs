@@ -1,0 +1,8 @@
+//! The simulated suit: a performer playing motions from a small library, answering
+//! polls on pseudo-terminals exactly like real tapes.
+
+pub mod motion;
+pub mod performer;
+
+pub use motion::Motion;
+pub use performer::{SimPerformer, SIM_SERIALS};
