@@ -6,6 +6,7 @@ pub mod body;
 pub mod calibration;
 pub mod kinematics;
 pub mod protocol;
+pub mod reader;
 pub mod sim;
 pub mod skeleton;
 pub mod subject;

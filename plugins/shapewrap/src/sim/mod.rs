@@ -1,8 +1,10 @@
 //! The simulated suit: a performer playing motions from a small library, answering
 //! polls on pseudo-terminals exactly like real tapes.
 
+pub mod device;
 pub mod motion;
 pub mod performer;
 
 pub use motion::Motion;
 pub use performer::{SimPerformer, SIM_SERIALS};
+pub use device::{script_sample, SimClock, SimConfig, SimError, SimSuit};

@@ -14,7 +14,7 @@ use crate::body::{forward_kinematics, BodyModel, BodyPose, REGIONS_PER_TAPE};
 use crate::calibration::{RegionAngles, RegionCalibration, TapeCalibration};
 use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use crate::subject::Subject;
-use glam::{DMat3, DQuat, Quat};
+use glam::{DMat3, Quat};
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
 
@@ -194,6 +194,7 @@ pub fn twist_bend_twist(r: &DMat3) -> (f64, f64, f64) {
 mod tests {
     use super::*;
     use crate::body::TapeAngles;
+    use glam::DQuat;
 
     #[test]
     fn twist_bend_twist_recomposes() {

@@ -1,0 +1,331 @@
+//! The simulated suit on pseudo-terminals: one pty per tape, answering each poll byte
+//! with one frame, exactly as a tape does. Each tape's port is reached through a stable
+//! symbolic link (`<dir>/<part>`, e.g. `/tmp/shapestudio-sim-42/left-arm`) that any
+//! serial program can open; unplugging a tape closes its pty and removes the link,
+//! plugging it back makes a new pty behind the same link.
+
+use super::motion::Motion;
+use super::performer::SimPerformer;
+use crate::protocol::{Inputs, TapeFrame, POLL};
+use crate::skeleton::BodyPart;
+use crate::subject::Subject;
+use rand::{Rng, SeedableRng};
+use serialport::{SerialPort, TTYPort};
+use std::io::{self, Read, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How the simulated performer's time advances.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimClock {
+    /// Wall-clock time since the current motion started.
+    Realtime,
+    /// Each tape's n-th poll answers sample n of the script at `rate_hz`, whatever the
+    /// timing: deterministic, for tests and offline work. After the script the last
+    /// sample is held.
+    Lockstep {
+        rate_hz: f32,
+        script: Vec<(Motion, usize)>,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct SimConfig {
+    pub parts: Vec<BodyPart>,
+    pub subject: Subject,
+    /// Chooses the performer's suit fit and the tapes' factory calibration.
+    pub seed: u64,
+    pub clock: SimClock,
+    /// The motion a realtime clock starts with.
+    pub motion: Motion,
+    /// Standard deviation of Gaussian noise added to every count (0: none).
+    pub noise_counts: f32,
+    /// Probability that a response carries a burst of garbage bytes (0: never).
+    pub garbage: f64,
+    /// Answer no faster than this baud rate lets a real tape (None: as fast as possible).
+    pub pace_baud: Option<u32>,
+    /// Where the port links go.
+    pub link_dir: PathBuf,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            parts: BodyPart::ALL.to_vec(),
+            subject: Subject::default(),
+            seed: 1,
+            clock: SimClock::Realtime,
+            motion: Motion::Idle,
+            noise_counts: 0.0,
+            garbage: 0.0,
+            pace_baud: Some(115_200),
+            link_dir: std::env::temp_dir().join(format!("shapestudio-sim-{}", std::process::id())),
+        }
+    }
+}
+
+struct Shared {
+    performer: SimPerformer,
+    config: SimConfig,
+    motion: Mutex<(Motion, Instant)>,
+    trigger: AtomicBool,
+    polls: AtomicU64,
+}
+
+struct Device {
+    part: BodyPart,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Device {
+    fn halt(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
+/// A running simulated suit.
+pub struct SimSuit {
+    shared: Arc<Shared>,
+    devices: Vec<Device>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("cannot create a pseudo-terminal for the simulated {part} tape: {source}")]
+    Pty {
+        part: BodyPart,
+        source: serialport::Error,
+    },
+    #[error("cannot make the port link {path}: {source}")]
+    Link { path: PathBuf, source: io::Error },
+    #[error("the simulated {0} tape is already plugged in")]
+    AlreadyPlugged(BodyPart),
+}
+
+impl SimSuit {
+    /// Starts one pty per configured tape.
+    pub fn start(config: SimConfig) -> Result<SimSuit, SimError> {
+        std::fs::create_dir_all(&config.link_dir).map_err(|source| SimError::Link {
+            path: config.link_dir.clone(),
+            source,
+        })?;
+        let shared = Arc::new(Shared {
+            performer: SimPerformer::new(config.subject.clone(), config.seed),
+            motion: Mutex::new((config.motion, Instant::now())),
+            config,
+            trigger: AtomicBool::new(false),
+            polls: AtomicU64::new(0),
+        });
+        let mut suit = SimSuit {
+            shared,
+            devices: Vec::new(),
+        };
+        for part in suit.shared.config.parts.clone() {
+            suit.plug(part)?;
+        }
+        Ok(suit)
+    }
+
+    pub fn performer(&self) -> &SimPerformer {
+        &self.shared.performer
+    }
+
+    pub fn parts(&self) -> &[BodyPart] {
+        &self.shared.config.parts
+    }
+
+    /// The stable path of a tape's port.
+    pub fn port_path(&self, part: BodyPart) -> PathBuf {
+        self.shared.config.link_dir.join(part.name())
+    }
+
+    /// Every tape's port, as `(part, path)`.
+    pub fn ports(&self) -> Vec<(BodyPart, PathBuf)> {
+        self.parts()
+            .iter()
+            .map(|p| (*p, self.port_path(*p)))
+            .collect()
+    }
+
+    /// Writes each tape's factory calibration file into `dir`.
+    pub fn write_calibrations(&self, dir: &Path) -> Result<(), crate::calibration::CalibrationError> {
+        for part in self.parts() {
+            self.performer().calibration(*part).save(dir)?;
+        }
+        Ok(())
+    }
+
+    /// Switches a realtime clock to another motion, starting it from its beginning.
+    pub fn set_motion(&self, motion: Motion) {
+        *self.shared.motion.lock().unwrap() = (motion, Instant::now());
+    }
+
+    pub fn motion(&self) -> Motion {
+        self.shared.motion.lock().unwrap().0
+    }
+
+    /// Holds the tapes' external trigger input high or low.
+    pub fn set_trigger(&self, high: bool) {
+        self.shared.trigger.store(high, Ordering::Relaxed);
+    }
+
+    /// Polls answered by all tapes so far.
+    pub fn polls_answered(&self) -> u64 {
+        self.shared.polls.load(Ordering::Relaxed)
+    }
+
+    /// Pulls a tape's cable: its pty closes and its link disappears.
+    pub fn unplug(&mut self, part: BodyPart) {
+        if let Some(i) = self.devices.iter().position(|d| d.part == part) {
+            let mut device = self.devices.remove(i);
+            device.halt();
+            let _ = std::fs::remove_file(self.port_path(part));
+        }
+    }
+
+    /// Plugs a tape back in: a new pty behind the same link.
+    pub fn plug(&mut self, part: BodyPart) -> Result<(), SimError> {
+        if self.devices.iter().any(|d| d.part == part) {
+            return Err(SimError::AlreadyPlugged(part));
+        }
+        // The reader opens the slave by its path; the simulator's own slave handle (which
+        // holds no lock) stays open so that the master never sees a hang-up between readers.
+        let (master, slave) = TTYPort::pair().map_err(|source| SimError::Pty { part, source })?;
+        let slave_path = slave.name().expect("a pty slave has a name");
+        let link = self.port_path(part);
+        let _ = std::fs::remove_file(&link);
+        std::os::unix::fs::symlink(&slave_path, &link).map_err(|source| SimError::Link {
+            path: link.clone(),
+            source,
+        })?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let shared = self.shared.clone();
+        let thread_stop = stop.clone();
+        let thread = std::thread::Builder::new()
+            .name(format!("sim-{part}"))
+            .spawn(move || serve(part, master, slave, shared, thread_stop))
+            .expect("spawning a simulator thread");
+        self.devices.push(Device {
+            part,
+            stop,
+            thread: Some(thread),
+        });
+        Ok(())
+    }
+}
+
+impl Drop for SimSuit {
+    fn drop(&mut self) {
+        for part in self.parts().to_vec() {
+            self.unplug(part);
+        }
+        let _ = std::fs::remove_dir(&self.shared.config.link_dir);
+    }
+}
+
+/// One tape: answer every poll byte with a frame until told to stop.
+fn serve(part: BodyPart, mut master: TTYPort, _slave: TTYPort, shared: Arc<Shared>, stop: Arc<AtomicBool>) {
+    let config = &shared.config;
+    let performer = &shared.performer;
+    let serial = performer.calibration(part).serial;
+    let mut rng = rand::rngs::SmallRng::seed_from_u64(config.seed ^ (part.index() as u64 + 1) * 7919);
+    let _ = master.set_timeout(Duration::from_millis(20));
+    let mut buf = [0u8; 64];
+    let mut sample: u64 = 0;
+    let started = Instant::now();
+    let mut out = Vec::with_capacity(256);
+    while !stop.load(Ordering::Relaxed) {
+        let n = match master.read(&mut buf) {
+            Ok(n) => n,
+            Err(e) if e.kind() == io::ErrorKind::TimedOut => continue,
+            Err(_) => {
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+        };
+        for _ in buf[..n].iter().filter(|b| **b == POLL) {
+            let (motion, t) = match &config.clock {
+                SimClock::Realtime => {
+                    let (motion, since) = *shared.motion.lock().unwrap();
+                    (motion, since.elapsed().as_secs_f32())
+                }
+                SimClock::Lockstep { rate_hz, script } => script_sample(script, sample, *rate_hz),
+            };
+            let mut counts = performer.counts(part, motion, t);
+            if config.noise_counts > 0.0 {
+                for c in &mut counts {
+                    let noisy = *c as f32 + config.noise_counts * gaussian(&mut rng);
+                    *c = noisy.round().clamp(0.0, 65535.0) as u16;
+                }
+            }
+            let mut frame = TapeFrame::new(serial, &counts);
+            if frame.counter.is_some() {
+                frame.counter = Some(sample as u16);
+                frame.timer = Some(started.elapsed().as_millis() as u32 & 0x00FF_FFFF);
+            }
+            frame.inputs = Inputs {
+                trigger: shared.trigger.load(Ordering::Relaxed),
+                ..Inputs::default()
+            };
+            out.clear();
+            frame.encode_into(&mut out);
+            if config.garbage > 0.0 && rng.random_bool(config.garbage.min(1.0)) {
+                let at = rng.random_range(0..=out.len());
+                let burst: Vec<u8> = (0..rng.random_range(1..=24)).map(|_| rng.random()).collect();
+                out.splice(at..at, burst);
+            }
+            if let Some(baud) = config.pace_baud {
+                // ten bits a byte on the wire: 8 data, start and stop
+                std::thread::sleep(Duration::from_secs_f64(out.len() as f64 * 10.0 / baud as f64));
+            }
+            if master.write_all(&out).is_err() {
+                break;
+            }
+            sample += 1;
+            shared.polls.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// The motion and time of sample `n` of a lockstep script.
+pub fn script_sample(script: &[(Motion, usize)], n: u64, rate_hz: f32) -> (Motion, f32) {
+    let mut left = n as usize;
+    for (motion, samples) in script {
+        if left < *samples {
+            return (*motion, left as f32 / rate_hz);
+        }
+        left -= samples;
+    }
+    match script.last() {
+        Some((motion, samples)) => (*motion, samples.saturating_sub(1) as f32 / rate_hz),
+        None => (Motion::Homing, 0.0),
+    }
+}
+
+fn gaussian(rng: &mut rand::rngs::SmallRng) -> f32 {
+    // Box–Muller
+    let u1: f32 = rng.random_range(f32::EPSILON..1.0);
+    let u2: f32 = rng.random();
+    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scripts_play_in_order_and_hold_the_end() {
+        let script = [(Motion::Flat, 2), (Motion::Walk, 3)];
+        assert_eq!(script_sample(&script, 0, 100.0), (Motion::Flat, 0.0));
+        assert_eq!(script_sample(&script, 2, 100.0), (Motion::Walk, 0.0));
+        assert_eq!(script_sample(&script, 4, 100.0), (Motion::Walk, 0.02));
+        assert_eq!(script_sample(&script, 99, 100.0), (Motion::Walk, 0.02));
+    }
+}
