@@ -5,6 +5,7 @@
 pub mod body;
 pub mod calibration;
 pub mod kinematics;
+pub mod plugin;
 pub mod protocol;
 pub mod reader;
 pub mod sim;
@@ -15,3 +16,7 @@ pub use body::{BodyModel, BodyPose};
 pub use calibration::{RegionAngles, TapeCalibration};
 pub use skeleton::{BodyPart, Joint};
 pub use subject::Subject;
+pub use plugin::{
+    CalibrationDir, Calibrations, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice, SuitSystems,
+    TapeReadings, TapeStatus, TapeStatuses,
+};

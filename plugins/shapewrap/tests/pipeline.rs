@@ -1,0 +1,195 @@
+//! The ECS pipeline on a simulated suit running in real time: statuses, calibration
+//! commands, an unplugged tape, a noisy line.
+
+use bevy_app::{App, Update};
+use bevy_ecs::prelude::*;
+use shapewrap::reader::{PortConfig, ReaderConfig, SuitReader};
+use shapewrap::sim::{Motion, SimConfig, SimSuit};
+use shapewrap::{
+    BodyPart, BodyPose, CalibrationDir, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice,
+    TapeCalibration, TapeStatuses,
+};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Everything the suit said, kept for the test to read.
+#[derive(Resource, Default)]
+struct Said(Vec<String>);
+
+fn keep_notices(mut notices: MessageReader<SuitNotice>, mut said: ResMut<Said>) {
+    said.0.extend(notices.read().map(|n| n.0.clone()));
+}
+
+fn app_on(sim: &SimSuit, cal_dir: PathBuf) -> App {
+    let ports = sim
+        .ports()
+        .into_iter()
+        .map(|(part, path)| PortConfig { part, path })
+        .collect();
+    let mut app = App::new();
+    app.add_plugins(ShapeWrapPlugin)
+        .insert_resource(SuitInput(SuitReader::start(ports, ReaderConfig::default())))
+        .insert_resource(CalibrationDir(Some(cal_dir)))
+        .init_resource::<Said>()
+        .add_systems(Update, keep_notices);
+    app
+}
+
+/// Updates the app until `done` holds, failing after `limit`.
+fn run_until(app: &mut App, limit: Duration, what: &str, mut done: impl FnMut(&mut App) -> bool) {
+    let deadline = Instant::now() + limit;
+    loop {
+        app.update();
+        if done(app) {
+            return;
+        }
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn statuses(app: &App) -> &TapeStatuses {
+    app.world().resource::<TapeStatuses>()
+}
+
+fn notices(app: &mut App) -> Vec<String> {
+    std::mem::take(&mut app.world_mut().resource_mut::<Said>().0)
+}
+
+#[test]
+fn an_unplugged_tape_is_reported_and_picked_up_again() {
+    let cal_dir = temp_dir("pipeline-unplug-cal");
+    let mut sim = SimSuit::start(SimConfig {
+        link_dir: temp_dir("pipeline-unplug-ports"),
+        motion: Motion::Walk,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.write_calibrations(&cal_dir).unwrap();
+    let mut app = app_on(&sim, cal_dir.clone());
+
+    run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
+        statuses(app).0.iter().all(|s| s.connected && s.frames > 120)
+    });
+    let status = statuses(&app);
+    for part in BodyPart::ALL {
+        let s = status.get(part);
+        assert!((80.0..=120.0).contains(&s.rate_hz), "{part}: {} Hz", s.rate_hz);
+        assert_eq!(s.dropped, 0, "{part}");
+        assert!(s.problem.is_none(), "{part}: {:?}", s.problem);
+    }
+    let pose = app.world().resource::<BodyPose>();
+    assert!(BodyPart::ALL.iter().all(|p| pose.is_present(*p)));
+
+    sim.unplug(BodyPart::LeftLeg);
+    let before: Vec<u64> = statuses(&app).0.iter().map(|s| s.frames).collect();
+    run_until(&mut app, Duration::from_secs(10), "the disconnect", |app| {
+        !statuses(app).get(BodyPart::LeftLeg).connected
+    });
+    let leg = BodyPart::LeftLeg.index();
+    let frozen = statuses(&app).0[leg].frames;
+    // the other tapes keep delivering while the leg is gone
+    let t = Instant::now();
+    run_until(&mut app, Duration::from_secs(10), "the others", |_| t.elapsed() > Duration::from_millis(600));
+    let s = statuses(&app);
+    assert!(!s.0[leg].connected);
+    assert_eq!(s.0[leg].frames, frozen);
+    assert!(s.0[leg].problem.as_deref().unwrap().contains("left-leg"), "{:?}", s.0[leg].problem);
+    for part in BodyPart::ALL.iter().filter(|p| **p != BodyPart::LeftLeg) {
+        assert!(s.0[part.index()].frames > before[part.index()] + 40, "{part} stalled");
+    }
+    assert!(!app.world().resource::<BodyPose>().is_present(BodyPart::LeftLeg));
+    let said = notices(&mut app);
+    assert!(said.iter().any(|n| n.starts_with("left-leg:") && n.contains("lost")), "{said:?}");
+
+    sim.plug(BodyPart::LeftLeg).unwrap();
+    run_until(&mut app, Duration::from_secs(10), "the reconnect", |app| {
+        let s = statuses(app).get(BodyPart::LeftLeg);
+        s.connected && s.frames > frozen + 20
+    });
+    assert!(app.world().resource::<BodyPose>().is_present(BodyPart::LeftLeg));
+    let _ = std::fs::remove_dir_all(cal_dir);
+}
+
+#[test]
+fn flat_and_homing_capture_through_commands() {
+    let cal_dir = temp_dir("pipeline-capture-cal");
+    let sim = SimSuit::start(SimConfig {
+        link_dir: temp_dir("pipeline-capture-ports"),
+        motion: Motion::Flat,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.write_calibrations(&cal_dir).unwrap();
+    // the files' offsets are stale: a capture must put the true ones back
+    for part in BodyPart::ALL {
+        let mut cal = sim.performer().calibration(part).clone();
+        cal.flat_offsets.iter_mut().for_each(|o| *o += 123.0);
+        cal.save(&cal_dir).unwrap();
+    }
+    let mut app = app_on(&sim, cal_dir.clone());
+    run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
+        statuses(app).0.iter().all(|s| s.connected && s.frames > 5)
+    });
+    app.world_mut().write_message(SuitCommand::CaptureFlat { frames: 20 });
+    let mut said = Vec::new();
+    run_until(&mut app, Duration::from_secs(10), "flat capture", |app| {
+        said.extend(notices(app));
+        said.iter().filter(|n| n.contains("flat offsets captured")).count() == 8
+    });
+    for part in BodyPart::ALL {
+        let truth = sim.performer().calibration(part);
+        let saved = TapeCalibration::load_for(&cal_dir, truth.serial).unwrap();
+        assert_eq!(saved.flat_offsets, truth.flat_offsets, "{part}");
+    }
+
+    sim.set_motion(Motion::Homing);
+    std::thread::sleep(Duration::from_millis(100));
+    let t = Instant::now();
+    run_until(&mut app, Duration::from_secs(5), "homing pose", |_| t.elapsed() > Duration::from_millis(200));
+    app.world_mut().write_message(SuitCommand::CaptureHoming);
+    run_until(&mut app, Duration::from_secs(5), "homing", |app| {
+        app.world().resource::<shapewrap::BodyModel>().is_homed()
+    });
+    let model = app.world().resource::<shapewrap::BodyModel>();
+    for (found, truth) in model.mounts().iter().zip(sim.performer().mounts()) {
+        assert!(found.angle_between(*truth) < 2e-3);
+    }
+    let _ = std::fs::remove_dir_all(cal_dir);
+}
+
+#[test]
+fn garbage_on_the_line_costs_only_damaged_frames() {
+    let cal_dir = temp_dir("pipeline-garbage-cal");
+    let sim = SimSuit::start(SimConfig {
+        link_dir: temp_dir("pipeline-garbage-ports"),
+        parts: vec![BodyPart::Back, BodyPart::RightArm],
+        garbage: 0.3,
+        motion: Motion::ArmWave,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.write_calibrations(&cal_dir).unwrap();
+    let mut app = app_on(&sim, cal_dir.clone());
+    run_until(&mut app, Duration::from_secs(20), "frames", |app| {
+        let s = statuses(app);
+        [BodyPart::Back, BodyPart::RightArm].iter().all(|p| s.get(*p).frames > 150)
+    });
+    let s = statuses(&app);
+    for part in [BodyPart::Back, BodyPart::RightArm] {
+        let st = s.get(part);
+        assert!(st.dropped > 0 && st.skipped_bytes > 0, "{part}: {st:?}");
+        // three responses in ten carry garbage; one in four or so lands between frames
+        let share = st.dropped as f64 / (st.dropped + st.frames) as f64;
+        assert!((0.1..0.45).contains(&share), "{part}: {} dropped, {} good", st.dropped, st.frames);
+    }
+    let pose = app.world().resource::<BodyPose>();
+    assert!(pose.positions.iter().all(|p| p.is_finite()));
+    let _ = std::fs::remove_dir_all(cal_dir);
+}
