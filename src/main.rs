@@ -1,1 +1,242 @@
-fn main(){}
+//! `shapestudio`: the command line.
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+use shapestudio::app::{self, LiveOptions, Source};
+use shapewrap::reader::{list_ports, PortConfig};
+use shapewrap::sim::{Motion, SimConfig, SimSuit};
+use shapewrap::{BodyPart, Subject};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+#[derive(Parser)]
+#[command(name = "shapestudio", version, about = "Motion capture with Measurand's ShapeWrap II suit")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Capture live: the suit's pose, one status line per second.
+    Live(LiveArgs),
+    /// Run the simulated suit on pseudo-terminals and print their paths.
+    Simulate(SimulateArgs),
+    /// List this machine's serial ports.
+    Ports,
+}
+
+#[derive(Args)]
+struct LiveArgs {
+    /// Run without a window (the only mode until the studio window lands).
+    #[arg(long)]
+    headless: bool,
+    /// A tape's port, as PART=PATH (left-arm, right-arm, left-leg, right-leg, back, head,
+    /// left-hand, right-hand); repeat for each tape. None: the simulated suit.
+    #[arg(long = "port", value_name = "PART=PATH", value_parser = parse_port)]
+    ports: Vec<PortConfig>,
+    /// Where the tapes' calibration files (tape-<serial>.toml) are.
+    #[arg(long, value_name = "DIR")]
+    calibration_dir: Option<PathBuf>,
+    /// The performer's subject file (TOML); default: a 1.75 m adult.
+    #[arg(long, value_name = "FILE")]
+    subject: Option<PathBuf>,
+    /// Polls per second per tape.
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Interpolation sub-steps per region.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=64))]
+    interval: u32,
+    /// With hardware: capture homing this many seconds after start (stand in the pose).
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
+    home_after: f64,
+    /// On the simulated suit: the motion to play after calibration.
+    #[arg(long, default_value = "walk", value_parser = parse_motion)]
+    motion: Motion,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long)]
+    seconds: Option<f64>,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// The motion to play (flat, homing, idle, arm-wave, walk, squat, reach).
+    #[arg(long, default_value = "walk", value_parser = parse_motion)]
+    motion: Motion,
+    /// Step through the whole motion library, this many seconds each.
+    #[arg(long, value_name = "SECONDS")]
+    cycle: Option<f64>,
+    /// Which tapes to simulate (default: all eight).
+    #[arg(long = "part", value_parser = parse_part)]
+    parts: Vec<BodyPart>,
+    /// Gaussian noise on every count (standard deviation, counts).
+    #[arg(long, default_value_t = 0.0)]
+    noise: f32,
+    /// Probability that a response carries a burst of garbage bytes.
+    #[arg(long, default_value_t = 0.0)]
+    garbage: f64,
+    /// Answer as fast as possible instead of at 115200 baud.
+    #[arg(long)]
+    no_pacing: bool,
+    /// Where to put the port links (default: a fresh folder under the temp dir).
+    #[arg(long, value_name = "DIR")]
+    link_dir: Option<PathBuf>,
+    /// Where to write the simulated tapes' calibration files (default: LINK_DIR/calibration).
+    #[arg(long, value_name = "DIR")]
+    calibration_dir: Option<PathBuf>,
+    /// The performer's subject file (TOML).
+    #[arg(long, value_name = "FILE")]
+    subject: Option<PathBuf>,
+    /// Chooses the simulated suit's fit and calibration.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Stop after this many seconds (default: run until interrupted).
+    #[arg(long)]
+    seconds: Option<f64>,
+}
+
+fn parse_port(text: &str) -> Result<PortConfig, String> {
+    let (part, path) = text
+        .split_once('=')
+        .ok_or_else(|| format!("`{text}` is not PART=PATH"))?;
+    let part = parse_part(part)?;
+    if path.is_empty() {
+        return Err(format!("no path for {part}"));
+    }
+    Ok(PortConfig {
+        part,
+        path: path.into(),
+    })
+}
+
+fn parse_part(text: &str) -> Result<BodyPart, String> {
+    BodyPart::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = BodyPart::ALL.iter().map(|p| p.name()).collect();
+        format!("`{text}` is not a body part (one of {})", names.join(", "))
+    })
+}
+
+fn parse_motion(text: &str) -> Result<Motion, String> {
+    Motion::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = Motion::ALL.iter().map(|m| m.name()).collect();
+        format!("`{text}` is not a motion (one of {})", names.join(", "))
+    })
+}
+
+fn load_subject(path: &Option<PathBuf>) -> Result<Subject> {
+    Ok(match path {
+        Some(path) => Subject::load(path)?,
+        None => Subject::default(),
+    })
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        None => live(LiveArgs {
+            headless: true,
+            ports: Vec::new(),
+            calibration_dir: None,
+            subject: None,
+            rate: 100.0,
+            interval: 5,
+            home_after: 5.0,
+            motion: Motion::Walk,
+            seconds: None,
+        }),
+        Some(Command::Live(args)) => live(args),
+        Some(Command::Simulate(args)) => simulate(args),
+        Some(Command::Ports) => ports(),
+    }
+}
+
+fn live(args: LiveArgs) -> Result<()> {
+    if !args.headless {
+        eprintln!("the studio window is not built yet: running headless");
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for port in &args.ports {
+        if !seen.insert(port.part) {
+            bail!("{} is given two ports", port.part);
+        }
+    }
+    let subject = load_subject(&args.subject)?;
+    let source = if args.ports.is_empty() {
+        Source::Simulated {
+            motion: args.motion,
+        }
+    } else {
+        Source::Ports {
+            ports: args.ports,
+            home_after: Duration::from_secs_f64(args.home_after.max(0.0)),
+        }
+    };
+    let options = LiveOptions {
+        source,
+        subject,
+        calibration_dir: args.calibration_dir,
+        poll_hz: args.rate,
+        interval: args.interval,
+        run_for: args.seconds.map(Duration::from_secs_f64),
+    };
+    app::run_headless(options)
+}
+
+fn simulate(args: SimulateArgs) -> Result<()> {
+    let mut config = SimConfig {
+        subject: load_subject(&args.subject)?,
+        seed: args.seed,
+        motion: args.motion,
+        noise_counts: args.noise,
+        garbage: args.garbage,
+        pace_baud: (!args.no_pacing).then_some(115_200),
+        ..SimConfig::default()
+    };
+    if !args.parts.is_empty() {
+        config.parts = args.parts;
+    }
+    if let Some(dir) = args.link_dir {
+        config.link_dir = dir;
+    }
+    let calibration_dir = args
+        .calibration_dir
+        .unwrap_or_else(|| config.link_dir.join("calibration"));
+    let sim = SimSuit::start(config)?;
+    sim.write_calibrations(&calibration_dir)
+        .context("writing the simulated tapes' calibration files")?;
+    println!("simulated ShapeWrap suit, {} tapes, playing {}", sim.parts().len(), sim.motion());
+    for (part, path) in sim.ports() {
+        let target = std::fs::read_link(&path).unwrap_or_default();
+        println!("{part:>10}  {}  ({})", path.display(), target.display());
+    }
+    println!("calibration {}", calibration_dir.display());
+    let started = Instant::now();
+    let mut next_motion = Instant::now();
+    let mut library = Motion::LIBRARY.iter().cycle();
+    loop {
+        if let Some(cycle) = args.cycle {
+            if Instant::now() >= next_motion {
+                let motion = *library.next().expect("the library cycles");
+                sim.set_motion(motion);
+                println!("playing {motion}");
+                next_motion += Duration::from_secs_f64(cycle.max(0.1));
+            }
+        }
+        if args.seconds.is_some_and(|s| started.elapsed().as_secs_f64() >= s) {
+            println!("{} polls answered", sim.polls_answered());
+            return Ok(());
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn ports() -> Result<()> {
+    let ports = list_ports().context("listing serial ports")?;
+    if ports.is_empty() {
+        println!("no serial ports found");
+    }
+    for (name, kind) in ports {
+        println!("{name}  {kind}");
+    }
+    Ok(())
+}

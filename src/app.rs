@@ -1,0 +1,254 @@
+//! Plugin assembly: the headless live app (`MinimalPlugins` + the suit pipeline + a
+//! status line), and the calibration session that starts every capture.
+
+use anyhow::{bail, Context, Result};
+use bevy::app::{AppExit, ScheduleRunnerPlugin};
+use bevy::prelude::*;
+use shapewrap::reader::{PortConfig, ReaderConfig, SuitReader};
+use shapewrap::sim::{Motion, SimConfig, SimSuit};
+use shapewrap::{
+    BodyModel, BodyPart, BodyPose, CalibrationDir, Joint, ShapeWrapPlugin, Subject, SuitCommand,
+    SuitInput, SuitNotice, TapeStatuses,
+};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Where the tapes' data comes from.
+#[derive(Clone, Debug)]
+pub enum Source {
+    /// The built-in simulated suit on pseudo-terminals, calibrated automatically
+    /// (flat offsets, then homing), then playing `motion`.
+    Simulated { motion: Motion },
+    /// Real tapes; homing is captured `home_after` the start.
+    Ports {
+        ports: Vec<PortConfig>,
+        home_after: Duration,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub struct LiveOptions {
+    pub source: Source,
+    pub subject: Subject,
+    pub calibration_dir: Option<PathBuf>,
+    pub poll_hz: f64,
+    pub interval: u32,
+    pub run_for: Option<Duration>,
+}
+
+/// The simulated suit, kept alive as long as the app.
+#[derive(Resource)]
+pub struct SimulatedSuit(pub SimSuit);
+
+/// Frames averaged for the simulated suit's flat-offset capture.
+const SIM_FLAT_FRAMES: usize = 20;
+/// How long the simulated performer holds the homing pose before it is captured.
+const SIM_HOMING_HOLD: Duration = Duration::from_millis(300);
+
+/// Where a session is in its calibration.
+#[derive(Resource, Clone, Debug, PartialEq)]
+enum Session {
+    WaitingForTapes,
+    CapturingFlat { captured: usize },
+    HoldingHoming { since: Instant },
+    CountingDown { until: Instant, last_said: u64 },
+    Live,
+}
+
+#[derive(Resource)]
+struct RunOptions {
+    started: Instant,
+    run_for: Option<Duration>,
+    home_after: Duration,
+    motion: Motion,
+}
+
+/// Builds the headless live app.
+pub fn headless_app(options: LiveOptions) -> Result<App> {
+    let mut app = App::new();
+    app.add_plugins(MinimalPlugins.set(ScheduleRunnerPlugin::run_loop(Duration::from_millis(5))));
+    let reader_config = ReaderConfig {
+        poll_hz: options.poll_hz,
+        ..ReaderConfig::default()
+    };
+    let (ports, calibration_dir, home_after, motion) = match options.source {
+        Source::Simulated { motion } => {
+            let sim = SimSuit::start(SimConfig {
+                subject: options.subject.clone(),
+                motion: Motion::Flat,
+                ..SimConfig::default()
+            })?;
+            let dir = options
+                .calibration_dir
+                .clone()
+                .unwrap_or_else(|| sim.port_path(BodyPart::Back).with_file_name("calibration"));
+            sim.write_calibrations(&dir)
+                .context("writing the simulated tapes' calibration files")?;
+            println!("simulated suit: {} tapes, calibration in {}", sim.parts().len(), dir.display());
+            let ports = sim
+                .ports()
+                .into_iter()
+                .map(|(part, path)| PortConfig { part, path })
+                .collect();
+            app.insert_resource(SimulatedSuit(sim));
+            (ports, Some(dir), Duration::ZERO, motion)
+        }
+        Source::Ports { ports, home_after } => {
+            (ports, options.calibration_dir.clone(), home_after, Motion::Idle)
+        }
+    };
+    if calibration_dir.is_none() {
+        bail!("real tapes need --calibration-dir: the folder of their tape-<serial>.toml files");
+    }
+    app.insert_resource(BodyModel::new(options.subject, options.interval))
+        .add_plugins(ShapeWrapPlugin)
+        .insert_resource(SuitInput(SuitReader::start(ports, reader_config)))
+        .insert_resource(CalibrationDir(calibration_dir))
+        .insert_resource(RunOptions {
+            started: Instant::now(),
+            run_for: options.run_for,
+            home_after,
+            motion,
+        })
+        .insert_resource(Session::WaitingForTapes)
+        .add_systems(Update, (run_session, print_notices, print_status, stop_when_done));
+    Ok(app)
+}
+
+/// Builds and runs the headless live app until it stops.
+pub fn run_headless(options: LiveOptions) -> Result<()> {
+    match headless_app(options)?.run() {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => bail!("stopped with code {code}"),
+    }
+}
+
+fn run_session(
+    mut session: ResMut<Session>,
+    options: Res<RunOptions>,
+    sim: Option<Res<SimulatedSuit>>,
+    input: Res<SuitInput>,
+    statuses: Res<TapeStatuses>,
+    mut notices: MessageReader<SuitNotice>,
+    mut commands: MessageWriter<SuitCommand>,
+) {
+    let tapes = input.0.ports().len();
+    let ready = statuses.0.iter().filter(|s| s.connected && s.frames > 5).count();
+    let captured_now = notices
+        .read()
+        .filter(|n| n.0.contains("flat offsets captured"))
+        .count();
+    let next = match (&*session, &sim) {
+        (Session::WaitingForTapes, Some(_)) if ready == tapes => {
+            commands.write(SuitCommand::CaptureFlat {
+                frames: SIM_FLAT_FRAMES,
+            });
+            Some(Session::CapturingFlat { captured: 0 })
+        }
+        (Session::WaitingForTapes, None) => {
+            println!("stand in the homing pose: arms forward, palms down, feet forward");
+            Some(Session::CountingDown {
+                until: options.started + options.home_after,
+                last_said: u64::MAX,
+            })
+        }
+        (Session::CapturingFlat { captured }, Some(sim)) => {
+            let captured = captured + captured_now;
+            if captured >= tapes {
+                sim.0.set_motion(Motion::Homing);
+                Some(Session::HoldingHoming {
+                    since: Instant::now(),
+                })
+            } else {
+                Some(Session::CapturingFlat { captured })
+            }
+        }
+        (Session::HoldingHoming { since }, Some(sim)) if since.elapsed() >= SIM_HOMING_HOLD => {
+            commands.write(SuitCommand::CaptureHoming);
+            sim.0.set_motion(options.motion);
+            println!("playing {}", options.motion);
+            Some(Session::Live)
+        }
+        (Session::CountingDown { until, last_said }, _) => {
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                commands.write(SuitCommand::CaptureHoming);
+                Some(Session::Live)
+            } else {
+                let secs = left.as_secs() + 1;
+                if secs != *last_said {
+                    println!("homing in {secs}…");
+                }
+                Some(Session::CountingDown {
+                    until: *until,
+                    last_said: secs,
+                })
+            }
+        }
+        _ => None,
+    };
+    if let Some(next) = next {
+        *session = next;
+    }
+}
+
+fn print_notices(mut notices: MessageReader<SuitNotice>) {
+    for notice in notices.read() {
+        println!("{}", notice.0);
+    }
+}
+
+/// One line a second: tapes, rate, drops, a few joints.
+fn print_status(
+    options: Res<RunOptions>,
+    statuses: Res<TapeStatuses>,
+    pose: Res<BodyPose>,
+    model: Res<BodyModel>,
+    mut next: Local<Option<Instant>>,
+) {
+    let now = Instant::now();
+    let due = next.get_or_insert(options.started + Duration::from_secs(1));
+    if now < *due {
+        return;
+    }
+    *due += Duration::from_secs(1);
+    println!("{}", status_line(options.started.elapsed(), &statuses, &pose, model.is_homed()));
+}
+
+/// The status line: what a performer or operator glances at.
+pub fn status_line(elapsed: Duration, statuses: &TapeStatuses, pose: &BodyPose, homed: bool) -> String {
+    let connected: Vec<_> = statuses.0.iter().filter(|s| s.connected).collect();
+    let rate = if connected.is_empty() {
+        0.0
+    } else {
+        connected.iter().map(|s| s.rate_hz).sum::<f32>() / connected.len() as f32
+    };
+    let dropped: u64 = statuses.0.iter().map(|s| s.dropped).sum();
+    let problems = statuses.0.iter().filter(|s| s.problem.is_some()).count();
+    let mut line = format!(
+        "{:6.1} s  tapes {}/{}  {:5.1} Hz  dropped {}  {}",
+        elapsed.as_secs_f64(),
+        connected.len(),
+        statuses.0.iter().filter(|s| s.connected || s.problem.is_some()).count(),
+        rate,
+        dropped,
+        if homed { "homed" } else { "not homed" },
+    );
+    if problems > 0 {
+        line += &format!("  problems {problems}");
+    }
+    for joint in [Joint::Hips, Joint::LeftWrist, Joint::RightWrist, Joint::Head, Joint::LeftAnkle] {
+        let p = pose.position(joint);
+        line += &format!("  | {joint} {:.0} {:.0} {:.0}", p.x, p.y, p.z);
+    }
+    line
+}
+
+fn stop_when_done(options: Res<RunOptions>, mut exit: MessageWriter<AppExit>) {
+    if options
+        .run_for
+        .is_some_and(|limit| options.started.elapsed() >= limit)
+    {
+        exit.write(AppExit::Success);
+    }
+}

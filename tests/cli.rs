@@ -1,0 +1,132 @@
+//! The command line as a user runs it.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn shapestudio() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+}
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = shapestudio().args(args).output().expect("running shapestudio");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The status lines' rate column.
+fn rates(stdout: &str) -> Vec<f32> {
+    stdout
+        .lines()
+        .filter(|l| l.contains(" Hz "))
+        .filter_map(|l| l.split(" Hz").next()?.split_whitespace().last()?.parse().ok())
+        .collect()
+}
+
+#[test]
+fn live_headless_runs_on_the_simulated_suit() {
+    let (ok, stdout, stderr) = run(&["live", "--headless", "--seconds", "4"]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("flat offsets captured"), "{stdout}");
+    assert!(stdout.contains("homing captured for left-arm, right-arm"), "{stdout}");
+    let last = stdout.lines().filter(|l| l.contains(" Hz ")).last().expect("status lines");
+    assert!(last.contains("tapes 8/8") && last.contains("dropped 0") && last.contains(" homed"), "{last}");
+    assert!(last.contains("| Hips ") && last.contains("| LeftWrist "), "{last}");
+    let rate = *rates(&stdout).last().unwrap();
+    assert!((80.0..=120.0).contains(&rate), "{rate} Hz");
+}
+
+#[test]
+fn live_reads_tapes_that_simulate_puts_on_serial_ports() {
+    let dir = std::env::temp_dir().join(format!("cli-sim-{}", std::process::id()));
+    let mut sim = shapestudio()
+        .args(["simulate", "--part", "left-arm", "--part", "back", "--motion", "homing"])
+        .args(["--seconds", "30", "--link-dir"])
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
+    let mut ports = Vec::new();
+    let mut calibration = None;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            [part, path, _] if path.starts_with('/') => ports.push(format!("{part}={path}")),
+            ["calibration", dir] => {
+                calibration = Some(dir.to_string());
+                break;
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(ports.len(), 2, "{ports:?}");
+    let mut args = vec!["live".to_string(), "--headless".into()];
+    for port in &ports {
+        args.extend(["--port".into(), port.clone()]);
+    }
+    args.extend(["--calibration-dir".into(), calibration.unwrap()]);
+    args.extend(["--home-after".into(), "1".into(), "--seconds".into(), "3.5".into()]);
+    let out = shapestudio().args(&args).output().unwrap();
+    let _ = sim.kill();
+    let _ = sim.wait();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("homing in 1"), "{stdout}");
+    assert!(stdout.contains("homing captured for left-arm, back"), "{stdout}");
+    let last = stdout.lines().filter(|l| l.contains(" Hz ")).last().unwrap();
+    assert!(last.contains("tapes 2/2") && last.contains("dropped 0"), "{last}");
+    // paced at 115200 baud like real tapes, 100 polls a second still fit
+    let rate = *rates(&stdout).last().unwrap();
+    assert!((80.0..=120.0).contains(&rate), "{rate} Hz");
+}
+
+#[test]
+fn a_missing_port_is_reported_not_fatal() {
+    let cal = std::env::temp_dir();
+    let started = Instant::now();
+    let (ok, stdout, stderr) = run(&[
+        "live",
+        "--headless",
+        "--port",
+        "left-leg=/dev/does-not-exist",
+        "--calibration-dir",
+        cal.to_str().unwrap(),
+        "--home-after",
+        "0",
+        "--seconds",
+        "2",
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(started.elapsed() < Duration::from_secs(30));
+    let last = stdout.lines().filter(|l| l.contains(" Hz ")).last().unwrap();
+    assert!(last.contains("tapes 0/1") && last.contains("problems 1"), "{last}");
+}
+
+#[test]
+fn bad_options_get_clear_errors() {
+    let (ok, _, stderr) = run(&["live", "--port", "elbow=/dev/ttyS0"]);
+    assert!(!ok);
+    assert!(stderr.contains("`elbow` is not a body part"), "{stderr}");
+    let (ok, _, stderr) = run(&["live", "--port", "back"]);
+    assert!(!ok && stderr.contains("is not PART=PATH"), "{stderr}");
+    let (ok, _, stderr) = run(&["live", "--port", "back=/a", "--port", "back=/b"]);
+    assert!(!ok && stderr.contains("back is given two ports"), "{stderr}");
+    let (ok, _, stderr) = run(&["live", "--port", "back=/dev/ttyS0"]);
+    assert!(!ok && stderr.contains("--calibration-dir"), "{stderr}");
+    let (ok, _, stderr) = run(&["simulate", "--motion", "dance"]);
+    assert!(!ok && stderr.contains("`dance` is not a motion"), "{stderr}");
+    let (ok, _, stderr) = run(&["live", "--subject", "/nonexistent/ana.toml"]);
+    assert!(!ok && stderr.contains("cannot read subject file /nonexistent/ana.toml"), "{stderr}");
+}
+
+#[test]
+fn ports_lists_without_failing() {
+    let (ok, stdout, stderr) = run(&["ports"]);
+    assert!(ok, "{stderr}");
+    assert!(!stdout.is_empty());
+}
