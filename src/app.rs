@@ -84,7 +84,11 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
                 .unwrap_or_else(|| sim.port_path(BodyPart::Back).with_file_name("calibration"));
             sim.write_calibrations(&dir)
                 .context("writing the simulated tapes' calibration files")?;
-            println!("simulated suit: {} tapes, calibration in {}", sim.parts().len(), dir.display());
+            println!(
+                "simulated suit: {} tapes, calibration in {}",
+                sim.parts().len(),
+                dir.display()
+            );
             let ports = sim
                 .ports()
                 .into_iter()
@@ -93,9 +97,12 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             app.insert_resource(SimulatedSuit(sim));
             (ports, Some(dir), Duration::ZERO, motion)
         }
-        Source::Ports { ports, home_after } => {
-            (ports, options.calibration_dir.clone(), home_after, Motion::Idle)
-        }
+        Source::Ports { ports, home_after } => (
+            ports,
+            options.calibration_dir.clone(),
+            home_after,
+            Motion::Idle,
+        ),
     };
     if calibration_dir.is_none() {
         bail!("real tapes need --calibration-dir: the folder of their tape-<serial>.toml files");
@@ -111,7 +118,10 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             motion,
         })
         .insert_resource(Session::WaitingForTapes)
-        .add_systems(Update, (run_session, print_notices, print_status, stop_when_done));
+        .add_systems(
+            Update,
+            (run_session, print_notices, print_status, stop_when_done),
+        );
     Ok(app)
 }
 
@@ -133,7 +143,11 @@ fn run_session(
     mut commands: MessageWriter<SuitCommand>,
 ) {
     let tapes = input.0.ports().len();
-    let ready = statuses.0.iter().filter(|s| s.connected && s.frames > 5).count();
+    let ready = statuses
+        .0
+        .iter()
+        .filter(|s| s.connected && s.frames > 5)
+        .count();
     let captured_now = notices
         .read()
         .filter(|n| n.0.contains("flat offsets captured"))
@@ -212,11 +226,24 @@ fn print_status(
         return;
     }
     *due += Duration::from_secs(1);
-    println!("{}", status_line(options.started.elapsed(), &statuses, &pose, model.is_homed()));
+    println!(
+        "{}",
+        status_line(
+            options.started.elapsed(),
+            &statuses,
+            &pose,
+            model.is_homed()
+        )
+    );
 }
 
 /// The status line: what a performer or operator glances at.
-pub fn status_line(elapsed: Duration, statuses: &TapeStatuses, pose: &BodyPose, homed: bool) -> String {
+pub fn status_line(
+    elapsed: Duration,
+    statuses: &TapeStatuses,
+    pose: &BodyPose,
+    homed: bool,
+) -> String {
     let connected: Vec<_> = statuses.0.iter().filter(|s| s.connected).collect();
     let rate = if connected.is_empty() {
         0.0
@@ -229,7 +256,11 @@ pub fn status_line(elapsed: Duration, statuses: &TapeStatuses, pose: &BodyPose, 
         "{:6.1} s  tapes {}/{}  {:5.1} Hz  dropped {}  {}",
         elapsed.as_secs_f64(),
         connected.len(),
-        statuses.0.iter().filter(|s| s.connected || s.problem.is_some()).count(),
+        statuses
+            .0
+            .iter()
+            .filter(|s| s.connected || s.problem.is_some())
+            .count(),
         rate,
         dropped,
         if homed { "homed" } else { "not homed" },
@@ -237,7 +268,13 @@ pub fn status_line(elapsed: Duration, statuses: &TapeStatuses, pose: &BodyPose, 
     if problems > 0 {
         line += &format!("  problems {problems}");
     }
-    for joint in [Joint::Hips, Joint::LeftWrist, Joint::RightWrist, Joint::Head, Joint::LeftAnkle] {
+    for joint in [
+        Joint::Hips,
+        Joint::LeftWrist,
+        Joint::RightWrist,
+        Joint::Head,
+        Joint::LeftAnkle,
+    ] {
         let p = pose.position(joint);
         line += &format!("  | {joint} {:.0} {:.0} {:.0}", p.x, p.y, p.z);
     }

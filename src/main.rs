@@ -10,7 +10,11 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 #[derive(Parser)]
-#[command(name = "shapestudio", version, about = "Motion capture with Measurand's ShapeWrap II suit")]
+#[command(
+    name = "shapestudio",
+    version,
+    about = "Motion capture with Measurand's ShapeWrap II suit"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -204,7 +208,11 @@ fn simulate(args: SimulateArgs) -> Result<()> {
     let sim = SimSuit::start(config)?;
     sim.write_calibrations(&calibration_dir)
         .context("writing the simulated tapes' calibration files")?;
-    println!("simulated ShapeWrap suit, {} tapes, playing {}", sim.parts().len(), sim.motion());
+    println!(
+        "simulated ShapeWrap suit, {} tapes, playing {}",
+        sim.parts().len(),
+        sim.motion()
+    );
     for (part, path) in sim.ports() {
         let target = std::fs::read_link(&path).unwrap_or_default();
         println!("{part:>10}  {}  ({})", path.display(), target.display());
@@ -222,7 +230,10 @@ fn simulate(args: SimulateArgs) -> Result<()> {
                 next_motion += Duration::from_secs_f64(cycle.max(0.1));
             }
         }
-        if args.seconds.is_some_and(|s| started.elapsed().as_secs_f64() >= s) {
+        if args
+            .seconds
+            .is_some_and(|s| started.elapsed().as_secs_f64() >= s)
+        {
             println!("{} polls answered", sim.polls_answered());
             return Ok(());
         }

@@ -9,7 +9,10 @@ fn shapestudio() -> Command {
 }
 
 fn run(args: &[&str]) -> (bool, String, String) {
-    let out = shapestudio().args(args).output().expect("running shapestudio");
+    let out = shapestudio()
+        .args(args)
+        .output()
+        .expect("running shapestudio");
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -22,7 +25,14 @@ fn rates(stdout: &str) -> Vec<f32> {
     stdout
         .lines()
         .filter(|l| l.contains(" Hz "))
-        .filter_map(|l| l.split(" Hz").next()?.split_whitespace().last()?.parse().ok())
+        .filter_map(|l| {
+            l.split(" Hz")
+                .next()?
+                .split_whitespace()
+                .last()?
+                .parse()
+                .ok()
+        })
         .collect()
 }
 
@@ -31,10 +41,23 @@ fn live_headless_runs_on_the_simulated_suit() {
     let (ok, stdout, stderr) = run(&["live", "--headless", "--seconds", "4"]);
     assert!(ok, "{stderr}");
     assert!(stdout.contains("flat offsets captured"), "{stdout}");
-    assert!(stdout.contains("homing captured for left-arm, right-arm"), "{stdout}");
-    let last = stdout.lines().filter(|l| l.contains(" Hz ")).last().expect("status lines");
-    assert!(last.contains("tapes 8/8") && last.contains("dropped 0") && last.contains(" homed"), "{last}");
-    assert!(last.contains("| Hips ") && last.contains("| LeftWrist "), "{last}");
+    assert!(
+        stdout.contains("homing captured for left-arm, right-arm"),
+        "{stdout}"
+    );
+    let last = stdout
+        .lines()
+        .filter(|l| l.contains(" Hz "))
+        .last()
+        .expect("status lines");
+    assert!(
+        last.contains("tapes 8/8") && last.contains("dropped 0") && last.contains(" homed"),
+        "{last}"
+    );
+    assert!(
+        last.contains("| Hips ") && last.contains("| LeftWrist "),
+        "{last}"
+    );
     let rate = *rates(&stdout).last().unwrap();
     assert!((80.0..=120.0).contains(&rate), "{rate} Hz");
 }
@@ -43,7 +66,9 @@ fn live_headless_runs_on_the_simulated_suit() {
 fn live_reads_tapes_that_simulate_puts_on_serial_ports() {
     let dir = std::env::temp_dir().join(format!("cli-sim-{}", std::process::id()));
     let mut sim = shapestudio()
-        .args(["simulate", "--part", "left-arm", "--part", "back", "--motion", "homing"])
+        .args([
+            "simulate", "--part", "left-arm", "--part", "back", "--motion", "homing",
+        ])
         .args(["--seconds", "30", "--link-dir"])
         .arg(&dir)
         .stdout(Stdio::piped())
@@ -70,16 +95,35 @@ fn live_reads_tapes_that_simulate_puts_on_serial_ports() {
         args.extend(["--port".into(), port.clone()]);
     }
     args.extend(["--calibration-dir".into(), calibration.unwrap()]);
-    args.extend(["--home-after".into(), "1".into(), "--seconds".into(), "3.5".into()]);
+    args.extend([
+        "--home-after".into(),
+        "1".into(),
+        "--seconds".into(),
+        "3.5".into(),
+    ]);
     let out = shapestudio().args(&args).output().unwrap();
     let _ = sim.kill();
     let _ = sim.wait();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(stdout.contains("homing in 1"), "{stdout}");
-    assert!(stdout.contains("homing captured for left-arm, back"), "{stdout}");
-    let last = stdout.lines().filter(|l| l.contains(" Hz ")).last().unwrap();
-    assert!(last.contains("tapes 2/2") && last.contains("dropped 0"), "{last}");
+    assert!(
+        stdout.contains("homing captured for left-arm, back"),
+        "{stdout}"
+    );
+    let last = stdout
+        .lines()
+        .filter(|l| l.contains(" Hz "))
+        .last()
+        .unwrap();
+    assert!(
+        last.contains("tapes 2/2") && last.contains("dropped 0"),
+        "{last}"
+    );
     // paced at 115200 baud like real tapes, 100 polls a second still fit
     let rate = *rates(&stdout).last().unwrap();
     assert!((80.0..=120.0).contains(&rate), "{rate} Hz");
@@ -103,8 +147,15 @@ fn a_missing_port_is_reported_not_fatal() {
     ]);
     assert!(ok, "{stderr}");
     assert!(started.elapsed() < Duration::from_secs(30));
-    let last = stdout.lines().filter(|l| l.contains(" Hz ")).last().unwrap();
-    assert!(last.contains("tapes 0/1") && last.contains("problems 1"), "{last}");
+    let last = stdout
+        .lines()
+        .filter(|l| l.contains(" Hz "))
+        .last()
+        .unwrap();
+    assert!(
+        last.contains("tapes 0/1") && last.contains("problems 1"),
+        "{last}"
+    );
 }
 
 #[test]
@@ -115,13 +166,22 @@ fn bad_options_get_clear_errors() {
     let (ok, _, stderr) = run(&["live", "--port", "back"]);
     assert!(!ok && stderr.contains("is not PART=PATH"), "{stderr}");
     let (ok, _, stderr) = run(&["live", "--port", "back=/a", "--port", "back=/b"]);
-    assert!(!ok && stderr.contains("back is given two ports"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("back is given two ports"),
+        "{stderr}"
+    );
     let (ok, _, stderr) = run(&["live", "--port", "back=/dev/ttyS0"]);
     assert!(!ok && stderr.contains("--calibration-dir"), "{stderr}");
     let (ok, _, stderr) = run(&["simulate", "--motion", "dance"]);
-    assert!(!ok && stderr.contains("`dance` is not a motion"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("`dance` is not a motion"),
+        "{stderr}"
+    );
     let (ok, _, stderr) = run(&["live", "--subject", "/nonexistent/ana.toml"]);
-    assert!(!ok && stderr.contains("cannot read subject file /nonexistent/ana.toml"), "{stderr}");
+    assert!(
+        !ok && stderr.contains("cannot read subject file /nonexistent/ana.toml"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -11,7 +11,9 @@
 //! stay above the spot where homing was done).
 
 use crate::calibration::RegionAngles;
-use crate::kinematics::{solve_chain, ChainBase, ChainShape};
+use crate::kinematics::{
+    solve_chain, solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch,
+};
 use crate::skeleton::{BodyPart, Digit, Joint, Side, JOINT_COUNT};
 use crate::subject::Subject;
 use bevy_ecs::resource::Resource;
@@ -83,7 +85,10 @@ impl TapeLayout {
                 Hips,
                 up,
                 Vec3::new(-100.0, 0.0, 0.0),
-                vec![seg(Spine, 8, subject.lumbar), seg(Thoracic, 8, subject.thoracic)],
+                vec![
+                    seg(Spine, 8, subject.lumbar),
+                    seg(Thoracic, 8, subject.thoracic),
+                ],
             )],
             BodyPart::Head => vec![chain(
                 Thoracic,
@@ -135,7 +140,9 @@ impl TapeLayout {
                             Joint::arm(s)[3],
                             digit_base_rotation(s, hand.splay_degrees[d]),
                             Vec3::new(along, thumbward, 0.0),
-                            (0..3).map(|b| seg(joints[b], 1, hand.bones[d][b])).collect(),
+                            (0..3)
+                                .map(|b| seg(joints[b], 1, hand.bones[d][b]))
+                                .collect(),
                         )
                     })
                     .collect()
@@ -174,7 +181,11 @@ impl TapeLayout {
 /// A digit's base bone in the hand's frame: fanned out by its splay about the palm
 /// normal, then turned so that its hinge lies across the palm.
 fn digit_base_rotation(side: Side, splay_degrees: f32) -> Quat {
-    let roll = if side == Side::Left { FRAC_PI_2 } else { -FRAC_PI_2 };
+    let roll = if side == Side::Left {
+        FRAC_PI_2
+    } else {
+        -FRAC_PI_2
+    };
     Quat::from_rotation_z(splay_degrees.to_radians()) * Quat::from_rotation_x(roll)
 }
 
@@ -252,7 +263,10 @@ pub struct BodyModel {
     /// `C⁻¹` per measured joint: identity until homing.
     mounts_inv: [Quat; JOINT_COUNT],
     homed: bool,
-    scratch: ChainShape,
+    /// Each joint's offset in its parent's bone frame.
+    offsets: [Vec3; JOINT_COUNT],
+    scratch: Vec<ChainShape>,
+    regions_scratch: RegionScratch,
 }
 
 impl BodyModel {
@@ -279,7 +293,9 @@ impl BodyModel {
         for joint in Joint::ALL.iter().filter(|j| j.is_end()) {
             homing[joint.index()] = homing[joint.parent().unwrap().index()];
         }
+        let offsets = joint_offsets(&subject);
         BodyModel {
+            offsets,
             subject,
             interval: interval.max(1),
             layouts,
@@ -287,7 +303,8 @@ impl BodyModel {
             homing,
             mounts_inv: [Quat::IDENTITY; JOINT_COUNT],
             homed: false,
-            scratch: ChainShape::default(),
+            scratch: Vec::new(),
+            regions_scratch: RegionScratch::default(),
         }
     }
 
@@ -317,6 +334,11 @@ impl BodyModel {
         self.mounts_inv.map(|q| q.inverse())
     }
 
+    /// Each joint's offset in its parent's bone frame (mm).
+    pub fn offsets(&self) -> &[Vec3; JOINT_COUNT] {
+        &self.offsets
+    }
+
     /// Writes the homing pose (no tape input) into `pose`.
     pub fn homing_pose(&self, pose: &mut BodyPose) {
         pose.rotations = self.homing;
@@ -324,7 +346,12 @@ impl BodyModel {
         for shape in &mut pose.tapes {
             shape.chains.clear();
         }
-        forward_kinematics(&self.subject, &pose.rotations, &mut pose.positions);
+        forward_kinematics(
+            &self.subject,
+            &self.offsets,
+            &pose.rotations,
+            &mut pose.positions,
+        );
     }
 
     /// Captures homing: the performer holds the homing pose while `angles` are read.
@@ -339,7 +366,8 @@ impl BodyModel {
                 let mut r = chain.first_region;
                 let mut frame = Mat3A::from_quat(base);
                 for segment in &chain.segments {
-                    frame = frame * segment_rotation(&regions[r..r + segment.regions], self.interval);
+                    frame =
+                        frame * segment_rotation(&regions[r..r + segment.regions], self.interval);
                     r += segment.regions;
                     let f = Quat::from_mat3a(&frame).normalize();
                     self.mounts_inv[segment.joint.index()] =
@@ -360,48 +388,29 @@ impl BodyModel {
     /// the rest), then joint positions, then the tape shapes.
     pub fn solve(&mut self, angles: &TapeAngles, pose: &mut BodyPose) {
         pose.rotations = self.homing;
-        for part in SOLVE_ORDER {
+        for part in BodyPart::ALL {
             let i = part.index();
             pose.present[i] = angles[i].is_some();
-            let shape = &mut pose.tapes[i];
-            let Some(regions) = angles[i] else {
-                shape.chains.clear();
-                continue;
+            let chains = if angles[i].is_some() {
+                self.layouts[i].chains.len()
+            } else {
+                0
             };
-            let layout = &self.layouts[i];
-            shape.chains.resize_with(layout.chains.len(), Vec::new);
-            for (chain, points) in layout.chains.iter().zip(&mut shape.chains) {
-                let parent = pose.rotations[chain.parent.index()];
-                let base = ChainBase {
-                    rotation: Mat3A::from_quat(parent * chain.base_rotation),
-                    position: Vec3A::from(parent * chain.base_offset),
-                };
-                let n = chain.region_count();
-                let range = chain.first_region..chain.first_region + n;
-                solve_chain(
-                    base,
-                    &regions[range.clone()],
-                    &self.region_lengths[i][range],
-                    self.interval,
-                    &mut self.scratch,
-                );
-                let mut end = 0;
-                for segment in &chain.segments {
-                    end += segment.regions;
-                    let f = Quat::from_mat3a(&self.scratch.region_ends[end - 1]);
-                    let j = segment.joint.index();
-                    pose.rotations[j] = (f * self.mounts_inv[j]).normalize();
-                }
-                // positions are filled in below, once the parent joint is placed
-                points.clear();
-                points.extend_from_slice(&self.scratch.points);
-            }
+            pose.tapes[i].chains.resize_with(chains, Vec::new);
         }
-        for joint in Joint::ALL.iter().filter(|j| j.is_end()) {
-            pose.rotations[joint.index()] = pose.rotations[joint.parent().unwrap().index()];
+        // chains clamped to the hips first, then those clamped to bones they measure
+        self.solve_chains(&CLAMPED_TO_HIPS, angles, pose);
+        self.solve_chains(&CLAMPED_TO_MEASURED, angles, pose);
+        for (end, parent) in END_JOINTS {
+            pose.rotations[end.index()] = pose.rotations[parent.index()];
         }
-        forward_kinematics(&self.subject, &pose.rotations, &mut pose.positions);
-        for part in SOLVE_ORDER {
+        forward_kinematics(
+            &self.subject,
+            &self.offsets,
+            &pose.rotations,
+            &mut pose.positions,
+        );
+        for part in BodyPart::ALL {
             let i = part.index();
             for (chain, points) in self.layouts[i].chains.iter().zip(&mut pose.tapes[i].chains) {
                 let origin = pose.positions[chain.parent.index()];
@@ -412,7 +421,64 @@ impl BodyModel {
         }
         pose.sequence += 1;
     }
+
+    /// Solves every chain of these parts side by side; their parents are already solved.
+    fn solve_chains(&mut self, parts: &[BodyPart], angles: &TapeAngles, pose: &mut BodyPose) {
+        let mut inputs = Vec::with_capacity(16);
+        for part in parts {
+            let i = part.index();
+            let Some(regions) = angles[i] else { continue };
+            for chain in &self.layouts[i].chains {
+                let parent = pose.rotations[chain.parent.index()];
+                let range = chain.first_region..chain.first_region + chain.region_count();
+                inputs.push(ChainInput {
+                    base: ChainBase {
+                        rotation: Mat3A::from_quat(parent * chain.base_rotation),
+                        position: Vec3A::from(parent * chain.base_offset),
+                    },
+                    angles: &regions[range.clone()],
+                    lengths: &self.region_lengths[i][range],
+                });
+            }
+        }
+        self.scratch.resize_with(inputs.len(), ChainShape::default);
+        let shapes = &mut self.scratch[..inputs.len()];
+        solve_chains(&inputs, self.interval, shapes, &mut self.regions_scratch);
+        let mut solved = shapes.iter_mut();
+        for part in parts {
+            let i = part.index();
+            if angles[i].is_none() {
+                continue;
+            }
+            for (chain, points) in self.layouts[i].chains.iter().zip(&mut pose.tapes[i].chains) {
+                let shape = solved.next().expect("one shape per chain");
+                let mut end = 0;
+                for segment in &chain.segments {
+                    end += segment.regions;
+                    let f = shape.region_ends[end - 1];
+                    let j = segment.joint.index();
+                    pose.rotations[j] = (f * self.mounts_inv[j]).normalize();
+                }
+                // hand the points over and keep the old buffer for next time
+                std::mem::swap(points, &mut shape.points);
+            }
+        }
+    }
 }
+
+/// Tapes whose chains are clamped to the hips.
+const CLAMPED_TO_HIPS: [BodyPart; 5] = [
+    BodyPart::Back,
+    BodyPart::LeftArm,
+    BodyPart::RightArm,
+    BodyPart::LeftLeg,
+    BodyPart::RightLeg,
+];
+
+/// Tapes clamped to bones other tapes measure: the head tape to the thoracic bone, the
+/// gloves to the hands.
+const CLAMPED_TO_MEASURED: [BodyPart; 3] =
+    [BodyPart::Head, BodyPart::LeftHand, BodyPart::RightHand];
 
 /// The rotation a run of regions makes, as the kinematics computes it.
 fn segment_rotation(regions: &[RegionAngles], interval: u32) -> Mat3A {
@@ -423,7 +489,34 @@ fn segment_rotation(regions: &[RegionAngles], interval: u32) -> Mat3A {
         position: Vec3A::ZERO,
     };
     solve_chain(base, regions, &lengths, interval, &mut shape);
-    *shape.region_ends.last().expect("a segment has regions")
+    Mat3A::from_quat(*shape.region_ends.last().expect("a segment has regions"))
+}
+
+/// End joints and their parents.
+const END_JOINTS: [(Joint, Joint); 15] = {
+    use Joint::*;
+    [
+        (HeadTop, Head),
+        (LeftFingerTip, LeftKnuckle),
+        (RightFingerTip, RightKnuckle),
+        (LeftToeTip, LeftFootKnuckle),
+        (RightToeTip, RightFootKnuckle),
+        (LeftThumbTip, LeftThumbIp),
+        (LeftIndexTip, LeftIndexDip),
+        (LeftMiddleTip, LeftMiddleDip),
+        (LeftRingTip, LeftRingDip),
+        (LeftSmallTip, LeftSmallDip),
+        (RightThumbTip, RightThumbIp),
+        (RightIndexTip, RightIndexDip),
+        (RightMiddleTip, RightMiddleDip),
+        (RightRingTip, RightRingDip),
+        (RightSmallTip, RightSmallDip),
+    ]
+};
+
+/// Every joint's offset in its parent bone's frame (mm).
+pub fn joint_offsets(subject: &Subject) -> [Vec3; JOINT_COUNT] {
+    std::array::from_fn(|i| joint_offset(subject, Joint::ALL[i]))
 }
 
 /// Where a joint sits in its parent bone's frame (mm).
@@ -471,6 +564,20 @@ pub fn joint_offset(subject: &Subject, joint: Joint) -> Vec3 {
     }
 }
 
+/// Each joint's parent index (the root's own index for the root).
+const PARENTS: [usize; JOINT_COUNT] = {
+    let mut parents = [0; JOINT_COUNT];
+    let mut j = 0;
+    while j < JOINT_COUNT {
+        parents[j] = match Joint::ALL[j].parent() {
+            Some(p) => p as usize,
+            None => j,
+        };
+        j += 1;
+    }
+    parents
+};
+
 /// The foot joints the body stands on.
 const FOOT_JOINTS: [Joint; 6] = [
     Joint::LeftAnkle,
@@ -486,14 +593,13 @@ const FOOT_JOINTS: [Joint; 6] = [
 /// joint is `ankle_height` above the floor (y = 0).
 pub fn forward_kinematics(
     subject: &Subject,
+    offsets: &[Vec3; JOINT_COUNT],
     rotations: &[Quat; JOINT_COUNT],
     positions: &mut [Vec3; JOINT_COUNT],
 ) {
     positions[Joint::Hips.index()] = Vec3::new(0.0, subject.standing_hip_height(), 0.0);
-    for joint in &Joint::ALL[1..] {
-        let parent = joint.parent().expect("only the hips have no parent").index();
-        positions[joint.index()] =
-            positions[parent] + rotations[parent] * joint_offset(subject, *joint);
+    for (j, parent) in PARENTS.iter().enumerate().skip(1) {
+        positions[j] = positions[*parent] + rotations[*parent] * offsets[j];
     }
     let lowest = FOOT_JOINTS
         .iter()
@@ -533,7 +639,10 @@ mod tests {
         let wrist = pose.position(Joint::RightWrist);
         let shoulder = pose.position(Joint::RightShoulder);
         let reach = wrist - shoulder;
-        assert!((reach.x - subject.upper_arm - subject.forearm).abs() < 1e-3, "{reach}");
+        assert!(
+            (reach.x - subject.upper_arm - subject.forearm).abs() < 1e-3,
+            "{reach}"
+        );
         assert!(pose.position(Joint::HeadTop).y > 1600.0);
     }
 
@@ -572,9 +681,15 @@ mod tests {
         let forearm = pose.position(Joint::LeftWrist) - pose.position(Joint::LeftElbow);
         let upper = pose.position(Joint::LeftElbow) - pose.position(Joint::LeftShoulder);
         assert!((forearm.length() - Subject::default().forearm).abs() < 1e-3);
-        assert!(forearm.dot(upper).abs() < 1e-2, "a right angle: {forearm} {upper}");
+        assert!(
+            forearm.dot(upper).abs() < 1e-2,
+            "a right angle: {forearm} {upper}"
+        );
         let hand = pose.position(Joint::LeftFingerTip) - pose.position(Joint::LeftWrist);
         assert!(hand.normalize().abs_diff_eq(forearm.normalize(), 1e-4));
-        assert!((pose.position(Joint::RightWrist) - reference.position(Joint::RightWrist)).length() < 1e-2);
+        assert!(
+            (pose.position(Joint::RightWrist) - reference.position(Joint::RightWrist)).length()
+                < 1e-2
+        );
     }
 }

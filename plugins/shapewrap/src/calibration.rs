@@ -211,7 +211,11 @@ impl TapeCalibration {
                 self.regions.len()
             )));
         }
-        if let Some(i) = self.flat_offsets.iter().position(|o| !(0.0..=65535.0).contains(o)) {
+        if let Some(i) = self
+            .flat_offsets
+            .iter()
+            .position(|o| !(0.0..=65535.0).contains(o))
+        {
             return Err(invalid(format!(
                 "flat offset {i} is {} (counts are 0 to 65535)",
                 self.flat_offsets[i]
@@ -225,7 +229,9 @@ impl TapeCalibration {
                 region.bend_down_twist_neg,
             ];
             if sets.iter().flatten().any(|c| !c.is_finite()) {
-                return Err(invalid(format!("region {r} has a coefficient that is not a number")));
+                return Err(invalid(format!(
+                    "region {r} has a coefficient that is not a number"
+                )));
             }
         }
         Ok(())
@@ -346,8 +352,17 @@ mod tests {
     #[test]
     fn quadrant_sets_round_trip_in_every_quadrant() {
         let cal = tape();
-        for (bend, twist) in [(0.5, 0.7), (0.5, -0.7), (-0.5, 0.7), (-1.2, -2.0), (0.0, 0.0)] {
-            let angles = [RegionAngles { bend, twist }, RegionAngles { bend: -bend, twist }];
+        for (bend, twist) in [
+            (0.5, 0.7),
+            (0.5, -0.7),
+            (-0.5, 0.7),
+            (-1.2, -2.0),
+            (0.0, 0.0),
+        ] {
+            let angles = [
+                RegionAngles { bend, twist },
+                RegionAngles { bend: -bend, twist },
+            ];
             let counts = cal.counts_for(&angles, 8);
             assert_eq!(counts.len(), 8);
             let back = cal.angles(&counts).unwrap();
@@ -374,8 +389,14 @@ mod tests {
         cal.bend_only = true;
         let counts = cal.counts_for(
             &[
-                RegionAngles { bend: 0.3, twist: 0.0 },
-                RegionAngles { bend: -0.3, twist: 0.0 },
+                RegionAngles {
+                    bend: 0.3,
+                    twist: 0.0,
+                },
+                RegionAngles {
+                    bend: -0.3,
+                    twist: 0.0,
+                },
             ],
             4,
         );
@@ -413,11 +434,16 @@ mod tests {
         let err = TapeCalibration::from_toml("serial = 5001\nflat_offsets = [1.0]\n", path)
             .unwrap_err()
             .to_string();
-        assert!(err.contains("tape-5001.toml") && err.contains("regions"), "{err}");
+        assert!(
+            err.contains("tape-5001.toml") && err.contains("regions"),
+            "{err}"
+        );
 
         let mut text = tape().to_toml();
         text = text.replacen("32000.0", "70000.0", 1);
-        let err = TapeCalibration::from_toml(&text, path).unwrap_err().to_string();
+        let err = TapeCalibration::from_toml(&text, path)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("flat offset 0 is 70000"), "{err}");
 
         let mut cal = tape();

@@ -7,7 +7,7 @@
 //! then advances the position along the new `U` by the region length over `interval`.
 
 use crate::calibration::RegionAngles;
-use glam::{Mat3A, Vec3, Vec3A};
+use glam::{Mat3A, Quat, Vec3, Vec3A};
 
 /// Where a chain starts: its base frame and position in the body's frame (mm).
 #[derive(Clone, Copy, Debug)]
@@ -19,10 +19,19 @@ pub struct ChainBase {
 /// The solved shape of one chain of regions.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChainShape {
-    /// The tape frame at the end of each region.
-    pub region_ends: Vec<Mat3A>,
-    /// The base position and the position after every sub-step (mm).
+    /// The tape frame at the end of each region (columns U, N, B).
+    pub region_ends: Vec<Quat>,
+    /// The base position and the position at the end of every region (mm); see
+    /// [`sub_step_points`] for every interpolation point.
     pub points: Vec<Vec3>,
+}
+
+/// One chain to solve: where it starts, its regions' angles and lengths (mm).
+#[derive(Clone, Copy, Debug)]
+pub struct ChainInput<'a> {
+    pub base: ChainBase,
+    pub angles: &'a [RegionAngles],
+    pub lengths: &'a [f32],
 }
 
 /// Solves one chain. `lengths` holds one length per region (mm); `interval` ≥ 1.
@@ -33,49 +42,288 @@ pub fn solve_chain(
     interval: u32,
     shape: &mut ChainShape,
 ) {
-    debug_assert_eq!(angles.len(), lengths.len());
+    solve_chains(
+        &[ChainInput {
+            base,
+            angles,
+            lengths,
+        }],
+        interval,
+        std::slice::from_mut(shape),
+        &mut RegionScratch::default(),
+    );
+}
+
+/// Solves several independent chains, one shape each. `scratch` keeps its buffers
+/// between calls so that a live solve allocates nothing.
+///
+/// Within a region every sub-step turns the frame by the same `S = Rx(t/n) · Rz(b/n)`,
+/// so the frame after `k` sub-steps is `M₀ · Sᵏ`. As a quaternion `S = (c, v)`, and since
+/// every power of it turns about the same axis, `Sᵏ = (Cₖ, Wₖ · v)` with
+/// `Cₖ₊₁ = Cₖ·c − Wₖ·|v|²` and `Wₖ₊₁ = Cₖ + Wₖ·c`. The tangent after sub-step `k` is
+/// `M₀ · (X + Wₖ² · a + CₖWₖ · b)` for two vectors `a`, `b` fixed per region, so a
+/// region's advance needs only the sums of `Wₖ²` and `CₖWₖ`, and its end frame is one
+/// quaternion product: the SDK's iteration, exactly, without its chain of matrix
+/// products. That per-region work does not depend on the frame, so it runs first for
+/// every region of every chain at once (a loop the compiler turns into SIMD); only the
+/// products along each chain are left in order.
+pub fn solve_chains(
+    inputs: &[ChainInput],
+    interval: u32,
+    shapes: &mut [ChainShape],
+    scratch: &mut RegionScratch,
+) {
+    assert_eq!(inputs.len(), shapes.len());
     let n = interval.max(1);
-    let inv_n = 1.0 / n as f32;
-    shape.region_ends.clear();
-    shape.points.clear();
-    shape.points.push(base.position.into());
-    let mut m = base.rotation;
-    let mut p = base.position;
-    for (a, length) in angles.iter().zip(lengths) {
-        let step = sub_step(a.twist * inv_n, a.bend * inv_n);
-        let advance = length * inv_n;
-        for _ in 0..n {
-            m = m * step;
-            p += m.x_axis * advance;
+    scratch.prepare(inputs, n);
+    let (mut turns, mut tangents) = (scratch.turns.iter(), scratch.tangents.iter());
+    for (input, shape) in inputs.iter().zip(shapes) {
+        debug_assert_eq!(input.angles.len(), input.lengths.len());
+        let mut q = Quat::from_mat3a(&input.base.rotation);
+        let mut p = input.base.position;
+        shape.region_ends.clear();
+        shape.points.clear();
+        shape.points.reserve(1 + input.lengths.len());
+        shape.region_ends.reserve(input.lengths.len());
+        shape.points.push(p.into());
+        for ((length, turn), tangent) in input
+            .lengths
+            .iter()
+            .zip(turns.by_ref())
+            .zip(tangents.by_ref())
+        {
+            p += q * (*tangent * (length / n as f32));
+            // a product of unit quaternions stays unit to within a few f32 steps over a
+            // tape's length: renormalising here would only lengthen the chain of work
+            q = q * *turn;
             shape.points.push(p.into());
+            shape.region_ends.push(q);
         }
-        shape.region_ends.push(m);
     }
 }
 
-/// `Rx(twist) · Rz(bend)` for one sub-step.
-#[inline]
-fn sub_step(twist: f32, bend: f32) -> Mat3A {
-    let (st, ct) = sin_cos(twist);
-    let (sb, cb) = sin_cos(bend);
-    Mat3A::from_cols(
-        Vec3A::new(cb, ct * sb, st * sb),
-        Vec3A::new(-sb, ct * cb, st * cb),
-        Vec3A::new(0.0, -st, ct),
-    )
+/// Per-region results of [`solve_chains`]' first pass, one entry per region of every
+/// chain, kept between calls so that a live solve allocates nothing.
+#[derive(Clone, Debug, Default)]
+pub struct RegionScratch {
+    /// `Sⁿ`, each region's turn.
+    turns: Vec<Quat>,
+    /// The sum of each region's tangents, in its starting frame.
+    tangents: Vec<Vec3A>,
 }
 
-/// Sine and cosine; sub-step angles are small, where a short series is exact to f32
-/// precision and several times faster than the library call.
+/// Regions worked on together: fixed-size arrays that the compiler turns into SIMD.
+const BATCH: usize = 8;
+
+impl RegionScratch {
+    fn prepare(&mut self, inputs: &[ChainInput], n: u32) {
+        self.turns.clear();
+        self.tangents.clear();
+        let half_step = 0.5 / n as f32;
+        let mut all = inputs.iter().flat_map(|i| i.angles).peekable();
+        while all.peek().is_some() {
+            let mut half_twist = [0.0f32; BATCH];
+            let mut half_bend = [0.0f32; BATCH];
+            let mut count = 0;
+            for (slot, a) in all.by_ref().take(BATCH).enumerate() {
+                half_twist[slot] = a.twist * half_step;
+                half_bend[slot] = a.bend * half_step;
+                count += 1;
+            }
+            let batch = turn_batch(&half_twist, &half_bend, n);
+            for slot in 0..count {
+                self.turns.push(batch.0[slot]);
+                self.tangents.push(batch.1[slot]);
+            }
+        }
+    }
+}
+
+/// `S = qx(t/2n) · qz(b/2n)` for a batch of regions, raised to the `n`th power, and the
+/// sums of their tangents.
+#[inline(never)]
+fn turn_batch(
+    half_twist: &[f32; BATCH],
+    half_bend: &[f32; BATCH],
+    n: u32,
+) -> ([Quat; BATCH], [Vec3A; BATCH]) {
+    let mut c = [0.0f32; BATCH];
+    let mut vx = [0.0f32; BATCH];
+    let mut vy = [0.0f32; BATCH];
+    let mut vz = [0.0f32; BATCH];
+    for l in 0..BATCH {
+        let (st, ct) = sin_cos_series(half_twist[l]);
+        let (sb, cb) = sin_cos_series(half_bend[l]);
+        c[l] = ct * cb;
+        vx[l] = st * cb;
+        vy[l] = -st * sb;
+        vz[l] = ct * sb;
+    }
+    // beyond the series' range: a region turning more than half a turn per sub-step
+    for l in 0..BATCH {
+        let (t, b) = (half_twist[l], half_bend[l]);
+        if t.abs() > SERIES_LIMIT || b.abs() > SERIES_LIMIT {
+            let (st, ct) = t.sin_cos();
+            let (sb, cb) = b.sin_cos();
+            c[l] = ct * cb;
+            vx[l] = st * cb;
+            vy[l] = -st * sb;
+            vz[l] = ct * sb;
+        }
+    }
+    let mut v2 = [0.0f32; BATCH];
+    for l in 0..BATCH {
+        v2[l] = vx[l] * vx[l] + vy[l] * vy[l] + vz[l] * vz[l];
+    }
+    let mut ck = [1.0f32; BATCH];
+    let mut wk = [0.0f32; BATCH];
+    let mut sum_w2 = [0.0f32; BATCH];
+    let mut sum_cw = [0.0f32; BATCH];
+    for _ in 0..n {
+        for l in 0..BATCH {
+            let (c0, w0) = (ck[l], wk[l]);
+            ck[l] = c0 * c[l] - w0 * v2[l];
+            wk[l] = c0 + w0 * c[l];
+            sum_w2[l] += wk[l] * wk[l];
+            sum_cw[l] += ck[l] * wk[l];
+        }
+    }
+    let mut turns = [Quat::IDENTITY; BATCH];
+    let mut tangents = [Vec3A::ZERO; BATCH];
+    for l in 0..BATCH {
+        turns[l] = Quat::from_xyzw(wk[l] * vx[l], wk[l] * vy[l], wk[l] * vz[l], ck[l]);
+        let (y, z) = (vy[l], vz[l]);
+        tangents[l] = Vec3A::new(
+            n as f32 - 2.0 * (y * y + z * z) * sum_w2[l],
+            2.0 * (vx[l] * y * sum_w2[l] + z * sum_cw[l]),
+            2.0 * (vx[l] * z * sum_w2[l] - y * sum_cw[l]),
+        );
+    }
+    (turns, tangents)
+}
+
+/// One region's sub-step rotation `S = (c, v)` as a quaternion.
+struct RegionStep {
+    c: f32,
+    v: Vec3A,
+    v2: f32,
+}
+
+impl RegionStep {
+    #[inline(always)]
+    fn new(a: RegionAngles, n: u32) -> Self {
+        let half_step = 0.5 / n as f32;
+        let (st, ct) = sin_cos(a.twist * half_step);
+        let (sb, cb) = sin_cos(a.bend * half_step);
+        // qx(t/2n) · qz(b/2n)
+        let v = Vec3A::new(st * cb, -st * sb, ct * sb);
+        RegionStep {
+            c: ct * cb,
+            v,
+            v2: v.length_squared(),
+        }
+    }
+
+    /// `(Cₖ, Wₖ)` → `(Cₖ₊₁, Wₖ₊₁)`.
+    #[inline(always)]
+    fn next(&self, ck: f32, wk: f32) -> (f32, f32) {
+        (ck * self.c - wk * self.v2, ck + wk * self.c)
+    }
+
+    /// The tangent after a sub-step, in the region's starting frame.
+    #[inline(always)]
+    fn local_tangent(&self, ck: f32, wk: f32) -> Vec3A {
+        self.local_tangent_sum(1, wk * wk, ck * wk)
+    }
+
+    /// The sum of `count` local tangents, from their sums of `Wₖ²` and `CₖWₖ`.
+    #[inline(always)]
+    fn local_tangent_sum(&self, count: u32, sum_w2: f32, sum_cw: f32) -> Vec3A {
+        let v = self.v;
+        Vec3A::new(
+            count as f32 - 2.0 * (v.y * v.y + v.z * v.z) * sum_w2,
+            2.0 * (v.x * v.y * sum_w2 + v.z * sum_cw),
+            2.0 * (v.x * v.z * sum_w2 - v.y * sum_cw),
+        )
+    }
+
+    /// The frame after the region: `q · Sⁿ`, nudged back to unit length (one Newton
+    /// step, no square root, this close to 1).
+    #[inline(always)]
+    fn turn(&self, q: Quat, ck: f32, wk: f32) -> Quat {
+        let v = self.v * wk;
+        let q = q * Quat::from_xyzw(v.x, v.y, v.z, ck);
+        q * (1.5 - 0.5 * q.length_squared())
+    }
+}
+
+/// Every sub-step's position along a chain (the SDK's interpolation points), for
+/// drawing the tape: the base, then `interval` points per region.
+pub fn sub_step_points(input: &ChainInput, interval: u32) -> Vec<Vec3> {
+    let n = interval.max(1);
+    let mut q = Quat::from_mat3a(&input.base.rotation);
+    let mut p = input.base.position;
+    let mut points = Vec::with_capacity(1 + input.angles.len() * n as usize);
+    points.push(p.into());
+    for (a, length) in input.angles.iter().zip(input.lengths) {
+        let step = RegionStep::new(*a, n);
+        let advance = length / n as f32;
+        let (mut ck, mut wk) = (1.0f32, 0.0f32);
+        for _ in 0..n {
+            (ck, wk) = step.next(ck, wk);
+            p += q * (step.local_tangent(ck, wk) * advance);
+            points.push(p.into());
+        }
+        q = step.turn(q, ck, wk);
+    }
+    points
+}
+
+/// Where [`sin_cos_series`] is exact to f32 precision.
+const SERIES_LIMIT: f32 = std::f32::consts::FRAC_PI_2;
+
+/// Sine and cosine by their Taylor series to the 13th and 14th power: within a quarter
+/// turn that is exact to f32 precision, and it needs no branch, so that loops over it
+/// become SIMD.
+#[inline(always)]
+fn sin_cos_series(x: f32) -> (f32, f32) {
+    let x2 = x * x;
+    // Horner's rule, multiplying by reciprocals: a division costs several multiplications
+    let sin = x
+        * (1.0
+            - x2 * (1.0 / 6.0)
+                * (1.0
+                    - x2 * (1.0 / 20.0)
+                        * (1.0
+                            - x2 * (1.0 / 42.0)
+                                * (1.0
+                                    - x2 * (1.0 / 72.0)
+                                        * (1.0
+                                            - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0)))))));
+    let cos = 1.0
+        - x2 * 0.5
+            * (1.0
+                - x2 * (1.0 / 12.0)
+                    * (1.0
+                        - x2 * (1.0 / 30.0)
+                            * (1.0
+                                - x2 * (1.0 / 56.0)
+                                    * (1.0
+                                        - x2 * (1.0 / 90.0)
+                                            * (1.0
+                                                - x2 * (1.0 / 132.0)
+                                                    * (1.0 - x2 * (1.0 / 182.0)))))));
+    (sin, cos)
+}
+
+/// Sine and cosine, by the series where it is exact.
 #[inline]
 fn sin_cos(x: f32) -> (f32, f32) {
-    if x.abs() > 0.8 {
-        return x.sin_cos();
+    if x.abs() > SERIES_LIMIT {
+        x.sin_cos()
+    } else {
+        sin_cos_series(x)
     }
-    let x2 = x * x;
-    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0))));
-    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
-    (sin, cos)
 }
 
 #[cfg(test)]
@@ -98,19 +346,22 @@ mod tests {
 
     #[test]
     fn series_matches_the_library() {
-        for i in -800..=800 {
+        for i in -1571..=1571 {
             let x = i as f32 / 1000.0;
             let (s, c) = sin_cos(x);
-            assert!((s - x.sin()).abs() < 3e-7 && (c - x.cos()).abs() < 3e-7, "{x}");
+            assert!(
+                (s - x.sin()).abs() < 3e-7 && (c - x.cos()).abs() < 3e-7,
+                "{x}"
+            );
         }
     }
 
     #[test]
     fn a_straight_tape_lies_along_x() {
         let shape = solve(&[RegionAngles::default(); 4], &[10.0, 20.0, 30.0, 40.0], 5);
-        assert_eq!(shape.points.len(), 1 + 4 * 5);
+        assert_eq!(shape.points.len(), 1 + 4);
         assert!((shape.points.last().unwrap().x - 100.0).abs() < 1e-4);
-        assert!(shape.region_ends[3].abs_diff_eq(Mat3A::IDENTITY, 1e-6));
+        assert!(Mat3A::from_quat(shape.region_ends[3]).abs_diff_eq(Mat3A::IDENTITY, 1e-6));
     }
 
     #[test]
@@ -119,12 +370,18 @@ mod tests {
         let r = 100.0;
         let interval = 200;
         let shape = solve(
-            &[RegionAngles { bend: FRAC_PI_2, twist: 0.0 }],
+            &[RegionAngles {
+                bend: FRAC_PI_2,
+                twist: 0.0,
+            }],
             &[r * FRAC_PI_2],
             interval,
         );
-        let end = shape.region_ends[0];
-        assert!(end.x_axis.abs_diff_eq(Vec3A::Y, 1e-5), "U now points along +N (+Y)");
+        let end = Mat3A::from_quat(shape.region_ends[0]);
+        assert!(
+            end.x_axis.abs_diff_eq(Vec3A::Y, 1e-5),
+            "U now points along +N (+Y)"
+        );
         let tip = *shape.points.last().unwrap();
         // the SDK steps along the tangent after each rotation: error shrinks with interval
         assert!((tip - Vec3::new(r, r, 0.0)).length() < 1.0, "{tip}");
@@ -132,28 +389,55 @@ mod tests {
 
     #[test]
     fn positive_twist_turns_b_right_handed_about_u() {
-        let shape = solve(&[RegionAngles { bend: 0.0, twist: FRAC_PI_2 }], &[10.0], 5);
-        let end = shape.region_ends[0];
+        let shape = solve(
+            &[RegionAngles {
+                bend: 0.0,
+                twist: FRAC_PI_2,
+            }],
+            &[10.0],
+            5,
+        );
+        let end = Mat3A::from_quat(shape.region_ends[0]);
         assert!(end.x_axis.abs_diff_eq(Vec3A::X, 1e-6));
-        assert!(end.z_axis.abs_diff_eq(-Vec3A::Y, 1e-6), "B went from +Z to -Y");
+        assert!(
+            end.z_axis.abs_diff_eq(-Vec3A::Y, 1e-6),
+            "B went from +Z to -Y"
+        );
     }
 
     #[test]
     fn twist_comes_before_bend_within_a_sub_step() {
         // with one sub-step, twist 90° then bend 90° turns U toward the *new* N (= +Z)
-        let shape = solve(&[RegionAngles { bend: FRAC_PI_2, twist: FRAC_PI_2 }], &[1.0], 1);
-        assert!(shape.region_ends[0].x_axis.abs_diff_eq(Vec3A::Z, 1e-6));
+        let shape = solve(
+            &[RegionAngles {
+                bend: FRAC_PI_2,
+                twist: FRAC_PI_2,
+            }],
+            &[1.0],
+            1,
+        );
+        assert!(Mat3A::from_quat(shape.region_ends[0])
+            .x_axis
+            .abs_diff_eq(Vec3A::Z, 1e-6));
     }
 
     #[test]
     fn variable_region_lengths_and_large_angles() {
         let angles = [
-            RegionAngles { bend: PI, twist: 0.0 },
-            RegionAngles { bend: 0.0, twist: 0.0 },
+            RegionAngles {
+                bend: PI,
+                twist: 0.0,
+            },
+            RegionAngles {
+                bend: 0.0,
+                twist: 0.0,
+            },
         ];
         let shape = solve(&angles, &[50.0, 25.0], 1);
         // one sub-step of 180°: U reversed, then a straight 25 mm back along -X
-        assert!(shape.region_ends[0].x_axis.abs_diff_eq(-Vec3A::X, 1e-6));
+        assert!(Mat3A::from_quat(shape.region_ends[0])
+            .x_axis
+            .abs_diff_eq(-Vec3A::X, 1e-6));
         let tip = *shape.points.last().unwrap();
         assert!((tip.x + 75.0).abs() < 1e-3, "{tip}");
     }
@@ -167,8 +451,65 @@ mod tests {
             })
             .collect();
         let shape = solve(&angles, &[40.0; 24], 5);
-        let m = *shape.region_ends.last().unwrap();
+        let m = Mat3A::from_quat(*shape.region_ends.last().unwrap());
         assert!((m.determinant() - 1.0).abs() < 1e-5);
         assert!((m.transpose() * m).abs_diff_eq(Mat3A::IDENTITY, 1e-5));
+    }
+
+    /// The SDK's iteration, written out literally: rotate B about U by the twist step,
+    /// U about the new B by the bend step, then step along the new U.
+    fn literal_sdk(angles: &[RegionAngles], lengths: &[f32], n: u32) -> (Vec<Vec3>, Mat3A) {
+        use glam::{DQuat, DVec3};
+        // in f64, so that it is the reference and not another f32 approximation
+        let (mut u, mut b) = (DVec3::X, DVec3::Z);
+        let mut p = DVec3::ZERO;
+        let mut points = vec![Vec3::ZERO];
+        for (a, length) in angles.iter().zip(lengths) {
+            for _ in 0..n {
+                b = DQuat::from_axis_angle(u, a.twist as f64 / n as f64) * b;
+                u = DQuat::from_axis_angle(b, a.bend as f64 / n as f64) * u;
+                p += u * (*length as f64 / n as f64);
+                points.push(p.as_vec3());
+            }
+        }
+        let end = Mat3A::from_cols(
+            u.as_vec3().into(),
+            b.cross(u).as_vec3().into(),
+            b.as_vec3().into(),
+        );
+        (points, end)
+    }
+
+    #[test]
+    fn matches_the_sdk_iteration_point_for_point() {
+        let angles: Vec<RegionAngles> = (0..16)
+            .map(|i| RegionAngles {
+                bend: 1.4 * (i as f32 * 0.9).sin(),
+                twist: 2.5 * (i as f32 * 1.7).cos(),
+            })
+            .collect();
+        let lengths: Vec<f32> = (0..16).map(|i| 20.0 + i as f32 * 3.0).collect();
+        for n in [1, 2, 5, 9] {
+            let (dense, end) = literal_sdk(&angles, &lengths, n);
+            let input = ChainInput {
+                base: base(),
+                angles: &angles,
+                lengths: &lengths,
+            };
+            let points = sub_step_points(&input, n);
+            assert_eq!(points.len(), dense.len());
+            for (a, b) in points.iter().zip(&dense) {
+                assert!((*a - *b).length() < 1e-2, "n={n}: {a} vs {b}");
+            }
+            let shape = solve(&angles, &lengths, n);
+            for (r, p) in shape.points.iter().enumerate() {
+                assert!(
+                    (*p - dense[r * n as usize]).length() < 1e-2,
+                    "n={n} region {r}"
+                );
+            }
+            let last = Mat3A::from_quat(*shape.region_ends.last().unwrap());
+            assert!(last.abs_diff_eq(end, 1e-4), "n={n}");
+        }
     }
 }

@@ -14,9 +14,9 @@ pub mod subject;
 
 pub use body::{BodyModel, BodyPose};
 pub use calibration::{RegionAngles, TapeCalibration};
-pub use skeleton::{BodyPart, Joint};
-pub use subject::Subject;
 pub use plugin::{
     CalibrationDir, Calibrations, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice, SuitSystems,
     TapeReadings, TapeStatus, TapeStatuses,
 };
+pub use skeleton::{BodyPart, Joint};
+pub use subject::Subject;

@@ -154,7 +154,12 @@ impl Plugin for ShapeWrapPlugin {
             .add_message::<SuitNotice>()
             .configure_sets(
                 PreUpdate,
-                (SuitSystems::Receive, SuitSystems::Calibrate, SuitSystems::Solve).chain(),
+                (
+                    SuitSystems::Receive,
+                    SuitSystems::Calibrate,
+                    SuitSystems::Solve,
+                )
+                    .chain(),
             )
             .add_systems(PreUpdate, receive_frames.in_set(SuitSystems::Receive))
             .add_systems(
@@ -183,7 +188,10 @@ fn receive_frames(
                     status.new_connection();
                     status.connected = true;
                     status.problem = None;
-                    notices.write(SuitNotice(format!("{part}: connected on {}", path.display())));
+                    notices.write(SuitNotice(format!(
+                        "{part}: connected on {}",
+                        path.display()
+                    )));
                     status.path = Some(path);
                 }
                 ReaderEvent::Disconnected { part, reason } => {
@@ -234,7 +242,9 @@ fn apply_calibration(
             calibrations.0[i] = None;
             let status = &mut statuses.0[i];
             match &dir.0 {
-                None => status.problem = Some(format!("no calibration directory for tape {serial}")),
+                None => {
+                    status.problem = Some(format!("no calibration directory for tape {serial}"))
+                }
                 Some(dir) => match TapeCalibration::load_for(dir, serial) {
                     Ok(cal) => {
                         calibrations.0[i] = Some(cal);
@@ -296,7 +306,9 @@ fn capture_flat(
             continue;
         };
         if !state.captures[i].apply_to(cal) {
-            notices.write(SuitNotice(format!("{part}: flat capture does not fit the calibration")));
+            notices.write(SuitNotice(format!(
+                "{part}: flat capture does not fit the calibration"
+            )));
             continue;
         }
         let saved = match &dir.0 {
@@ -329,7 +341,10 @@ fn capture_homing(
                     .filter(|p| angles[p.index()].is_some())
                     .map(|p| p.name())
                     .collect();
-                notices.write(SuitNotice(format!("homing captured for {}", parts.join(", "))));
+                notices.write(SuitNotice(format!(
+                    "homing captured for {}",
+                    parts.join(", ")
+                )));
             }
             SuitCommand::ClearHoming => {
                 model.clear_homing();
@@ -340,7 +355,11 @@ fn capture_homing(
     }
 }
 
-fn solve_pose(readings: Res<TapeReadings>, mut model: ResMut<BodyModel>, mut pose: ResMut<BodyPose>) {
+fn solve_pose(
+    readings: Res<TapeReadings>,
+    mut model: ResMut<BodyModel>,
+    mut pose: ResMut<BodyPose>,
+) {
     if !readings.fresh.iter().any(|f| *f) {
         return;
     }

@@ -363,7 +363,9 @@ mod tests {
     /// A short-serial frame with one LED group, built by hand from the table.
     fn hand_built_short() -> Vec<u8> {
         let mut bytes = vec![0b0001_0001, 0x03, 0xE8]; // 1 group, switch 0; serial 1000
-        let counts: [u16; 8] = [0x0102, 0x0304, 0x0506, 0x0708, 0x090A, 0x0B0C, 0x0D0E, 0xFFFF];
+        let counts: [u16; 8] = [
+            0x0102, 0x0304, 0x0506, 0x0708, 0x090A, 0x0B0C, 0x0D0E, 0xFFFF,
+        ];
         for c in counts {
             bytes.extend_from_slice(&c.to_be_bytes());
         }
@@ -554,7 +556,10 @@ mod tests {
             .collect();
         assert_eq!(survivors, intact, "every undamaged frame, in order");
         let extras = decoded.len() - survivors.len();
-        assert!(extras <= damaged / 64, "{extras} damaged frames passed of {damaged}");
+        assert!(
+            extras <= damaged / 64,
+            "{extras} damaged frames passed of {damaged}"
+        );
         let stats = decoder.stats();
         assert_eq!(stats.frames as usize, decoded.len());
         assert!(damaged > 200, "the test damaged frames");

@@ -9,8 +9,8 @@
 
 use glam::Quat;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 use std::f32::consts::FRAC_PI_2;
+use std::fmt;
 
 /// One tape (or one ShapeHand glove) of the suit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -93,7 +93,7 @@ macro_rules! joints {
             }
 
             /// The joint this one hangs from; `None` for the root.
-            pub fn parent(self) -> Option<Joint> {
+            pub const fn parent(self) -> Option<Joint> {
                 match self { $(Joint::$joint => $parent),* }
             }
         }
@@ -227,9 +227,12 @@ impl Joint {
             (Side::Right, Digit::Index) => {
                 [RightIndexMcp, RightIndexPip, RightIndexDip, RightIndexTip]
             }
-            (Side::Right, Digit::Middle) => {
-                [RightMiddleMcp, RightMiddlePip, RightMiddleDip, RightMiddleTip]
-            }
+            (Side::Right, Digit::Middle) => [
+                RightMiddleMcp,
+                RightMiddlePip,
+                RightMiddleDip,
+                RightMiddleTip,
+            ],
             (Side::Right, Digit::Ring) => [RightRingMcp, RightRingPip, RightRingDip, RightRingTip],
             (Side::Right, Digit::Small) => {
                 [RightSmallMcp, RightSmallPip, RightSmallDip, RightSmallTip]
@@ -241,7 +244,14 @@ impl Joint {
     pub fn arm(side: Side) -> [Joint; 6] {
         use Joint::*;
         match side {
-            Side::Left => [LeftCollar, LeftShoulder, LeftElbow, LeftWrist, LeftKnuckle, LeftFingerTip],
+            Side::Left => [
+                LeftCollar,
+                LeftShoulder,
+                LeftElbow,
+                LeftWrist,
+                LeftKnuckle,
+                LeftFingerTip,
+            ],
             Side::Right => [
                 RightCollar,
                 RightShoulder,
@@ -258,7 +268,13 @@ impl Joint {
         use Joint::*;
         match side {
             Side::Left => [LeftHip, LeftKnee, LeftAnkle, LeftFootKnuckle, LeftToeTip],
-            Side::Right => [RightHip, RightKnee, RightAnkle, RightFootKnuckle, RightToeTip],
+            Side::Right => [
+                RightHip,
+                RightKnee,
+                RightAnkle,
+                RightFootKnuckle,
+                RightToeTip,
+            ],
         }
     }
 
@@ -272,7 +288,10 @@ impl Joint {
         if matches!(self, Joint::Hips) {
             return Quat::IDENTITY;
         }
-        if matches!(self, Joint::Spine | Joint::Thoracic | Joint::Neck | Joint::Head | Joint::HeadTop) {
+        if matches!(
+            self,
+            Joint::Spine | Joint::Thoracic | Joint::Neck | Joint::Head | Joint::HeadTop
+        ) {
             return up;
         }
         if name.contains("Collar") {
@@ -330,7 +349,10 @@ mod tests {
     fn homing_bones_point_where_the_pose_says() {
         let along = |j: Joint| j.homing_rotation() * Vec3::X;
         assert!(along(Joint::LeftShoulder).abs_diff_eq(Vec3::X, 1e-6));
-        assert!(along(Joint::LeftCollar).abs_diff_eq(-Vec3::Z, 1e-6), "left is -Z");
+        assert!(
+            along(Joint::LeftCollar).abs_diff_eq(-Vec3::Z, 1e-6),
+            "left is -Z"
+        );
         assert!(along(Joint::RightCollar).abs_diff_eq(Vec3::Z, 1e-6));
         assert!(along(Joint::LeftKnee).abs_diff_eq(-Vec3::Y, 1e-6));
         assert!(along(Joint::Thoracic).abs_diff_eq(Vec3::Y, 1e-6));

@@ -60,7 +60,13 @@ pub struct HandGeometry {
 impl Default for HandGeometry {
     fn default() -> Self {
         HandGeometry {
-            bases: [[25.0, 25.0], [90.0, 22.0], [92.0, 2.0], [88.0, -17.0], [80.0, -33.0]],
+            bases: [
+                [25.0, 25.0],
+                [90.0, 22.0],
+                [92.0, 2.0],
+                [88.0, -17.0],
+                [80.0, -33.0],
+            ],
             bones: [
                 [45.0, 32.0, 28.0],
                 [45.0, 25.0, 20.0],
@@ -179,7 +185,8 @@ mod tests {
 
     #[test]
     fn a_file_names_only_what_differs() {
-        let s = Subject::from_toml("name = \"Ana\"\nthigh = 450.0\n", Path::new("ana.toml")).unwrap();
+        let s =
+            Subject::from_toml("name = \"Ana\"\nthigh = 450.0\n", Path::new("ana.toml")).unwrap();
         assert_eq!(s.name, "Ana");
         assert_eq!(s.thigh, 450.0);
         assert_eq!(s.shin, Subject::default().shin);
@@ -198,9 +205,16 @@ mod tests {
     #[test]
     fn bad_values_and_fields_are_named() {
         let p = Path::new("s.toml");
-        let err = Subject::from_toml("shin = -4.0", p).unwrap_err().to_string();
-        assert!(err.contains("s.toml") && err.contains("shin is -4"), "{err}");
-        let err = Subject::from_toml("shinn = 400.0", p).unwrap_err().to_string();
+        let err = Subject::from_toml("shin = -4.0", p)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("s.toml") && err.contains("shin is -4"),
+            "{err}"
+        );
+        let err = Subject::from_toml("shinn = 400.0", p)
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("shinn"), "{err}");
     }
 }

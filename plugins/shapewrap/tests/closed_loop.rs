@@ -57,7 +57,11 @@ fn every_joint_follows_the_simulated_performer() {
     let mut frames: BTreeMap<BodyPart, Vec<shapewrap::protocol::TapeFrame>> = BTreeMap::new();
     let deadline = Instant::now() + Duration::from_secs(240);
     while frames.len() < 8 || frames.values().any(|f| f.len() < total) {
-        assert!(Instant::now() < deadline, "frames so far: {:?}", frames.values().map(Vec::len).collect::<Vec<_>>());
+        assert!(
+            Instant::now() < deadline,
+            "frames so far: {:?}",
+            frames.values().map(Vec::len).collect::<Vec<_>>()
+        );
         match reader.events().recv_timeout(Duration::from_secs(5)) {
             Ok(ReaderEvent::Frame(f)) => frames.entry(f.part).or_default().push(f.frame),
             Ok(ReaderEvent::Disconnected { part, reason }) => {
@@ -127,11 +131,16 @@ fn every_joint_follows_the_simulated_performer() {
             }
         }
         let mean = sum / count as f64;
-        report.push(format!("{motion:>9}: max {max:.3} mm ({worst}), mean {mean:.4} mm"));
+        report.push(format!(
+            "{motion:>9}: max {max:.3} mm ({worst}), mean {mean:.4} mm"
+        ));
         assert!(max <= 5.0, "{motion}: max {max} mm at {worst}");
         assert!(mean <= 1.0, "{motion}: mean {mean} mm");
     }
-    println!("closed loop, {} joints, {PER_MOTION} samples per motion, quantised counts:", Joint::ALL.len());
+    println!(
+        "closed loop, {} joints, {PER_MOTION} samples per motion, quantised counts:",
+        Joint::ALL.len()
+    );
     for line in report {
         println!("  {line}");
     }

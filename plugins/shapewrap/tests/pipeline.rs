@@ -75,12 +75,19 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
     let mut app = app_on(&sim, cal_dir.clone());
 
     run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
-        statuses(app).0.iter().all(|s| s.connected && s.frames > 120)
+        statuses(app)
+            .0
+            .iter()
+            .all(|s| s.connected && s.frames > 120)
     });
     let status = statuses(&app);
     for part in BodyPart::ALL {
         let s = status.get(part);
-        assert!((80.0..=120.0).contains(&s.rate_hz), "{part}: {} Hz", s.rate_hz);
+        assert!(
+            (80.0..=120.0).contains(&s.rate_hz),
+            "{part}: {} Hz",
+            s.rate_hz
+        );
         assert_eq!(s.dropped, 0, "{part}");
         assert!(s.problem.is_none(), "{part}: {:?}", s.problem);
     }
@@ -96,24 +103,43 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
     let frozen = statuses(&app).0[leg].frames;
     // the other tapes keep delivering while the leg is gone
     let t = Instant::now();
-    run_until(&mut app, Duration::from_secs(10), "the others", |_| t.elapsed() > Duration::from_millis(600));
+    run_until(&mut app, Duration::from_secs(10), "the others", |_| {
+        t.elapsed() > Duration::from_millis(600)
+    });
     let s = statuses(&app);
     assert!(!s.0[leg].connected);
     assert_eq!(s.0[leg].frames, frozen);
-    assert!(s.0[leg].problem.as_deref().unwrap().contains("left-leg"), "{:?}", s.0[leg].problem);
+    assert!(
+        s.0[leg].problem.as_deref().unwrap().contains("left-leg"),
+        "{:?}",
+        s.0[leg].problem
+    );
     for part in BodyPart::ALL.iter().filter(|p| **p != BodyPart::LeftLeg) {
-        assert!(s.0[part.index()].frames > before[part.index()] + 40, "{part} stalled");
+        assert!(
+            s.0[part.index()].frames > before[part.index()] + 40,
+            "{part} stalled"
+        );
     }
-    assert!(!app.world().resource::<BodyPose>().is_present(BodyPart::LeftLeg));
+    assert!(!app
+        .world()
+        .resource::<BodyPose>()
+        .is_present(BodyPart::LeftLeg));
     let said = notices(&mut app);
-    assert!(said.iter().any(|n| n.starts_with("left-leg:") && n.contains("lost")), "{said:?}");
+    assert!(
+        said.iter()
+            .any(|n| n.starts_with("left-leg:") && n.contains("lost")),
+        "{said:?}"
+    );
 
     sim.plug(BodyPart::LeftLeg).unwrap();
     run_until(&mut app, Duration::from_secs(10), "the reconnect", |app| {
         let s = statuses(app).get(BodyPart::LeftLeg);
         s.connected && s.frames > frozen + 20
     });
-    assert!(app.world().resource::<BodyPose>().is_present(BodyPart::LeftLeg));
+    assert!(app
+        .world()
+        .resource::<BodyPose>()
+        .is_present(BodyPart::LeftLeg));
     let _ = std::fs::remove_dir_all(cal_dir);
 }
 
@@ -137,11 +163,15 @@ fn flat_and_homing_capture_through_commands() {
     run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
         statuses(app).0.iter().all(|s| s.connected && s.frames > 5)
     });
-    app.world_mut().write_message(SuitCommand::CaptureFlat { frames: 20 });
+    app.world_mut()
+        .write_message(SuitCommand::CaptureFlat { frames: 20 });
     let mut said = Vec::new();
     run_until(&mut app, Duration::from_secs(10), "flat capture", |app| {
         said.extend(notices(app));
-        said.iter().filter(|n| n.contains("flat offsets captured")).count() == 8
+        said.iter()
+            .filter(|n| n.contains("flat offsets captured"))
+            .count()
+            == 8
     });
     for part in BodyPart::ALL {
         let truth = sim.performer().calibration(part);
@@ -152,7 +182,9 @@ fn flat_and_homing_capture_through_commands() {
     sim.set_motion(Motion::Homing);
     std::thread::sleep(Duration::from_millis(100));
     let t = Instant::now();
-    run_until(&mut app, Duration::from_secs(5), "homing pose", |_| t.elapsed() > Duration::from_millis(200));
+    run_until(&mut app, Duration::from_secs(5), "homing pose", |_| {
+        t.elapsed() > Duration::from_millis(200)
+    });
     app.world_mut().write_message(SuitCommand::CaptureHoming);
     run_until(&mut app, Duration::from_secs(5), "homing", |app| {
         app.world().resource::<shapewrap::BodyModel>().is_homed()
@@ -179,7 +211,9 @@ fn garbage_on_the_line_costs_only_damaged_frames() {
     let mut app = app_on(&sim, cal_dir.clone());
     run_until(&mut app, Duration::from_secs(20), "frames", |app| {
         let s = statuses(app);
-        [BodyPart::Back, BodyPart::RightArm].iter().all(|p| s.get(*p).frames > 150)
+        [BodyPart::Back, BodyPart::RightArm]
+            .iter()
+            .all(|p| s.get(*p).frames > 150)
     });
     let s = statuses(&app);
     for part in [BodyPart::Back, BodyPart::RightArm] {
@@ -187,7 +221,12 @@ fn garbage_on_the_line_costs_only_damaged_frames() {
         assert!(st.dropped > 0 && st.skipped_bytes > 0, "{part}: {st:?}");
         // three responses in ten carry garbage; one in four or so lands between frames
         let share = st.dropped as f64 / (st.dropped + st.frames) as f64;
-        assert!((0.1..0.45).contains(&share), "{part}: {} dropped, {} good", st.dropped, st.frames);
+        assert!(
+            (0.1..0.45).contains(&share),
+            "{part}: {} dropped, {} good",
+            st.dropped,
+            st.frames
+        );
     }
     let pose = app.world().resource::<BodyPose>();
     assert!(pose.positions.iter().all(|p| p.is_finite()));

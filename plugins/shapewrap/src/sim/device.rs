@@ -155,7 +155,10 @@ impl SimSuit {
     }
 
     /// Writes each tape's factory calibration file into `dir`.
-    pub fn write_calibrations(&self, dir: &Path) -> Result<(), crate::calibration::CalibrationError> {
+    pub fn write_calibrations(
+        &self,
+        dir: &Path,
+    ) -> Result<(), crate::calibration::CalibrationError> {
         for part in self.parts() {
             self.performer().calibration(*part).save(dir)?;
         }
@@ -231,11 +234,18 @@ impl Drop for SimSuit {
 }
 
 /// One tape: answer every poll byte with a frame until told to stop.
-fn serve(part: BodyPart, mut master: TTYPort, _slave: TTYPort, shared: Arc<Shared>, stop: Arc<AtomicBool>) {
+fn serve(
+    part: BodyPart,
+    mut master: TTYPort,
+    _slave: TTYPort,
+    shared: Arc<Shared>,
+    stop: Arc<AtomicBool>,
+) {
     let config = &shared.config;
     let performer = &shared.performer;
     let serial = performer.calibration(part).serial;
-    let mut rng = rand::rngs::SmallRng::seed_from_u64(config.seed ^ (part.index() as u64 + 1) * 7919);
+    let mut rng =
+        rand::rngs::SmallRng::seed_from_u64(config.seed ^ (part.index() as u64 + 1) * 7919);
     let _ = master.set_timeout(Duration::from_millis(20));
     let mut buf = [0u8; 64];
     let mut sample: u64 = 0;
@@ -278,12 +288,16 @@ fn serve(part: BodyPart, mut master: TTYPort, _slave: TTYPort, shared: Arc<Share
             frame.encode_into(&mut out);
             if config.garbage > 0.0 && rng.random_bool(config.garbage.min(1.0)) {
                 let at = rng.random_range(0..=out.len());
-                let burst: Vec<u8> = (0..rng.random_range(1..=24)).map(|_| rng.random()).collect();
+                let burst: Vec<u8> = (0..rng.random_range(1..=24))
+                    .map(|_| rng.random())
+                    .collect();
                 out.splice(at..at, burst);
             }
             if let Some(baud) = config.pace_baud {
                 // ten bits a byte on the wire: 8 data, start and stop
-                std::thread::sleep(Duration::from_secs_f64(out.len() as f64 * 10.0 / baud as f64));
+                std::thread::sleep(Duration::from_secs_f64(
+                    out.len() as f64 * 10.0 / baud as f64,
+                ));
             }
             if master.write_all(&out).is_err() {
                 break;

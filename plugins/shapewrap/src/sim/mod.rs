@@ -5,6 +5,6 @@ pub mod device;
 pub mod motion;
 pub mod performer;
 
+pub use device::{script_sample, SimClock, SimConfig, SimError, SimSuit};
 pub use motion::Motion;
 pub use performer::{SimPerformer, SIM_SERIALS};
-pub use device::{script_sample, SimClock, SimConfig, SimError, SimSuit};

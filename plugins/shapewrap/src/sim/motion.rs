@@ -132,7 +132,10 @@ fn idle(pose: &mut Pose, t: f32) {
     let breath = (TAU * 0.25 * t).sin();
     pose.set(Joint::Spine, local(0.02 * breath, 0.0, 0.0));
     pose.set(Joint::Thoracic, local(0.03 * breath, 0.0, 0.0));
-    pose.set(Joint::Neck, local(-0.03 * breath, 0.0, 0.04 * (0.3 * t).sin()));
+    pose.set(
+        Joint::Neck,
+        local(-0.03 * breath, 0.0, 0.04 * (0.3 * t).sin()),
+    );
     pose.set(Joint::Head, local(0.05, 0.05 * (0.2 * t).sin(), 0.0));
     for side in [Side::Left, Side::Right] {
         let s = sign(side);
@@ -161,13 +164,20 @@ fn walk(pose: &mut Pose, t: f32) {
     let phase = TAU * t / 1.1;
     for side in [Side::Left, Side::Right] {
         let s = sign(side);
-        let p = if side == Side::Left { phase } else { phase + PI };
+        let p = if side == Side::Left {
+            phase
+        } else {
+            phase + PI
+        };
         let [hip, knee, ankle, foot_knuckle, _] = Joint::leg(side);
         pose.set(hip, local(0.4 * p.sin(), 0.03 * s, 0.05 * s * p.sin()));
         let lift = (p + 1.2).sin().max(0.0);
         pose.set(knee, local(-0.1 - 0.9 * lift, 0.0, 0.0));
         pose.set(ankle, local(0.15 * p.cos() - 0.1, 0.0, 0.0));
-        pose.set(foot_knuckle, local(0.25 * (p - 0.5).sin().max(0.0), 0.0, 0.0));
+        pose.set(
+            foot_knuckle,
+            local(0.25 * (p - 0.5).sin().max(0.0), 0.0, 0.0),
+        );
         let [collar, shoulder, elbow, _, _, _] = Joint::arm(side);
         pose.set(collar, local(0.0, 0.03 * s * p.cos(), 0.0));
         pose.set(shoulder, arm_down(side, -0.35 * p.sin()));
@@ -218,7 +228,10 @@ pub fn world_rotations(
     world[Joint::Hips.index()] = homing[Joint::Hips.index()];
     for joint in &Joint::ALL[1..] {
         let j = joint.index();
-        let p = joint.parent().expect("only the hips have no parent").index();
+        let p = joint
+            .parent()
+            .expect("only the hips have no parent")
+            .index();
         world[j] = if joint.is_end() {
             world[p]
         } else {

@@ -80,7 +80,12 @@ impl SimPerformer {
     pub fn truth(&self, motion: Motion, t: f32) -> BodyPose {
         let mut pose = BodyPose::default();
         pose.rotations = world_rotations(self.model.homing_rotations(), &motion.local_rotations(t));
-        forward_kinematics(self.subject(), &pose.rotations, &mut pose.positions);
+        forward_kinematics(
+            self.subject(),
+            self.model.offsets(),
+            &pose.rotations,
+            &mut pose.positions,
+        );
         pose
     }
 
@@ -109,7 +114,8 @@ impl SimPerformer {
     /// The raw counts a tape sends in this pose (before noise).
     pub fn counts(&self, part: BodyPart, motion: Motion, t: f32) -> Vec<u16> {
         let angles = self.region_angles(part, motion, t);
-        self.calibration(part).counts_for(&angles, 2 * REGIONS_PER_TAPE)
+        self.calibration(part)
+            .counts_for(&angles, 2 * REGIONS_PER_TAPE)
     }
 }
 
@@ -208,7 +214,8 @@ mod tests {
             );
             let r = DMat3::from_quat(q);
             let (a, b, g) = twist_bend_twist(&r);
-            let back = DMat3::from_rotation_x(a) * DMat3::from_rotation_z(b) * DMat3::from_rotation_x(g);
+            let back =
+                DMat3::from_rotation_x(a) * DMat3::from_rotation_z(b) * DMat3::from_rotation_x(g);
             assert!(back.abs_diff_eq(r, 1e-9));
         }
         // near the identity there is nothing to twist

@@ -1,0 +1,81 @@
+//! The full-suit solve: six 16-region tapes at interval 5 and two ShapeHand gloves,
+//! from angles to a BodyPose, and from raw counts (calibration included).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use shapewrap::body::TapeAngles;
+use shapewrap::calibration::RegionAngles;
+use shapewrap::sim::{Motion, SimPerformer};
+use shapewrap::{BodyModel, BodyPart, BodyPose, Subject};
+use std::hint::black_box;
+
+fn full_suit(c: &mut Criterion) {
+    let performer = SimPerformer::new(Subject::default(), 1);
+    let mut model = BodyModel::new(Subject::default(), 5);
+    let homing: Vec<Vec<RegionAngles>> = BodyPart::ALL
+        .iter()
+        .map(|p| performer.region_angles(*p, Motion::Homing, 0.0))
+        .collect();
+    model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
+    let counts: Vec<Vec<u16>> = BodyPart::ALL
+        .iter()
+        .map(|p| performer.counts(*p, Motion::Walk, 0.37))
+        .collect();
+    let calibrations: Vec<_> = BodyPart::ALL
+        .iter()
+        .map(|p| performer.calibration(*p).clone())
+        .collect();
+    let angles: Vec<Vec<RegionAngles>> = (0..8)
+        .map(|i| calibrations[i].angles(&counts[i]).unwrap())
+        .collect();
+    let mut pose = BodyPose::default();
+
+    c.bench_function("full suit solve (angles to BodyPose)", |b| {
+        b.iter(|| {
+            let input: TapeAngles = std::array::from_fn(|i| Some(&angles[i][..]));
+            model.solve(black_box(&input), &mut pose);
+            black_box(&pose);
+        })
+    });
+
+    let mut scratch: Vec<Vec<RegionAngles>> = vec![Vec::with_capacity(16); 8];
+    c.bench_function("full suit solve (counts to BodyPose)", |b| {
+        b.iter(|| {
+            for i in 0..8 {
+                calibrations[i]
+                    .angles_into(black_box(&counts[i]), &mut scratch[i])
+                    .unwrap();
+            }
+            let input: TapeAngles = std::array::from_fn(|i| Some(&scratch[i][..]));
+            model.solve(&input, &mut pose);
+            black_box(&pose);
+        })
+    });
+}
+
+criterion_group!(benches, full_suit);
+criterion_main!(benches, chain);
+
+fn one_chain(c: &mut Criterion) {
+    use glam::{Mat3A, Vec3A};
+    use shapewrap::kinematics::{solve_chain, ChainBase, ChainShape};
+    let angles: Vec<RegionAngles> = (0..16)
+        .map(|i| RegionAngles {
+            bend: (i as f32 * 0.7).sin(),
+            twist: (i as f32 * 1.3).cos(),
+        })
+        .collect();
+    let lengths = [40.0f32; 16];
+    let mut shape = ChainShape::default();
+    let base = ChainBase {
+        rotation: Mat3A::IDENTITY,
+        position: Vec3A::ZERO,
+    };
+    c.bench_function("one 16-region chain, interval 5", |b| {
+        b.iter(|| {
+            solve_chain(base, black_box(&angles), &lengths, 5, &mut shape);
+            black_box(&shape);
+        })
+    });
+}
+
+criterion_group!(chain, one_chain);
