@@ -56,7 +56,7 @@ criterion_group!(benches, full_suit);
 criterion_main!(benches, chain);
 
 fn one_chain(c: &mut Criterion) {
-    use glam::{Mat3A, Vec3A};
+    use glam::{Quat, Vec3A};
     use shapewrap::kinematics::{solve_chain, ChainBase, ChainShape};
     let angles: Vec<RegionAngles> = (0..16)
         .map(|i| RegionAngles {
@@ -67,7 +67,7 @@ fn one_chain(c: &mut Criterion) {
     let lengths = [40.0f32; 16];
     let mut shape = ChainShape::default();
     let base = ChainBase {
-        rotation: Mat3A::IDENTITY,
+        rotation: Quat::IDENTITY,
         position: Vec3A::ZERO,
     };
     c.bench_function("one 16-region chain, interval 5", |b| {

@@ -7,12 +7,13 @@
 //! then advances the position along the new `U` by the region length over `interval`.
 
 use crate::calibration::RegionAngles;
-use glam::{Mat3A, Quat, Vec3, Vec3A};
+use glam::{Quat, Vec3, Vec3A};
 
 /// Where a chain starts: its base frame and position in the body's frame (mm).
 #[derive(Clone, Copy, Debug)]
 pub struct ChainBase {
-    pub rotation: Mat3A,
+    /// The tape frame at the base (columns U, N, B).
+    pub rotation: Quat,
     pub position: Vec3A,
 }
 
@@ -67,6 +68,7 @@ pub fn solve_chain(
 /// products. That per-region work does not depend on the frame, so it runs first for
 /// every region of every chain at once (a loop the compiler turns into SIMD); only the
 /// products along each chain are left in order.
+#[inline(always)]
 pub fn solve_chains(
     inputs: &[ChainInput],
     interval: u32,
@@ -76,77 +78,103 @@ pub fn solve_chains(
     assert_eq!(inputs.len(), shapes.len());
     let n = interval.max(1);
     scratch.prepare(inputs, n);
-    let (mut turns, mut tangents) = (scratch.turns.iter(), scratch.tangents.iter());
+    let mut region = 0;
     for (input, shape) in inputs.iter().zip(shapes) {
         debug_assert_eq!(input.angles.len(), input.lengths.len());
-        let mut q = Quat::from_mat3a(&input.base.rotation);
+        let mut q = input.base.rotation;
         let mut p = input.base.position;
         shape.region_ends.clear();
         shape.points.clear();
         shape.points.reserve(1 + input.lengths.len());
         shape.region_ends.reserve(input.lengths.len());
         shape.points.push(p.into());
-        for ((length, turn), tangent) in input
-            .lengths
-            .iter()
-            .zip(turns.by_ref())
-            .zip(tangents.by_ref())
-        {
-            p += q * (*tangent * (length / n as f32));
+        for _ in input.lengths {
+            let (batch, lane) = (&scratch.batches[region / BATCH], region % BATCH);
+            p += q * batch.tangent(lane);
             // a product of unit quaternions stays unit to within a few f32 steps over a
             // tape's length: renormalising here would only lengthen the chain of work
-            q = q * *turn;
+            q = q * batch.turn(lane);
             shape.points.push(p.into());
             shape.region_ends.push(q);
+            region += 1;
         }
     }
 }
 
-/// Per-region results of [`solve_chains`]' first pass, one entry per region of every
-/// chain, kept between calls so that a live solve allocates nothing.
+/// Per-region results of [`solve_chains`]' first pass, for every region of every chain
+/// in batches of [`BATCH`], kept between calls so that a live solve allocates nothing.
 #[derive(Clone, Debug, Default)]
 pub struct RegionScratch {
-    /// `Sⁿ`, each region's turn.
-    turns: Vec<Quat>,
-    /// The sum of each region's tangents, in its starting frame.
-    tangents: Vec<Vec3A>,
+    batches: Vec<TurnBatch>,
+}
+
+/// A batch of regions' turns `Sⁿ` (a quaternion) and advances (the sum of the sub-step
+/// tangents times the sub-step length, in each region's starting frame), one lane per
+/// region: kept lane by lane, as the SIMD loops make them.
+#[derive(Clone, Copy, Debug, Default)]
+struct TurnBatch {
+    tx: [f32; BATCH],
+    ty: [f32; BATCH],
+    tz: [f32; BATCH],
+    tw: [f32; BATCH],
+    lx: [f32; BATCH],
+    ly: [f32; BATCH],
+    lz: [f32; BATCH],
+}
+
+impl TurnBatch {
+    #[inline(always)]
+    fn turn(&self, lane: usize) -> Quat {
+        Quat::from_xyzw(self.tx[lane], self.ty[lane], self.tz[lane], self.tw[lane])
+    }
+
+    #[inline(always)]
+    fn tangent(&self, lane: usize) -> Vec3A {
+        Vec3A::new(self.lx[lane], self.ly[lane], self.lz[lane])
+    }
 }
 
 /// Regions worked on together: fixed-size arrays that the compiler turns into SIMD.
 const BATCH: usize = 8;
 
 impl RegionScratch {
+    #[inline(always)]
     fn prepare(&mut self, inputs: &[ChainInput], n: u32) {
-        self.turns.clear();
-        self.tangents.clear();
+        self.batches.clear();
         let half_step = 0.5 / n as f32;
-        let mut all = inputs.iter().flat_map(|i| i.angles).peekable();
-        while all.peek().is_some() {
-            let mut half_twist = [0.0f32; BATCH];
-            let mut half_bend = [0.0f32; BATCH];
-            let mut count = 0;
-            for (slot, a) in all.by_ref().take(BATCH).enumerate() {
+        let mut half_twist = [0.0f32; BATCH];
+        let mut half_bend = [0.0f32; BATCH];
+        let mut advance = [0.0f32; BATCH];
+        let mut slot = 0;
+        for input in inputs {
+            for (a, length) in input.angles.iter().zip(input.lengths) {
                 half_twist[slot] = a.twist * half_step;
                 half_bend[slot] = a.bend * half_step;
-                count += 1;
+                advance[slot] = length / n as f32;
+                slot += 1;
+                if slot == BATCH {
+                    self.batches
+                        .push(turn_batch(&half_twist, &half_bend, &advance, n));
+                    slot = 0;
+                }
             }
-            let batch = turn_batch(&half_twist, &half_bend, n);
-            for slot in 0..count {
-                self.turns.push(batch.0[slot]);
-                self.tangents.push(batch.1[slot]);
-            }
+        }
+        if slot > 0 {
+            self.batches
+                .push(turn_batch(&half_twist, &half_bend, &advance, n));
         }
     }
 }
 
 /// `S = qx(t/2n) · qz(b/2n)` for a batch of regions, raised to the `n`th power, and the
 /// sums of their tangents.
-#[inline(never)]
+#[inline(always)]
 fn turn_batch(
     half_twist: &[f32; BATCH],
     half_bend: &[f32; BATCH],
+    advance: &[f32; BATCH],
     n: u32,
-) -> ([Quat; BATCH], [Vec3A; BATCH]) {
+) -> TurnBatch {
     let mut c = [0.0f32; BATCH];
     let mut vx = [0.0f32; BATCH];
     let mut vy = [0.0f32; BATCH];
@@ -159,7 +187,7 @@ fn turn_batch(
         vy[l] = -st * sb;
         vz[l] = ct * sb;
     }
-    // beyond the series' range: a region turning more than half a turn per sub-step
+    // beyond the series' range: a region turning more than 8 rad at interval 5
     for l in 0..BATCH {
         let (t, b) = (half_twist[l], half_bend[l]);
         if t.abs() > SERIES_LIMIT || b.abs() > SERIES_LIMIT {
@@ -188,103 +216,50 @@ fn turn_batch(
             sum_cw[l] += ck[l] * wk[l];
         }
     }
-    let mut turns = [Quat::IDENTITY; BATCH];
-    let mut tangents = [Vec3A::ZERO; BATCH];
+    let mut out = TurnBatch::default();
     for l in 0..BATCH {
-        turns[l] = Quat::from_xyzw(wk[l] * vx[l], wk[l] * vy[l], wk[l] * vz[l], ck[l]);
+        out.tx[l] = wk[l] * vx[l];
+        out.ty[l] = wk[l] * vy[l];
+        out.tz[l] = wk[l] * vz[l];
+        out.tw[l] = ck[l];
         let (y, z) = (vy[l], vz[l]);
-        tangents[l] = Vec3A::new(
-            n as f32 - 2.0 * (y * y + z * z) * sum_w2[l],
-            2.0 * (vx[l] * y * sum_w2[l] + z * sum_cw[l]),
-            2.0 * (vx[l] * z * sum_w2[l] - y * sum_cw[l]),
-        );
+        out.lx[l] = (n as f32 - 2.0 * (y * y + z * z) * sum_w2[l]) * advance[l];
+        out.ly[l] = 2.0 * (vx[l] * y * sum_w2[l] + z * sum_cw[l]) * advance[l];
+        out.lz[l] = 2.0 * (vx[l] * z * sum_w2[l] - y * sum_cw[l]) * advance[l];
     }
-    (turns, tangents)
+    out
 }
 
-/// One region's sub-step rotation `S = (c, v)` as a quaternion.
-struct RegionStep {
-    c: f32,
-    v: Vec3A,
-    v2: f32,
-}
-
-impl RegionStep {
-    #[inline(always)]
-    fn new(a: RegionAngles, n: u32) -> Self {
-        let half_step = 0.5 / n as f32;
-        let (st, ct) = sin_cos(a.twist * half_step);
-        let (sb, cb) = sin_cos(a.bend * half_step);
-        // qx(t/2n) · qz(b/2n)
-        let v = Vec3A::new(st * cb, -st * sb, ct * sb);
-        RegionStep {
-            c: ct * cb,
-            v,
-            v2: v.length_squared(),
-        }
-    }
-
-    /// `(Cₖ, Wₖ)` → `(Cₖ₊₁, Wₖ₊₁)`.
-    #[inline(always)]
-    fn next(&self, ck: f32, wk: f32) -> (f32, f32) {
-        (ck * self.c - wk * self.v2, ck + wk * self.c)
-    }
-
-    /// The tangent after a sub-step, in the region's starting frame.
-    #[inline(always)]
-    fn local_tangent(&self, ck: f32, wk: f32) -> Vec3A {
-        self.local_tangent_sum(1, wk * wk, ck * wk)
-    }
-
-    /// The sum of `count` local tangents, from their sums of `Wₖ²` and `CₖWₖ`.
-    #[inline(always)]
-    fn local_tangent_sum(&self, count: u32, sum_w2: f32, sum_cw: f32) -> Vec3A {
-        let v = self.v;
-        Vec3A::new(
-            count as f32 - 2.0 * (v.y * v.y + v.z * v.z) * sum_w2,
-            2.0 * (v.x * v.y * sum_w2 + v.z * sum_cw),
-            2.0 * (v.x * v.z * sum_w2 - v.y * sum_cw),
-        )
-    }
-
-    /// The frame after the region: `q · Sⁿ`, nudged back to unit length (one Newton
-    /// step, no square root, this close to 1).
-    #[inline(always)]
-    fn turn(&self, q: Quat, ck: f32, wk: f32) -> Quat {
-        let v = self.v * wk;
-        let q = q * Quat::from_xyzw(v.x, v.y, v.z, ck);
-        q * (1.5 - 0.5 * q.length_squared())
-    }
-}
-
-/// Every sub-step's position along a chain (the SDK's interpolation points), for
-/// drawing the tape: the base, then `interval` points per region.
+/// Every sub-step's position along a chain (the SDK's interpolation points), for drawing
+/// the tape: the base, then `interval` points per region.
 pub fn sub_step_points(input: &ChainInput, interval: u32) -> Vec<Vec3> {
     let n = interval.max(1);
-    let mut q = Quat::from_mat3a(&input.base.rotation);
+    let half_step = 0.5 / n as f32;
+    let mut q = input.base.rotation;
     let mut p = input.base.position;
     let mut points = Vec::with_capacity(1 + input.angles.len() * n as usize);
     points.push(p.into());
     for (a, length) in input.angles.iter().zip(input.lengths) {
-        let step = RegionStep::new(*a, n);
-        let advance = length / n as f32;
-        let (mut ck, mut wk) = (1.0f32, 0.0f32);
+        let (st, ct) = sin_cos(a.twist * half_step);
+        let (sb, cb) = sin_cos(a.bend * half_step);
+        // qx(t/2n) · qz(b/2n)
+        let step = Quat::from_xyzw(st * cb, -st * sb, ct * sb, ct * cb);
         for _ in 0..n {
-            (ck, wk) = step.next(ck, wk);
-            p += q * (step.local_tangent(ck, wk) * advance);
+            q = q * step;
+            p += q * Vec3A::X * (length / n as f32);
             points.push(p.into());
         }
-        q = step.turn(q, ck, wk);
     }
     points
 }
 
-/// Where [`sin_cos_series`] is exact to f32 precision.
-const SERIES_LIMIT: f32 = std::f32::consts::FRAC_PI_2;
+/// Where [`sin_cos_series`] is exact to f32 precision. Sub-step half angles are far
+/// smaller: a region would have to turn 8 rad at interval 5 to leave it.
+const SERIES_LIMIT: f32 = 0.8;
 
-/// Sine and cosine by their Taylor series to the 13th and 14th power: within a quarter
-/// turn that is exact to f32 precision, and it needs no branch, so that loops over it
-/// become SIMD.
+/// Sine and cosine by their Taylor series to the 9th and 10th power: exact to f32
+/// precision within [`SERIES_LIMIT`], and without a branch, so that loops over it become
+/// SIMD.
 #[inline(always)]
 fn sin_cos_series(x: f32) -> (f32, f32) {
     let x2 = x * x;
@@ -293,26 +268,14 @@ fn sin_cos_series(x: f32) -> (f32, f32) {
         * (1.0
             - x2 * (1.0 / 6.0)
                 * (1.0
-                    - x2 * (1.0 / 20.0)
-                        * (1.0
-                            - x2 * (1.0 / 42.0)
-                                * (1.0
-                                    - x2 * (1.0 / 72.0)
-                                        * (1.0
-                                            - x2 * (1.0 / 110.0) * (1.0 - x2 * (1.0 / 156.0)))))));
+                    - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0)))));
     let cos = 1.0
         - x2 * 0.5
             * (1.0
                 - x2 * (1.0 / 12.0)
                     * (1.0
                         - x2 * (1.0 / 30.0)
-                            * (1.0
-                                - x2 * (1.0 / 56.0)
-                                    * (1.0
-                                        - x2 * (1.0 / 90.0)
-                                            * (1.0
-                                                - x2 * (1.0 / 132.0)
-                                                    * (1.0 - x2 * (1.0 / 182.0)))))));
+                            * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0)))));
     (sin, cos)
 }
 
@@ -329,11 +292,12 @@ fn sin_cos(x: f32) -> (f32, f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Mat3A;
     use std::f32::consts::{FRAC_PI_2, PI};
 
     fn base() -> ChainBase {
         ChainBase {
-            rotation: Mat3A::IDENTITY,
+            rotation: Quat::IDENTITY,
             position: Vec3A::ZERO,
         }
     }
@@ -346,7 +310,7 @@ mod tests {
 
     #[test]
     fn series_matches_the_library() {
-        for i in -1571..=1571 {
+        for i in -800..=800 {
             let x = i as f32 / 1000.0;
             let (s, c) = sin_cos(x);
             assert!(
