@@ -47,8 +47,7 @@ fn live_headless_runs_on_the_simulated_suit() {
     );
     let last = stdout
         .lines()
-        .filter(|l| l.contains(" Hz "))
-        .last()
+        .rfind(|l| l.contains(" Hz "))
         .expect("status lines");
     assert!(
         last.contains("tapes 8/8") && last.contains("dropped 0") && last.contains(" homed"),
@@ -115,11 +114,7 @@ fn live_reads_tapes_that_simulate_puts_on_serial_ports() {
         stdout.contains("homing captured for left-arm, back"),
         "{stdout}"
     );
-    let last = stdout
-        .lines()
-        .filter(|l| l.contains(" Hz "))
-        .last()
-        .unwrap();
+    let last = stdout.lines().rfind(|l| l.contains(" Hz ")).unwrap();
     assert!(
         last.contains("tapes 2/2") && last.contains("dropped 0"),
         "{last}"
@@ -147,11 +142,7 @@ fn a_missing_port_is_reported_not_fatal() {
     ]);
     assert!(ok, "{stderr}");
     assert!(started.elapsed() < Duration::from_secs(30));
-    let last = stdout
-        .lines()
-        .filter(|l| l.contains(" Hz "))
-        .last()
-        .unwrap();
+    let last = stdout.lines().rfind(|l| l.contains(" Hz ")).unwrap();
     assert!(
         last.contains("tapes 0/1") && last.contains("problems 1"),
         "{last}"

@@ -37,7 +37,7 @@ fn full_suit(c: &mut Criterion) {
         })
     });
 
-    let mut scratch: Vec<Vec<RegionAngles>> = vec![Vec::with_capacity(16); 8];
+    let mut scratch: Vec<Vec<RegionAngles>> = (0..8).map(|_| Vec::with_capacity(16)).collect();
     c.bench_function("full suit solve (counts to BodyPose)", |b| {
         b.iter(|| {
             for i in 0..8 {

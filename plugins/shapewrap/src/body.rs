@@ -366,8 +366,7 @@ impl BodyModel {
                 let mut r = chain.first_region;
                 let mut frame = Mat3A::from_quat(base);
                 for segment in &chain.segments {
-                    frame =
-                        frame * segment_rotation(&regions[r..r + segment.regions], self.interval);
+                    frame *= segment_rotation(&regions[r..r + segment.regions], self.interval);
                     r += segment.regions;
                     let f = Quat::from_mat3a(&frame).normalize();
                     self.mounts_inv[segment.joint.index()] =
@@ -699,7 +698,7 @@ mod tests {
     #[test]
     fn straight_tapes_solve_to_the_homing_pose_once_homed() {
         let mut model = BodyModel::new(Subject::default(), 5);
-        let straight = vec![RegionAngles::default(); REGIONS_PER_TAPE];
+        let straight = [RegionAngles::default(); REGIONS_PER_TAPE];
         let angles: TapeAngles = [Some(&straight[..]); 8];
         model.capture_homing(&angles);
         let mut pose = BodyPose::default();

@@ -93,7 +93,7 @@ pub fn solve_chains(
             p += q * batch.tangent(lane);
             // a product of unit quaternions stays unit to within a few f32 steps over a
             // tape's length: renormalising here would only lengthen the chain of work
-            q = q * batch.turn(lane);
+            q *= batch.turn(lane);
             shape.points.push(p.into());
             shape.region_ends.push(q);
             region += 1;
@@ -245,7 +245,7 @@ pub fn sub_step_points(input: &ChainInput, interval: u32) -> Vec<Vec3> {
         // qx(t/2n) · qz(b/2n)
         let step = Quat::from_xyzw(st * cb, -st * sb, ct * sb, ct * cb);
         for _ in 0..n {
-            q = q * step;
+            q *= step;
             p += q * Vec3A::X * (length / n as f32);
             points.push(p.into());
         }

@@ -60,7 +60,7 @@ impl TapeFrame {
         assert!(
             !counts.is_empty()
                 && counts.len() <= MAX_SENSORS
-                && counts.len() % CHANNELS_PER_GROUP == 0,
+                && counts.len().is_multiple_of(CHANNELS_PER_GROUP),
             "a tape carries 8 to 48 sensors in groups of 8, not {}",
             counts.len()
         );
@@ -235,9 +235,7 @@ impl FrameDecoder {
     pub fn next_frame(&mut self) -> Option<TapeFrame> {
         loop {
             let window = &self.buf[self.start..];
-            let Some(&first) = window.first() else {
-                return None;
-            };
+            let &first = window.first()?;
             let Some(groups) = valid_header(first) else {
                 self.skip();
                 continue;

@@ -195,8 +195,10 @@ mod tests {
     #[test]
     fn round_trips_through_a_file() {
         let path = std::env::temp_dir().join(format!("subject-{}.toml", std::process::id()));
-        let mut s = Subject::default();
-        s.forearm = 271.5;
+        let s = Subject {
+            forearm: 271.5,
+            ..Subject::default()
+        };
         s.save(&path).unwrap();
         assert_eq!(Subject::load(&path).unwrap(), s);
         std::fs::remove_file(path).unwrap();

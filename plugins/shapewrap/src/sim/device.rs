@@ -245,7 +245,7 @@ fn serve(
     let performer = &shared.performer;
     let serial = performer.calibration(part).serial;
     let mut rng =
-        rand::rngs::SmallRng::seed_from_u64(config.seed ^ (part.index() as u64 + 1) * 7919);
+        rand::rngs::SmallRng::seed_from_u64(config.seed ^ ((part.index() as u64 + 1) * 7919));
     let _ = master.set_timeout(Duration::from_millis(20));
     let mut buf = [0u8; 64];
     let mut sample: u64 = 0;

@@ -78,8 +78,10 @@ impl SimPerformer {
 
     /// The true pose of a motion at time `t`.
     pub fn truth(&self, motion: Motion, t: f32) -> BodyPose {
-        let mut pose = BodyPose::default();
-        pose.rotations = world_rotations(self.model.homing_rotations(), &motion.local_rotations(t));
+        let mut pose = BodyPose {
+            rotations: world_rotations(self.model.homing_rotations(), &motion.local_rotations(t)),
+            ..BodyPose::default()
+        };
         forward_kinematics(
             self.subject(),
             self.model.offsets(),
