@@ -66,8 +66,16 @@ impl RegionCalibration {
     #[inline]
     pub fn angles(&self, top: f32, bottom: f32) -> RegionAngles {
         let first = apply(&self.bend_up_twist_pos, top, bottom);
-        let set = self.quadrant(first.bend >= 0.0, first.twist >= 0.0);
-        apply(set, top, bottom)
+        // chosen by index, not by branches: the quadrant changes from region to region
+        // and a mispredicted branch costs more than the whole sum
+        let sets = [
+            &self.bend_up_twist_pos,
+            &self.bend_up_twist_neg,
+            &self.bend_down_twist_pos,
+            &self.bend_down_twist_neg,
+        ];
+        let quadrant = (usize::from(first.bend < 0.0) << 1) | usize::from(first.twist < 0.0);
+        apply(sets[quadrant], top, bottom)
     }
 
     /// The offset-corrected counts that give these angles (what a tape would read).
@@ -144,15 +152,24 @@ impl TapeCalibration {
             });
         }
         out.clear();
-        out.extend(self.regions.iter().enumerate().map(|(r, region)| {
-            let top = counts[2 * r] as f32 - self.flat_offsets[2 * r];
-            let bottom = counts[2 * r + 1] as f32 - self.flat_offsets[2 * r + 1];
-            let mut angles = region.angles(top, bottom);
-            if self.bend_only {
-                angles.twist = 0.0;
-            }
-            angles
-        }));
+        let twist_gain = if self.bend_only { 0.0 } else { 1.0 };
+        let pairs = counts
+            .chunks_exact(2)
+            .zip(self.flat_offsets.chunks_exact(2));
+        out.extend(
+            self.regions
+                .iter()
+                .zip(pairs)
+                .map(|(region, (count, flat))| {
+                    let top = count[0] as f32 - flat[0];
+                    let bottom = count[1] as f32 - flat[1];
+                    let angles = region.angles(top, bottom);
+                    RegionAngles {
+                        bend: angles.bend,
+                        twist: angles.twist * twist_gain,
+                    }
+                }),
+        );
         Ok(())
     }
 

@@ -78,26 +78,64 @@ pub fn solve_chains(
     assert_eq!(inputs.len(), shapes.len());
     let n = interval.max(1);
     scratch.prepare(inputs, n);
+    // Each chain is a run of products, each waiting for the one before; two chains of
+    // the same length go side by side so that the processor always has work.
     let mut region = 0;
-    for (input, shape) in inputs.iter().zip(shapes) {
-        debug_assert_eq!(input.angles.len(), input.lengths.len());
-        let mut q = input.base.rotation;
-        let mut p = input.base.position;
+    let mut k = 0;
+    while k < inputs.len() {
+        let count = inputs[k].lengths.len();
+        if k + 1 < inputs.len() && inputs[k + 1].lengths.len() == count {
+            let (left, right) = shapes[k..k + 2].split_at_mut(1);
+            let mut a = ChainWalk::start(&inputs[k].base, &mut left[0], count);
+            let mut b = ChainWalk::start(&inputs[k + 1].base, &mut right[0], count);
+            for r in 0..count {
+                a.step(scratch, region + r);
+                b.step(scratch, region + count + r);
+            }
+            region += 2 * count;
+            k += 2;
+        } else {
+            let mut a = ChainWalk::start(&inputs[k].base, &mut shapes[k], count);
+            for r in 0..count {
+                a.step(scratch, region + r);
+            }
+            region += count;
+            k += 1;
+        }
+    }
+}
+
+/// Walks one chain region by region with the first pass's turns and advances.
+struct ChainWalk<'a> {
+    q: Quat,
+    p: Vec3A,
+    shape: &'a mut ChainShape,
+}
+
+impl<'a> ChainWalk<'a> {
+    #[inline(always)]
+    fn start(base: &ChainBase, shape: &'a mut ChainShape, regions: usize) -> Self {
         shape.region_ends.clear();
         shape.points.clear();
-        shape.points.reserve(1 + input.lengths.len());
-        shape.region_ends.reserve(input.lengths.len());
-        shape.points.push(p.into());
-        for _ in input.lengths {
-            let (batch, lane) = (&scratch.batches[region / BATCH], region % BATCH);
-            p += q * batch.tangent(lane);
-            // a product of unit quaternions stays unit to within a few f32 steps over a
-            // tape's length: renormalising here would only lengthen the chain of work
-            q *= batch.turn(lane);
-            shape.points.push(p.into());
-            shape.region_ends.push(q);
-            region += 1;
+        shape.points.reserve(1 + regions);
+        shape.region_ends.reserve(regions);
+        shape.points.push(base.position.into());
+        ChainWalk {
+            q: base.rotation,
+            p: base.position,
+            shape,
         }
+    }
+
+    #[inline(always)]
+    fn step(&mut self, scratch: &RegionScratch, region: usize) {
+        let (batch, lane) = (&scratch.batches[region / BATCH], region % BATCH);
+        self.p += self.q * batch.tangent(lane);
+        // a product of unit quaternions stays unit to within a few f32 steps over a
+        // tape's length: renormalising here would only lengthen the chain of work
+        self.q *= batch.turn(lane);
+        self.shape.points.push(self.p.into());
+        self.shape.region_ends.push(self.q);
     }
 }
 
@@ -105,6 +143,11 @@ pub fn solve_chains(
 /// in batches of [`BATCH`], kept between calls so that a live solve allocates nothing.
 #[derive(Clone, Debug, Default)]
 pub struct RegionScratch {
+    /// Every region's half sub-step twist and bend, and sub-step length, padded to
+    /// whole batches.
+    half_twist: Vec<f32>,
+    half_bend: Vec<f32>,
+    advance: Vec<f32>,
     batches: Vec<TurnBatch>,
 }
 
@@ -140,28 +183,31 @@ const BATCH: usize = 8;
 impl RegionScratch {
     #[inline(always)]
     fn prepare(&mut self, inputs: &[ChainInput], n: u32) {
-        self.batches.clear();
         let half_step = 0.5 / n as f32;
-        let mut half_twist = [0.0f32; BATCH];
-        let mut half_bend = [0.0f32; BATCH];
-        let mut advance = [0.0f32; BATCH];
-        let mut slot = 0;
+        let inv_n = 1.0 / n as f32;
+        self.half_twist.clear();
+        self.half_bend.clear();
+        self.advance.clear();
         for input in inputs {
-            for (a, length) in input.angles.iter().zip(input.lengths) {
-                half_twist[slot] = a.twist * half_step;
-                half_bend[slot] = a.bend * half_step;
-                advance[slot] = length / n as f32;
-                slot += 1;
-                if slot == BATCH {
-                    self.batches
-                        .push(turn_batch(&half_twist, &half_bend, &advance, n));
-                    slot = 0;
-                }
-            }
+            self.half_twist
+                .extend(input.angles.iter().map(|a| a.twist * half_step));
+            self.half_bend
+                .extend(input.angles.iter().map(|a| a.bend * half_step));
+            self.advance.extend(input.lengths.iter().map(|l| l * inv_n));
         }
-        if slot > 0 {
-            self.batches
-                .push(turn_batch(&half_twist, &half_bend, &advance, n));
+        let batches = self.half_twist.len().div_ceil(BATCH);
+        for column in [&mut self.half_twist, &mut self.half_bend, &mut self.advance] {
+            column.resize(batches * BATCH, 0.0);
+        }
+        self.batches.resize(batches, TurnBatch::default());
+        let columns = self
+            .half_twist
+            .chunks_exact(BATCH)
+            .zip(self.half_bend.chunks_exact(BATCH))
+            .zip(self.advance.chunks_exact(BATCH));
+        for (out, ((twist, bend), advance)) in self.batches.iter_mut().zip(columns) {
+            let batch = |c: &[f32]| -> [f32; BATCH] { c.try_into().expect("a whole batch") };
+            turn_batch(&batch(twist), &batch(bend), &batch(advance), n, out);
         }
     }
 }
@@ -174,7 +220,8 @@ fn turn_batch(
     half_bend: &[f32; BATCH],
     advance: &[f32; BATCH],
     n: u32,
-) -> TurnBatch {
+    out: &mut TurnBatch,
+) {
     let mut c = [0.0f32; BATCH];
     let mut vx = [0.0f32; BATCH];
     let mut vy = [0.0f32; BATCH];
@@ -187,8 +234,13 @@ fn turn_batch(
         vy[l] = -st * sb;
         vz[l] = ct * sb;
     }
-    // beyond the series' range: a region turning more than 8 rad at interval 5
+    // beyond the series' range (a region turning more than 8 rad at interval 5): rare,
+    // so one test for the batch first
+    let mut beyond = false;
     for l in 0..BATCH {
+        beyond |= (half_twist[l].abs() > SERIES_LIMIT) | (half_bend[l].abs() > SERIES_LIMIT);
+    }
+    for l in (0..BATCH).filter(|_| beyond) {
         let (t, b) = (half_twist[l], half_bend[l]);
         if t.abs() > SERIES_LIMIT || b.abs() > SERIES_LIMIT {
             let (st, ct) = t.sin_cos();
@@ -216,7 +268,6 @@ fn turn_batch(
             sum_cw[l] += ck[l] * wk[l];
         }
     }
-    let mut out = TurnBatch::default();
     for l in 0..BATCH {
         out.tx[l] = wk[l] * vx[l];
         out.ty[l] = wk[l] * vy[l];
@@ -227,7 +278,6 @@ fn turn_batch(
         out.ly[l] = 2.0 * (vx[l] * y * sum_w2[l] + z * sum_cw[l]) * advance[l];
         out.lz[l] = 2.0 * (vx[l] * z * sum_w2[l] - y * sum_cw[l]) * advance[l];
     }
-    out
 }
 
 /// Every sub-step's position along a chain (the SDK's interpolation points), for drawing
