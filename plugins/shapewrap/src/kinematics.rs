@@ -86,18 +86,22 @@ pub fn solve_chains(
         let count = inputs[k].lengths.len();
         if k + 1 < inputs.len() && inputs[k + 1].lengths.len() == count {
             let (left, right) = shapes[k..k + 2].split_at_mut(1);
-            let mut a = ChainWalk::start(&inputs[k].base, &mut left[0], count);
-            let mut b = ChainWalk::start(&inputs[k + 1].base, &mut right[0], count);
-            for r in 0..count {
-                a.step(scratch, region + r);
-                b.step(scratch, region + count + r);
+            let mut a = ChainWalk::start(&inputs[k].base, region);
+            let mut b = ChainWalk::start(&inputs[k + 1].base, region + count);
+            let (a_out, b_out) = (
+                a.outputs(&mut left[0], count),
+                b.outputs(&mut right[0], count),
+            );
+            for ((a_end, a_point), (b_end, b_point)) in a_out.zip(b_out) {
+                (*a_end, *a_point) = a.step(scratch);
+                (*b_end, *b_point) = b.step(scratch);
             }
             region += 2 * count;
             k += 2;
         } else {
-            let mut a = ChainWalk::start(&inputs[k].base, &mut shapes[k], count);
-            for r in 0..count {
-                a.step(scratch, region + r);
+            let mut a = ChainWalk::start(&inputs[k].base, region);
+            for (end, point) in a.outputs(&mut shapes[k], count) {
+                (*end, *point) = a.step(scratch);
             }
             region += count;
             k += 1;
@@ -106,36 +110,45 @@ pub fn solve_chains(
 }
 
 /// Walks one chain region by region with the first pass's turns and advances.
-struct ChainWalk<'a> {
+struct ChainWalk {
     q: Quat,
     p: Vec3A,
-    shape: &'a mut ChainShape,
+    region: usize,
 }
 
-impl<'a> ChainWalk<'a> {
+impl ChainWalk {
     #[inline(always)]
-    fn start(base: &ChainBase, shape: &'a mut ChainShape, regions: usize) -> Self {
-        shape.region_ends.clear();
-        shape.points.clear();
-        shape.points.reserve(1 + regions);
-        shape.region_ends.reserve(regions);
-        shape.points.push(base.position.into());
+    fn start(base: &ChainBase, first_region: usize) -> Self {
         ChainWalk {
             q: base.rotation,
             p: base.position,
-            shape,
+            region: first_region,
         }
     }
 
+    /// Sizes the shape for `regions` and hands out its slots, one pair per region.
     #[inline(always)]
-    fn step(&mut self, scratch: &RegionScratch, region: usize) {
-        let (batch, lane) = (&scratch.batches[region / BATCH], region % BATCH);
+    fn outputs<'s>(
+        &self,
+        shape: &'s mut ChainShape,
+        regions: usize,
+    ) -> impl Iterator<Item = (&'s mut Quat, &'s mut Vec3)> {
+        shape.region_ends.resize(regions, Quat::IDENTITY);
+        shape.points.resize(regions + 1, Vec3::ZERO);
+        shape.points[0] = self.p.into();
+        shape.region_ends.iter_mut().zip(&mut shape.points[1..])
+    }
+
+    /// The frame at the end of the next region, and where it ends.
+    #[inline(always)]
+    fn step(&mut self, scratch: &RegionScratch) -> (Quat, Vec3) {
+        let (batch, lane) = (&scratch.batches[self.region / BATCH], self.region % BATCH);
         self.p += self.q * batch.tangent(lane);
         // a product of unit quaternions stays unit to within a few f32 steps over a
         // tape's length: renormalising here would only lengthen the chain of work
         self.q *= batch.turn(lane);
-        self.shape.points.push(self.p.into());
-        self.shape.region_ends.push(self.q);
+        self.region += 1;
+        (self.q, self.p.into())
     }
 }
 
@@ -234,7 +247,7 @@ fn turn_batch(
         vy[l] = -st * sb;
         vz[l] = ct * sb;
     }
-    // beyond the series' range (a region turning more than 8 rad at interval 5): rare,
+    // beyond the series' range (a region turning more than 5 rad at interval 5): rare,
     // so one test for the batch first
     let mut beyond = false;
     for l in 0..BATCH {
@@ -304,28 +317,20 @@ pub fn sub_step_points(input: &ChainInput, interval: u32) -> Vec<Vec3> {
 }
 
 /// Where [`sin_cos_series`] is exact to f32 precision. Sub-step half angles are far
-/// smaller: a region would have to turn 8 rad at interval 5 to leave it.
-const SERIES_LIMIT: f32 = 0.8;
+/// smaller: a region would have to turn 5 rad at interval 5 to leave it.
+const SERIES_LIMIT: f32 = 0.5;
 
-/// Sine and cosine by their Taylor series to the 9th and 10th power: exact to f32
-/// precision within [`SERIES_LIMIT`], and without a branch, so that loops over it become
-/// SIMD.
+/// Sine and cosine by their Taylor series to the 7th and 8th power: exact to f32
+/// precision within [`SERIES_LIMIT`] (the next terms are below 6e-9), and without a
+/// branch, so that loops over it become SIMD.
 #[inline(always)]
 fn sin_cos_series(x: f32) -> (f32, f32) {
     let x2 = x * x;
     // Horner's rule, multiplying by reciprocals: a division costs several multiplications
-    let sin = x
-        * (1.0
-            - x2 * (1.0 / 6.0)
-                * (1.0
-                    - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0) * (1.0 - x2 * (1.0 / 72.0)))));
+    let sin = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0) * (1.0 - x2 * (1.0 / 42.0))));
     let cos = 1.0
         - x2 * 0.5
-            * (1.0
-                - x2 * (1.0 / 12.0)
-                    * (1.0
-                        - x2 * (1.0 / 30.0)
-                            * (1.0 - x2 * (1.0 / 56.0) * (1.0 - x2 * (1.0 / 90.0)))));
+            * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0) * (1.0 - x2 * (1.0 / 56.0))));
     (sin, cos)
 }
 
@@ -360,7 +365,7 @@ mod tests {
 
     #[test]
     fn series_matches_the_library() {
-        for i in -800..=800 {
+        for i in -500..=500 {
             let x = i as f32 / 1000.0;
             let (s, c) = sin_cos(x);
             assert!(
