@@ -12,7 +12,7 @@
 
 use crate::calibration::RegionAngles;
 use crate::kinematics::{
-    solve_chain, solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch,
+    rotate, solve_chain, solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch,
 };
 use crate::skeleton::{BodyPart, Digit, Joint, Side, JOINT_COUNT};
 use crate::subject::Subject;
@@ -648,7 +648,8 @@ pub fn forward_kinematics(
 ) {
     positions[Joint::Hips.index()] = Vec3::new(0.0, subject.standing_hip_height(), 0.0);
     for (j, parent) in PARENTS.iter().enumerate().skip(1) {
-        positions[j] = positions[*parent] + rotations[*parent] * offsets[j];
+        let step = rotate(rotations[*parent], offsets[j].into());
+        positions[j] = positions[*parent] + Vec3::from(step);
     }
     let lowest = FOOT_JOINTS
         .iter()

@@ -143,13 +143,22 @@ impl ChainWalk {
     #[inline(always)]
     fn step(&mut self, scratch: &RegionScratch) -> (Quat, Vec3) {
         let (batch, lane) = (&scratch.batches[self.region / BATCH], self.region % BATCH);
-        self.p += self.q * batch.tangent(lane);
+        self.p += rotate(self.q, batch.tangent(lane));
         // a product of unit quaternions stays unit to within a few f32 steps over a
         // tape's length: renormalising here would only lengthen the chain of work
         self.q *= batch.turn(lane);
         self.region += 1;
         (self.q, self.p.into())
     }
+}
+
+/// `q · v · q⁻¹` for a unit quaternion, as `v + w·t + u × t` with `t = 2 u × v`: two
+/// cross products, about half the work of the general formula.
+#[inline(always)]
+pub fn rotate(q: Quat, v: Vec3A) -> Vec3A {
+    let u = Vec3A::new(q.x, q.y, q.z);
+    let t = 2.0 * u.cross(v);
+    v + q.w * t + u.cross(t)
 }
 
 /// Per-region results of [`solve_chains`]' first pass, for every region of every chain
