@@ -66,16 +66,16 @@ impl RegionCalibration {
     #[inline]
     pub fn angles(&self, top: f32, bottom: f32) -> RegionAngles {
         let first = apply(&self.bend_up_twist_pos, top, bottom);
-        // chosen by index, not by branches: the quadrant changes from region to region
+        // chosen by selects, not branches: the quadrant changes from region to region,
         // and a mispredicted branch costs more than the whole sum
-        let sets = [
-            &self.bend_up_twist_pos,
-            &self.bend_up_twist_neg,
-            &self.bend_down_twist_pos,
+        let twist_neg = first.twist < 0.0;
+        let up = select(twist_neg, &self.bend_up_twist_neg, &self.bend_up_twist_pos);
+        let down = select(
+            twist_neg,
             &self.bend_down_twist_neg,
-        ];
-        let quadrant = (usize::from(first.bend < 0.0) << 1) | usize::from(first.twist < 0.0);
-        apply(sets[quadrant], top, bottom)
+            &self.bend_down_twist_pos,
+        );
+        apply(select(first.bend < 0.0, down, up), top, bottom)
     }
 
     /// The offset-corrected counts that give these angles (what a tape would read).
@@ -88,6 +88,15 @@ impl RegionCalibration {
         let top = (d * angles.bend - b * angles.twist) / det;
         let bottom = (a * angles.twist - c * angles.bend) / det;
         Some((top, bottom))
+    }
+}
+
+#[inline(always)]
+fn select<'a>(condition: bool, yes: &'a Coefficients, no: &'a Coefficients) -> &'a Coefficients {
+    if condition {
+        yes
+    } else {
+        no
     }
 }
 
@@ -151,25 +160,20 @@ impl TapeCalibration {
                 calibrated: 2 * self.regions.len(),
             });
         }
-        out.clear();
         let twist_gain = if self.bend_only { 0.0 } else { 1.0 };
+        out.resize(self.regions.len(), RegionAngles::default());
         let pairs = counts
             .chunks_exact(2)
             .zip(self.flat_offsets.chunks_exact(2));
-        out.extend(
-            self.regions
-                .iter()
-                .zip(pairs)
-                .map(|(region, (count, flat))| {
-                    let top = count[0] as f32 - flat[0];
-                    let bottom = count[1] as f32 - flat[1];
-                    let angles = region.angles(top, bottom);
-                    RegionAngles {
-                        bend: angles.bend,
-                        twist: angles.twist * twist_gain,
-                    }
-                }),
-        );
+        for ((angles, region), (count, flat)) in out.iter_mut().zip(&self.regions).zip(pairs) {
+            let top = count[0] as f32 - flat[0];
+            let bottom = count[1] as f32 - flat[1];
+            let found = region.angles(top, bottom);
+            *angles = RegionAngles {
+                bend: found.bend,
+                twist: found.twist * twist_gain,
+            };
+        }
         Ok(())
     }
 
