@@ -5,17 +5,12 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use shapewrap::body::TapeAngles;
 use shapewrap::calibration::RegionAngles;
 use shapewrap::sim::{Motion, SimPerformer};
-use shapewrap::{BodyModel, BodyPart, BodyPose, Subject};
+use shapewrap::{BodyPart, BodyPose, Subject};
 use std::hint::black_box;
 
 fn full_suit(c: &mut Criterion) {
     let performer = SimPerformer::new(Subject::default(), 1);
-    let mut model = BodyModel::new(Subject::default(), 5);
-    let homing: Vec<Vec<RegionAngles>> = BodyPart::ALL
-        .iter()
-        .map(|p| performer.region_angles(*p, Motion::Homing, 0.0))
-        .collect();
-    model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
+    let mut model = performer.homed_model(5);
     let counts: Vec<Vec<u16>> = BodyPart::ALL
         .iter()
         .map(|p| performer.counts(*p, Motion::Walk, 0.37))

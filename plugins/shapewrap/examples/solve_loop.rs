@@ -2,9 +2,8 @@
 //! `valgrind --tool=callgrind` (repeatable, unlike wall-clock time on a busy machine).
 
 use shapewrap::body::TapeAngles;
-use shapewrap::calibration::RegionAngles;
 use shapewrap::sim::{Motion, SimPerformer};
-use shapewrap::{BodyModel, BodyPart, BodyPose, Subject};
+use shapewrap::{BodyPose, Subject};
 
 fn main() {
     let iterations: usize = std::env::args()
@@ -12,11 +11,8 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(10_000);
     let performer = SimPerformer::new(Subject::default(), 1);
-    let mut model = BodyModel::new(Subject::default(), 5);
-    let angles: Vec<Vec<RegionAngles>> = BodyPart::ALL
-        .iter()
-        .map(|p| performer.region_angles(*p, Motion::Walk, 0.37))
-        .collect();
+    let mut model = performer.homed_model(5);
+    let angles = performer.all_region_angles(Motion::Walk, 0.37);
     let mut pose = BodyPose::default();
     let input: TapeAngles = std::array::from_fn(|i| Some(&angles[i][..]));
     let started = std::time::Instant::now();

@@ -113,6 +113,22 @@ impl SimPerformer {
         angles
     }
 
+    /// Every tape's region angles in this pose, by [`BodyPart::index`].
+    pub fn all_region_angles(&self, motion: Motion, t: f32) -> Vec<Vec<RegionAngles>> {
+        BodyPart::ALL
+            .iter()
+            .map(|p| self.region_angles(*p, motion, t))
+            .collect()
+    }
+
+    /// A body model of this performer, homed on the exact angles of the homing pose.
+    pub fn homed_model(&self, interval: u32) -> BodyModel {
+        let mut model = BodyModel::new(self.subject().clone(), interval);
+        let homing = self.all_region_angles(Motion::Homing, 0.0);
+        model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
+        model
+    }
+
     /// The raw counts a tape sends in this pose (before noise).
     pub fn counts(&self, part: BodyPart, motion: Motion, t: f32) -> Vec<u16> {
         let angles = self.region_angles(part, motion, t);
@@ -229,13 +245,7 @@ mod tests {
     #[test]
     fn exact_angles_solve_to_the_truth() {
         let performer = SimPerformer::new(Subject::default(), 1);
-        let mut model = BodyModel::new(Subject::default(), 5);
-        let homing: Vec<Vec<RegionAngles>> = BodyPart::ALL
-            .iter()
-            .map(|p| performer.region_angles(*p, Motion::Homing, 0.0))
-            .collect();
-        let angles: TapeAngles = std::array::from_fn(|i| Some(&homing[i][..]));
-        model.capture_homing(&angles);
+        let mut model = performer.homed_model(5);
         for (j, (found, truth)) in model.mounts().iter().zip(performer.mounts()).enumerate() {
             assert!(found.angle_between(*truth) < 1e-4, "{}", Joint::ALL[j]);
         }
@@ -243,10 +253,7 @@ mod tests {
         for motion in Motion::LIBRARY {
             for step in 0..20 {
                 let t = step as f32 * 0.173;
-                let sample: Vec<Vec<RegionAngles>> = BodyPart::ALL
-                    .iter()
-                    .map(|p| performer.region_angles(*p, motion, t))
-                    .collect();
+                let sample = performer.all_region_angles(motion, t);
                 let angles: TapeAngles = std::array::from_fn(|i| Some(&sample[i][..]));
                 model.solve(&angles, &mut pose);
                 let truth = performer.truth(motion, t);
