@@ -189,10 +189,21 @@ fn digit_base_rotation(side: Side, splay_degrees: f32) -> Quat {
     Quat::from_rotation_z(splay_degrees.to_radians()) * Quat::from_rotation_x(roll)
 }
 
-/// The solved shape of one tape, in the body frame (mm): one polyline per chain.
+/// The solved shape of one tape: one polyline per chain, in the body's orientation and
+/// relative to `origin`, the position of the joint the tape is clamped to (mm).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TapeShape {
+    pub origin: Vec3,
     pub chains: Vec<Vec<Vec3>>,
+}
+
+impl TapeShape {
+    /// Every chain's points in the body frame.
+    pub fn world_chains(&self) -> impl Iterator<Item = impl Iterator<Item = Vec3> + '_> + '_ {
+        self.chains
+            .iter()
+            .map(|chain| chain.iter().map(|p| *p + self.origin))
+    }
 }
 
 /// The performer's pose: every joint's position (mm) and bone orientation in the
@@ -426,14 +437,9 @@ impl BodyModel {
             &pose.rotations,
             &mut pose.positions,
         );
-        for part in BodyPart::ALL {
-            let i = part.index();
-            for (chain, points) in self.layouts[i].chains.iter().zip(&mut pose.tapes[i].chains) {
-                let origin = pose.positions[chain.parent.index()];
-                for p in points.iter_mut() {
-                    *p += origin;
-                }
-            }
+        for (layout, shape) in self.layouts.iter().zip(&mut pose.tapes) {
+            // every chain of a tape is clamped to the same joint
+            shape.origin = pose.positions[layout.chains[0].parent.index()];
         }
         pose.sequence += 1;
     }
@@ -670,6 +676,10 @@ mod tests {
         let subject = Subject::default();
         for part in BodyPart::ALL {
             let layout = TapeLayout::standard(part, &subject);
+            assert!(layout
+                .chains
+                .iter()
+                .all(|c| c.parent == layout.chains[0].parent));
             let used: usize = layout.chains.iter().map(ChainLayout::region_count).sum();
             assert!(used <= layout.regions, "{part}");
             let lengths = layout.region_lengths();
