@@ -1,3 +1,5 @@
-//! The shapestudio app: plugin assembly for the headless and (later) windowed studio.
+//! The shapestudio app: plugin assembly for the headless and (later) windowed studio,
+//! and offline export.
 
 pub mod app;
+pub mod offline;

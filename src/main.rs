@@ -26,8 +26,38 @@ enum Command {
     Live(LiveArgs),
     /// Run the simulated suit on pseudo-terminals and print their paths.
     Simulate(SimulateArgs),
+    /// Record joint data offline: a simulated motion into joint-data files.
+    Export(ExportArgs),
     /// List this machine's serial ports.
     Ports,
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The simulated motion to export (homing, idle, arm-wave, walk, squat, reach).
+    #[arg(long, value_parser = parse_motion)]
+    sim: Motion,
+    /// How long a take to make.
+    #[arg(long, default_value_t = 10.0)]
+    seconds: f64,
+    /// Samples per second.
+    #[arg(long, default_value_t = 100.0)]
+    rate: f64,
+    /// Which tapes the suit has (default: all eight).
+    #[arg(long = "part", value_parser = parse_part)]
+    parts: Vec<BodyPart>,
+    /// Write Global Position and Orientation text here.
+    #[arg(long, value_name = "FILE")]
+    gpo: Option<PathBuf>,
+    /// Commas between the numbers of text files instead of spaces.
+    #[arg(long)]
+    comma: bool,
+    /// The performer's subject file (TOML).
+    #[arg(long, value_name = "FILE")]
+    subject: Option<PathBuf>,
+    /// Chooses the simulated suit's fit and calibration.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
 }
 
 #[derive(Args)]
@@ -150,8 +180,47 @@ fn main() -> Result<()> {
         }),
         Some(Command::Live(args)) => live(args),
         Some(Command::Simulate(args)) => simulate(args),
+        Some(Command::Export(args)) => export(args),
         Some(Command::Ports) => ports(),
     }
+}
+
+fn export(args: ExportArgs) -> Result<()> {
+    if args.gpo.is_none() {
+        bail!("nothing to write: give --gpo FILE");
+    }
+    if !(args.rate > 0.0 && args.rate <= 1000.0) {
+        bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);
+    }
+    if !(args.seconds >= 0.0 && args.seconds.is_finite()) {
+        bail!("--seconds {} is not a duration", args.seconds);
+    }
+    if args.sim == Motion::Flat {
+        bail!("`flat` is the tapes lying on a table, not a performance to export");
+    }
+    let job = shapestudio::offline::SimExport {
+        motion: args.sim,
+        seconds: args.seconds,
+        rate_hz: args.rate,
+        parts: if args.parts.is_empty() {
+            BodyPart::ALL.to_vec()
+        } else {
+            args.parts
+        },
+        subject: load_subject(&args.subject)?,
+        seed: args.seed,
+        gpo: args.gpo.clone(),
+        delimiter: if args.comma {
+            export::Delimiter::Comma
+        } else {
+            export::Delimiter::Space
+        },
+    };
+    let samples = shapestudio::offline::export_simulated(&job)?;
+    if let Some(path) = &args.gpo {
+        println!("{samples} samples of {} to {}", job.motion, path.display());
+    }
+    Ok(())
 }
 
 fn live(args: LiveArgs) -> Result<()> {

@@ -170,14 +170,15 @@ fn walk(pose: &mut Pose, t: f32) {
             phase + PI
         };
         let [hip, knee, ankle, foot_knuckle, _] = Joint::leg(side);
-        pose.set(hip, local(0.4 * p.sin(), 0.03 * s, 0.05 * s * p.sin()));
+        let thigh = 0.4 * p.sin();
         let lift = (p + 1.2).sin().max(0.0);
-        pose.set(knee, local(-0.1 - 0.9 * lift, 0.0, 0.0));
-        pose.set(ankle, local(0.15 * p.cos() - 0.1, 0.0, 0.0));
-        pose.set(
-            foot_knuckle,
-            local(0.25 * (p - 0.5).sin().max(0.0), 0.0, 0.0),
-        );
+        let shin = -0.1 - 0.9 * lift;
+        pose.set(hip, local(thigh, 0.03 * s, 0.05 * s * p.sin()));
+        pose.set(knee, local(shin, 0.0, 0.0));
+        // the foot stays level (a leg's hinges share one axis), toes off a little
+        let toe_off = 0.2 * (p - 0.5).sin().max(0.0);
+        pose.set(ankle, local(-(thigh + shin) - toe_off, 0.0, 0.0));
+        pose.set(foot_knuckle, local(toe_off, 0.0, 0.0));
         let [collar, shoulder, elbow, _, _, _] = Joint::arm(side);
         pose.set(collar, local(0.0, 0.03 * s * p.cos(), 0.0));
         pose.set(shoulder, arm_down(side, -0.35 * p.sin()));

@@ -1,0 +1,333 @@
+//! ShapeRecorder's Global Position and Orientation text: one line per sample, the
+//! manual's 235 columns in its order (those of absent tapes left out), then the time
+//! stamp in ms.
+//!
+//! Axes: X forward at homing, Y up, Z to the performer's right; millimetres. Angles in
+//! degrees, written roll, pitch, yaw: yaw first about +Y, pitch about the rotated +Z,
+//! roll about the doubly rotated +X (`R = Ry(yaw) · Rz(pitch) · Rx(roll)`); all zero is
+//! a limb along +X. That is the studio's internal frame and bone convention, so no axis
+//! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
+//! homing) yaw and roll turn about the same axis; roll is then written 0.
+
+use crate::text::{Delimiter, TextLine};
+use glam::{Mat3, Quat};
+use shapewrap::skeleton::{Digit, Joint, Side};
+use shapewrap::{BodyPart, BodyPose};
+use std::io::{self, Write};
+
+/// One group of three columns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GpoItem {
+    /// X, Y, Z of a joint (mm).
+    Position(Joint),
+    /// Roll, pitch, yaw of the bone that starts at a joint (degrees).
+    Angles(Joint),
+}
+
+/// Which columns a file has, from the tapes present.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GpoLayout {
+    items: Vec<GpoItem>,
+}
+
+impl GpoLayout {
+    /// The layout for a suit with these tapes (and gloves).
+    pub fn new(parts: &[BodyPart]) -> Self {
+        use GpoItem::{Angles, Position};
+        use Joint::*;
+        let has = |p: BodyPart| parts.contains(&p);
+        let mut items = vec![Position(Hips), Angles(Hips)];
+        for (side, arm, hand) in [
+            (Side::Left, BodyPart::LeftArm, BodyPart::LeftHand),
+            (Side::Right, BodyPart::RightArm, BodyPart::RightHand),
+        ] {
+            if !has(arm) {
+                continue;
+            }
+            let [collar, shoulder, elbow, wrist, knuckle, _] = Joint::arm(side);
+            items.push(Angles(collar));
+            for joint in [shoulder, elbow, wrist] {
+                items.extend([Position(joint), Angles(joint)]);
+            }
+            // the tape's own finger, unless a ShapeHand gives the fingers
+            if !has(hand) {
+                items.extend([Position(knuckle), Angles(knuckle)]);
+            }
+        }
+        for (side, leg) in [
+            (Side::Left, BodyPart::LeftLeg),
+            (Side::Right, BodyPart::RightLeg),
+        ] {
+            if has(leg) {
+                let [hip, knee, ankle, foot_knuckle, _] = Joint::leg(side);
+                for joint in [hip, knee, ankle, foot_knuckle] {
+                    items.extend([Position(joint), Angles(joint)]);
+                }
+            }
+        }
+        if has(BodyPart::Head) {
+            items.extend([Position(Head), Angles(Head)]);
+        }
+        if has(BodyPart::Back) {
+            items.extend([Position(Thoracic), Angles(Thoracic)]);
+        }
+        for (side, hand) in [
+            (Side::Left, BodyPart::LeftHand),
+            (Side::Right, BodyPart::RightHand),
+        ] {
+            if !has(hand) {
+                continue;
+            }
+            for digit in Digit::ALL {
+                let joints = Joint::digit(side, digit);
+                // the thumb's columns start at its MCP joint, a finger's at its knuckle
+                let from = if digit == Digit::Thumb { 1 } else { 0 };
+                items.extend(joints[from..].iter().map(|j| Position(*j)));
+            }
+        }
+        GpoLayout { items }
+    }
+
+    /// The full suit with both ShapeHands.
+    pub fn full_suit() -> Self {
+        Self::new(&BodyPart::ALL)
+    }
+
+    pub fn items(&self) -> &[GpoItem] {
+        &self.items
+    }
+
+    /// Columns on a line, time stamp included.
+    pub fn column_count(&self) -> usize {
+        3 * self.items.len() + 1
+    }
+
+    /// A name per column, for documentation and checks (the file itself has none).
+    pub fn column_names(&self) -> Vec<String> {
+        let mut names = Vec::with_capacity(self.column_count());
+        for item in &self.items {
+            match item {
+                GpoItem::Position(j) => names.extend(["X", "Y", "Z"].map(|a| format!("{j}.{a}"))),
+                GpoItem::Angles(j) => {
+                    names.extend(["roll", "pitch", "yaw"].map(|a| format!("{j}.{a}")))
+                }
+            }
+        }
+        names.push("time_ms".into());
+        names
+    }
+}
+
+/// Roll, pitch and yaw (degrees) of a bone orientation: `R = Ry(yaw) · Rz(pitch) · Rx(roll)`.
+pub fn roll_pitch_yaw(rotation: Quat) -> [f32; 3] {
+    let m = Mat3::from_quat(rotation.normalize());
+    // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch)
+    let sin_pitch = m.x_axis.y.clamp(-1.0, 1.0);
+    let pitch = sin_pitch.asin();
+    let cos_pitch = (m.x_axis.x * m.x_axis.x + m.x_axis.z * m.x_axis.z).sqrt();
+    let (yaw, roll) = if cos_pitch > 1e-6 {
+        // the second row of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
+        (
+            (-m.x_axis.z).atan2(m.x_axis.x),
+            (-m.z_axis.y).atan2(m.y_axis.y),
+        )
+    } else {
+        // straight up or down: R · Z = (sin yaw, 0, cos yaw) with roll taken as 0
+        (m.z_axis.x.atan2(m.z_axis.z), 0.0)
+    };
+    [roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()]
+}
+
+/// The rotation of roll, pitch and yaw in degrees (the inverse of [`roll_pitch_yaw`]).
+pub fn from_roll_pitch_yaw([roll, pitch, yaw]: [f32; 3]) -> Quat {
+    Quat::from_rotation_y(yaw.to_radians())
+        * Quat::from_rotation_z(pitch.to_radians())
+        * Quat::from_rotation_x(roll.to_radians())
+}
+
+/// Writes Global Position and Orientation lines.
+pub struct GpoWriter<W: Write> {
+    out: W,
+    layout: GpoLayout,
+    line: TextLine,
+}
+
+impl<W: Write> GpoWriter<W> {
+    /// A writer with this layout; wrap files in a `BufWriter`.
+    pub fn new(out: W, layout: GpoLayout, delimiter: Delimiter) -> Self {
+        GpoWriter {
+            out,
+            layout,
+            line: TextLine::new(delimiter),
+        }
+    }
+
+    pub fn layout(&self) -> &GpoLayout {
+        &self.layout
+    }
+
+    /// Appends one sample's line.
+    pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
+        self.line.clear();
+        for item in &self.layout.items {
+            match *item {
+                GpoItem::Position(joint) => self.line.push_vec3(pose.position(joint).to_array()),
+                GpoItem::Angles(joint) => self.line.push_vec3(roll_pitch_yaw(pose.rotation(joint))),
+            }
+        }
+        self.line.push_time(time_ms);
+        self.out.write_all(self.line.finish())
+    }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn parts(list: &[BodyPart]) -> Vec<BodyPart> {
+        list.to_vec()
+    }
+
+    #[test]
+    fn the_full_suit_without_shapehands_has_the_manuals_first_120_columns() {
+        use BodyPart::*;
+        let layout = GpoLayout::new(&parts(&[LeftArm, RightArm, LeftLeg, RightLeg, Back, Head]));
+        assert_eq!(layout.column_count(), 120 + 1);
+        let names = layout.column_names();
+        // spot checks against the manual's numbering (1-based)
+        assert_eq!(names[0], "Hips.X");
+        assert_eq!(names[6], "LeftCollar.roll"); // 7. left collarbone roll
+        assert_eq!(names[9], "LeftShoulder.X"); // 10. left shoulder X
+        assert_eq!(names[27], "LeftKnuckle.X"); // 28. left hand knuckle X
+        assert_eq!(names[33], "RightCollar.roll"); // 34.
+        assert_eq!(names[60], "LeftHip.X"); // 61. left hip centre X
+        assert_eq!(names[84], "RightHip.X"); // 85.
+        assert_eq!(names[108], "Head.X"); // 109. centre of head X
+        assert_eq!(names[114], "Thoracic.X"); // 115.
+        assert_eq!(names[119], "Thoracic.yaw"); // 120.
+        assert_eq!(names[120], "time_ms");
+    }
+
+    #[test]
+    fn the_full_suit_with_shapehands_has_all_235() {
+        let layout = GpoLayout::full_suit();
+        // with both gloves the tapes' own knuckle and finger columns go (2 × 6)
+        assert_eq!(layout.column_count(), 235 - 12);
+        let names = layout.column_names();
+        let first_finger = names.iter().position(|n| n == "LeftThumbMcp.X").unwrap();
+        assert_eq!(names[first_finger - 1], "Thoracic.yaw");
+        assert_eq!(names[first_finger + 3], "LeftThumbIp.X");
+        assert_eq!(names[first_finger + 6], "LeftThumbTip.X");
+        assert_eq!(names[first_finger + 9], "LeftIndexMcp.X");
+        let right = names.iter().position(|n| n == "RightThumbMcp.X").unwrap();
+        assert_eq!(right - first_finger, 57, "19 left-hand points");
+        assert_eq!(names.len() - 1 - right, 57);
+    }
+
+    #[test]
+    fn column_counts_follow_the_presence_rules() {
+        use BodyPart::*;
+        // the manual's numbering, less what the footnotes take out
+        let full_no_hands = 120 + 1;
+        let cases: &[(&[BodyPart], usize)] = &[
+            (
+                &[LeftArm, RightArm, LeftLeg, RightLeg, Back, Head],
+                full_no_hands,
+            ),
+            (&BodyPart::ALL, 235 - 12),
+            (
+                &[RightArm, LeftLeg, RightLeg, Back, Head],
+                full_no_hands - 27,
+            ),
+            (
+                &[LeftArm, RightArm, LeftLeg, RightLeg, Back, Head, LeftHand],
+                full_no_hands - 6 + 57,
+            ),
+            (&[LeftLeg, RightLeg], 6 + 48 + 1),
+            (&[], 6 + 1),
+            // a glove without its arm tape: the fingers, and no knuckle either way
+            (&[LeftHand], 6 + 57 + 1),
+        ];
+        for (parts, count) in cases {
+            assert_eq!(GpoLayout::new(parts).column_count(), *count, "{parts:?}");
+        }
+    }
+
+    #[test]
+    fn angles_follow_the_manuals_order() {
+        // a pure yaw of 30° turns +X toward -Z (to the performer's left when facing +X)
+        let q = Quat::from_rotation_y(30f32.to_radians());
+        let [roll, pitch, yaw] = roll_pitch_yaw(q);
+        assert!(roll.abs() < 1e-4 && pitch.abs() < 1e-4 && (yaw - 30.0).abs() < 1e-4);
+        // pitch about Z raises the limb
+        let [_, pitch, _] = roll_pitch_yaw(Quat::from_rotation_z(0.5));
+        assert!((pitch - 0.5f32.to_degrees()).abs() < 1e-3);
+        // and they recompose, in yaw, pitch, roll order
+        let mut seed = 1u32;
+        let mut next = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
+        };
+        for _ in 0..500 {
+            let angles = [170.0 * next(), 85.0 * next(), 175.0 * next()];
+            let q = from_roll_pitch_yaw(angles);
+            let back = roll_pitch_yaw(q);
+            for (a, b) in angles.iter().zip(back) {
+                assert!((a - b).abs() < 0.01, "{angles:?} → {back:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn straight_up_is_pitch_90_with_the_yaw_kept() {
+        let q = Quat::from_rotation_y(0.3) * Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+        let [roll, pitch, yaw] = roll_pitch_yaw(q);
+        assert!((pitch - 90.0).abs() < 0.05 && roll == 0.0);
+        let back = from_roll_pitch_yaw([roll, pitch, yaw]);
+        assert!((back * Vec3::Z).abs_diff_eq(q * Vec3::Z, 1e-3));
+    }
+
+    #[test]
+    fn a_line_carries_the_pose() {
+        let mut pose = BodyPose::default();
+        pose.positions[Joint::Hips.index()] = Vec3::new(1.5, 930.25, -2.0);
+        pose.rotations[Joint::Hips.index()] = from_roll_pitch_yaw([10.0, 20.0, 30.0]);
+        let layout = GpoLayout::new(&[BodyPart::LeftLeg]);
+        let mut writer = GpoWriter::new(Vec::new(), layout.clone(), Delimiter::Comma);
+        writer.write_pose(&pose, 1234.5).unwrap();
+        writer.write_pose(&pose, 1244.5).unwrap();
+        let text = String::from_utf8(writer.into_inner()).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2);
+        let values: Vec<f64> = lines[0].split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values.len(), layout.column_count());
+        assert_eq!(&values[..3], &[1.5, 930.25, -2.0]);
+        for (got, want) in values[3..6].iter().zip([10.0, 20.0, 30.0]) {
+            assert!((got - want).abs() < 1e-3, "{got} vs {want}");
+        }
+        let knee = pose.position(Joint::LeftKnee);
+        let at = 3 * layout
+            .items()
+            .iter()
+            .position(|i| *i == GpoItem::Position(Joint::LeftKnee))
+            .unwrap();
+        assert!((values[at + 1] - knee.y as f64).abs() < 1e-3);
+        assert_eq!(*values.last().unwrap(), 1234.5);
+        assert!(lines[1].ends_with(",1244.5"));
+        let spaced = {
+            let mut w = GpoWriter::new(Vec::new(), layout, Delimiter::Space);
+            w.write_pose(&pose, 0.0).unwrap();
+            String::from_utf8(w.into_inner()).unwrap()
+        };
+        assert!(!spaced.contains(',') && spaced.split(' ').count() == values.len());
+    }
+}
