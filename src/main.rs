@@ -49,6 +49,9 @@ struct ExportArgs {
     /// Write Global Position and Orientation text here.
     #[arg(long, value_name = "FILE")]
     gpo: Option<PathBuf>,
+    /// Write MotionBuilder / Quest3D / Virtools quaternion text here.
+    #[arg(long, value_name = "FILE")]
+    mobu: Option<PathBuf>,
     /// Commas between the numbers of text files instead of spaces.
     #[arg(long)]
     comma: bool,
@@ -186,8 +189,8 @@ fn main() -> Result<()> {
 }
 
 fn export(args: ExportArgs) -> Result<()> {
-    if args.gpo.is_none() {
-        bail!("nothing to write: give --gpo FILE");
+    if args.gpo.is_none() && args.mobu.is_none() {
+        bail!("nothing to write: give --gpo FILE and/or --mobu FILE");
     }
     if !(args.rate > 0.0 && args.rate <= 1000.0) {
         bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);
@@ -210,6 +213,7 @@ fn export(args: ExportArgs) -> Result<()> {
         subject: load_subject(&args.subject)?,
         seed: args.seed,
         gpo: args.gpo.clone(),
+        mobu: args.mobu.clone(),
         delimiter: if args.comma {
             export::Delimiter::Comma
         } else {
@@ -217,7 +221,7 @@ fn export(args: ExportArgs) -> Result<()> {
         },
     };
     let samples = shapestudio::offline::export_simulated(&job)?;
-    if let Some(path) = &args.gpo {
+    for path in args.gpo.iter().chain(&args.mobu) {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
     Ok(())

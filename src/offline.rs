@@ -2,7 +2,7 @@
 //! through the same counts, calibration and solve as live capture, into joint-data files.
 
 use anyhow::{Context, Result};
-use export::{Delimiter, GpoLayout, GpoWriter};
+use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, PoseWriter};
 use indicatif::{ProgressBar, ProgressStyle};
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyPart, BodyPose, Subject};
@@ -20,6 +20,7 @@ pub struct SimExport {
     pub subject: Subject,
     pub seed: u64,
     pub gpo: Option<PathBuf>,
+    pub mobu: Option<PathBuf>,
     pub delimiter: Delimiter,
 }
 
@@ -45,18 +46,24 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
     let homing = decode(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| homing[i].as_deref()));
 
-    let mut gpo = match &job.gpo {
-        Some(path) => {
-            let file =
-                File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-            let layout = GpoLayout::new(&job.parts);
-            Some((
-                GpoWriter::new(BufWriter::new(file), layout, job.delimiter),
-                path,
-            ))
-        }
-        None => None,
+    let create = |path: &PathBuf| -> Result<BufWriter<File>> {
+        let file =
+            File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        Ok(BufWriter::new(file))
     };
+    let mut writers: Vec<(Box<dyn PoseWriter>, &PathBuf)> = Vec::new();
+    if let Some(path) = &job.gpo {
+        let layout = GpoLayout::new(&job.parts);
+        writers.push((
+            Box::new(GpoWriter::new(create(path)?, layout, job.delimiter)),
+            path,
+        ));
+    }
+    if let Some(path) = &job.mobu {
+        let layout = MobuLayout::new(&job.parts);
+        let writer = MobuWriter::new(create(path)?, layout, &model, job.delimiter);
+        writers.push((Box::new(writer), path));
+    }
     let samples = (job.seconds * job.rate_hz).round().max(0.0) as u64;
     let progress = ProgressBar::new(samples);
     progress.set_style(
@@ -68,7 +75,7 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
         let t = k as f64 / job.rate_hz;
         let sample = decode(job.motion, t as f32);
         model.solve(&std::array::from_fn(|i| sample[i].as_deref()), &mut pose);
-        if let Some((writer, path)) = &mut gpo {
+        for (writer, path) in &mut writers {
             writer
                 .write_pose(&pose, t * 1000.0)
                 .with_context(|| format!("writing {}", path.display()))?;
@@ -78,9 +85,9 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
         }
     }
     progress.finish_and_clear();
-    if let Some((mut writer, path)) = gpo {
+    for (writer, path) in &mut writers {
         writer
-            .flush()
+            .finish()
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(samples)

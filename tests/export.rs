@@ -15,6 +15,12 @@ fn shapestudio(args: &[&str]) -> (bool, String) {
     (out.status.success(), text)
 }
 
+/// The angle between two orientations, without `acos`'s loss of precision near zero.
+fn angle_deg(a: glam::Quat, b: glam::Quat) -> f32 {
+    let d = a.inverse() * b;
+    (2.0 * glam::Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())).to_degrees()
+}
+
 fn temp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("{name}-{}", std::process::id()))
 }
@@ -55,15 +61,16 @@ fn gpo_export_writes_what_the_performer_did() {
                     worst_mm = worst_mm.max(d);
                 }
                 GpoItem::Angles(j) => {
-                    let a = from_roll_pitch_yaw(v).angle_between(truth.rotation(*j));
-                    worst_deg = worst_deg.max(a.to_degrees());
+                    let a = angle_deg(from_roll_pitch_yaw(v), truth.rotation(*j));
+                    worst_deg = worst_deg.max(a);
                 }
             }
         }
     }
     // quantised counts, homing from counts: the closed loop's figures
+    println!("GPO export against the truth: {worst_mm:.3} mm, {worst_deg:.4}°");
     assert!(worst_mm < 1.0, "{worst_mm} mm");
-    assert!(worst_deg < 0.1, "{worst_deg}°");
+    assert!(worst_deg < 0.05, "{worst_deg}°");
     let _ = std::fs::remove_file(path);
 }
 
@@ -103,9 +110,67 @@ fn export_errors_are_clear() {
         "{said}"
     );
     let (ok, said) = shapestudio(&["export", "--sim", "walk"]);
-    assert!(!ok && said.contains("nothing to write"), "{said}");
+    assert!(
+        !ok && said.contains("nothing to write: give --gpo FILE and/or --mobu FILE"),
+        "{said}"
+    );
     let (ok, said) = shapestudio(&["export", "--sim", "moonwalk", "--gpo", "a.txt"]);
     assert!(!ok && said.contains("`moonwalk` is not a motion"), "{said}");
     let (ok, said) = shapestudio(&["export", "--sim", "walk", "--rate", "0", "--gpo", "a.txt"]);
     assert!(!ok && said.contains("not a sample rate"), "{said}");
+}
+
+#[test]
+fn mobu_export_has_the_manuals_columns_and_turns() {
+    use export::mobu::{base_pose, mobu_position, MobuItem, MobuLayout};
+    let path = temp("reach.mobu.txt");
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "reach",
+        "--seconds",
+        "1",
+        "--mobu",
+        path.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let layout = MobuLayout::full_suit();
+    let performer = SimPerformer::new(Subject::default(), 1);
+    let base = base_pose(&performer.homed_model(5));
+    let to_mobu = glam::Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2);
+    let mut worst = (0f32, 0f32);
+    for (k, line) in text.lines().enumerate() {
+        let v: Vec<f32> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(v.len(), 256);
+        let truth = performer.truth(Motion::Reach, k as f32 / 100.0);
+        let mut at = 0;
+        for item in layout.items() {
+            match item {
+                MobuItem::Position(j) => {
+                    let want = mobu_position(truth.position(*j));
+                    worst.0 = worst
+                        .0
+                        .max((glam::Vec3::new(v[at], v[at + 1], v[at + 2]) - want).length());
+                    at += 3;
+                }
+                MobuItem::Rotation(j) => {
+                    let q = glam::Quat::from_xyzw(v[at + 1], v[at + 2], v[at + 3], v[at]);
+                    // back to the internal frame and onto the base pose: the true bone
+                    let bone = to_mobu.inverse() * q * to_mobu * base[j.index()];
+                    worst.1 = worst
+                        .1
+                        .max(bone.angle_between(truth.rotation(*j)).to_degrees());
+                    at += 4;
+                }
+            }
+        }
+    }
+    println!(
+        "MotionBuilder export against the truth: {:.3} mm, {:.4}°",
+        worst.0, worst.1
+    );
+    // the distal finger bones end twenty regions from the hips: quantisation adds up there
+    assert!(worst.0 < 1.0 && worst.1 < 0.25, "{worst:?}");
+    let _ = std::fs::remove_file(path);
 }

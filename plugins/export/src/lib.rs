@@ -1,9 +1,38 @@
 //! Joint-data writers: each format's file layout and the coordinate conventions it
 //! converts to at its boundary. So far: ShapeRecorder's Global Position and Orientation
-//! text ([`gpo`]).
+//! text ([`gpo`]) and the MotionBuilder quaternion text ([`mobu`]).
 
 pub mod gpo;
+pub mod mobu;
 pub mod text;
 
 pub use gpo::{GpoLayout, GpoWriter};
+pub use mobu::{MobuLayout, MobuWriter};
 pub use text::Delimiter;
+
+use shapewrap::BodyPose;
+
+/// A joint-data file being written, one sample at a time.
+pub trait PoseWriter {
+    fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> std::io::Result<()>;
+    /// Writes out what is buffered; the file is complete after this.
+    fn finish(&mut self) -> std::io::Result<()>;
+}
+
+impl<W: std::io::Write> PoseWriter for GpoWriter<W> {
+    fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> std::io::Result<()> {
+        GpoWriter::write_pose(self, pose, time_ms)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.flush()
+    }
+}
+
+impl<W: std::io::Write> PoseWriter for MobuWriter<W> {
+    fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> std::io::Result<()> {
+        MobuWriter::write_pose(self, pose, time_ms)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.flush()
+    }
+}
