@@ -52,6 +52,12 @@ struct ExportArgs {
     /// Write MotionBuilder / Quest3D / Virtools quaternion text here.
     #[arg(long, value_name = "FILE")]
     mobu: Option<PathBuf>,
+    /// Write BVH here.
+    #[arg(long, value_name = "FILE")]
+    bvh: Option<PathBuf>,
+    /// BVH with toe joints (some packages take toes, some do not).
+    #[arg(long)]
+    toes: bool,
     /// Commas between the numbers of text files instead of spaces.
     #[arg(long)]
     comma: bool,
@@ -189,8 +195,8 @@ fn main() -> Result<()> {
 }
 
 fn export(args: ExportArgs) -> Result<()> {
-    if args.gpo.is_none() && args.mobu.is_none() {
-        bail!("nothing to write: give --gpo FILE and/or --mobu FILE");
+    if args.gpo.is_none() && args.mobu.is_none() && args.bvh.is_none() {
+        bail!("nothing to write: give --bvh, --gpo and/or --mobu with a file");
     }
     if !(args.rate > 0.0 && args.rate <= 1000.0) {
         bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);
@@ -214,6 +220,8 @@ fn export(args: ExportArgs) -> Result<()> {
         seed: args.seed,
         gpo: args.gpo.clone(),
         mobu: args.mobu.clone(),
+        bvh: args.bvh.clone(),
+        toes: args.toes,
         delimiter: if args.comma {
             export::Delimiter::Comma
         } else {
@@ -221,7 +229,7 @@ fn export(args: ExportArgs) -> Result<()> {
         },
     };
     let samples = shapestudio::offline::export_simulated(&job)?;
-    for path in args.gpo.iter().chain(&args.mobu) {
+    for path in args.bvh.iter().chain(&args.gpo).chain(&args.mobu) {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
     Ok(())

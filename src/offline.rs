@@ -2,7 +2,9 @@
 //! through the same counts, calibration and solve as live capture, into joint-data files.
 
 use anyhow::{Context, Result};
-use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, PoseWriter};
+use export::{
+    BvhSkeleton, BvhWriter, Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, PoseWriter,
+};
 use indicatif::{ProgressBar, ProgressStyle};
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyPart, BodyPose, Subject};
@@ -21,6 +23,9 @@ pub struct SimExport {
     pub seed: u64,
     pub gpo: Option<PathBuf>,
     pub mobu: Option<PathBuf>,
+    pub bvh: Option<PathBuf>,
+    /// BVH with toe joints.
+    pub toes: bool,
     pub delimiter: Delimiter,
 }
 
@@ -58,6 +63,12 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
             Box::new(GpoWriter::new(create(path)?, layout, job.delimiter)),
             path,
         ));
+    }
+    if let Some(path) = &job.bvh {
+        let skeleton = BvhSkeleton::new(&model, job.toes);
+        let writer = BvhWriter::new(create(path)?, skeleton, 1.0 / job.rate_hz)
+            .with_context(|| format!("writing {}", path.display()))?;
+        writers.push((Box::new(writer), path));
     }
     if let Some(path) = &job.mobu {
         let layout = MobuLayout::new(&job.parts);

@@ -111,7 +111,7 @@ fn export_errors_are_clear() {
     );
     let (ok, said) = shapestudio(&["export", "--sim", "walk"]);
     assert!(
-        !ok && said.contains("nothing to write: give --gpo FILE and/or --mobu FILE"),
+        !ok && said.contains("nothing to write: give --bvh, --gpo and/or --mobu with a file"),
         "{said}"
     );
     let (ok, said) = shapestudio(&["export", "--sim", "moonwalk", "--gpo", "a.txt"]);
@@ -173,4 +173,50 @@ fn mobu_export_has_the_manuals_columns_and_turns() {
     // the distal finger bones end twenty regions from the hips: quantisation adds up there
     assert!(worst.0 < 1.0 && worst.1 < 0.25, "{worst:?}");
     let _ = std::fs::remove_file(path);
+}
+
+#[test]
+fn one_take_to_bvh_gpo_and_mobu_agree() {
+    use export::gpo::GpoItem;
+    let (bvh, gpo) = (temp("take.bvh"), temp("take.gpo.txt"));
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "squat",
+        "--seconds",
+        "1",
+        "--toes",
+        "--bvh",
+        bvh.to_str().unwrap(),
+        "--gpo",
+        gpo.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let parsed = bvh_anim::from_bytes(std::fs::read(&bvh).unwrap()).expect("bvh_anim reads it");
+    assert_eq!(parsed.frames().len(), 100);
+    assert!(parsed
+        .joints()
+        .any(|j| j.data().name() == "LeftFootKnuckle"));
+    // the hips: BVH's root position channels (cm, X left, Z forward) against GPO's (mm)
+    let layout = GpoLayout::full_suit();
+    assert_eq!(layout.items()[0], GpoItem::Position(shapewrap::Joint::Hips));
+    let root = parsed.root_joint().unwrap();
+    let channels = root.data().channels().to_vec();
+    for (frame, line) in parsed
+        .frames()
+        .zip(std::fs::read_to_string(&gpo).unwrap().lines())
+    {
+        let g: Vec<f32> = line
+            .split(' ')
+            .take(3)
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let b: Vec<f32> = channels[..3].iter().map(|c| frame[c]).collect();
+        let from_bvh = glam::Vec3::new(b[2], b[1], -b[0]) * 10.0;
+        assert!(
+            (from_bvh - glam::Vec3::from_slice(&g)).length() < 0.1,
+            "{from_bvh} vs {g:?}"
+        );
+    }
+    let _ = (std::fs::remove_file(bvh), std::fs::remove_file(gpo));
 }

@@ -1,11 +1,13 @@
 //! Joint-data writers: each format's file layout and the coordinate conventions it
 //! converts to at its boundary. So far: ShapeRecorder's Global Position and Orientation
-//! text ([`gpo`]) and the MotionBuilder quaternion text ([`mobu`]).
+//! text ([`gpo`]), the MotionBuilder quaternion text ([`mobu`]) and BVH ([`bvh`]).
 
+pub mod bvh;
 pub mod gpo;
 pub mod mobu;
 pub mod text;
 
+pub use bvh::{BvhSkeleton, BvhWriter};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};
 pub use text::Delimiter;
@@ -34,5 +36,14 @@ impl<W: std::io::Write> PoseWriter for MobuWriter<W> {
     }
     fn finish(&mut self) -> std::io::Result<()> {
         self.flush()
+    }
+}
+
+impl<W: std::io::Write + std::io::Seek> PoseWriter for BvhWriter<W> {
+    fn write_pose(&mut self, pose: &BodyPose, _time_ms: f64) -> std::io::Result<()> {
+        BvhWriter::write_pose(self, pose)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        BvhWriter::finish(self)
     }
 }
