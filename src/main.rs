@@ -55,6 +55,9 @@ struct ExportArgs {
     /// Write BVH here.
     #[arg(long, value_name = "FILE")]
     bvh: Option<PathBuf>,
+    /// Write C3D here (3 points per joint; at most 65,535 frames).
+    #[arg(long, value_name = "FILE")]
+    c3d: Option<PathBuf>,
     /// BVH with toe joints (some packages take toes, some do not).
     #[arg(long)]
     toes: bool,
@@ -195,8 +198,17 @@ fn main() -> Result<()> {
 }
 
 fn export(args: ExportArgs) -> Result<()> {
-    if args.gpo.is_none() && args.mobu.is_none() && args.bvh.is_none() {
-        bail!("nothing to write: give --bvh, --gpo and/or --mobu with a file");
+    if args.gpo.is_none() && args.mobu.is_none() && args.bvh.is_none() && args.c3d.is_none() {
+        bail!("nothing to write: give --bvh, --c3d, --gpo and/or --mobu with a file");
+    }
+    if args.c3d.is_some() && args.seconds * args.rate > export::c3d::MAX_FRAMES as f64 {
+        bail!(
+            "a C3D file holds at most {} frames: {} s at {} Hz is {} frames",
+            export::c3d::MAX_FRAMES,
+            args.seconds,
+            args.rate,
+            (args.seconds * args.rate).round()
+        );
     }
     if !(args.rate > 0.0 && args.rate <= 1000.0) {
         bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);
@@ -221,6 +233,7 @@ fn export(args: ExportArgs) -> Result<()> {
         gpo: args.gpo.clone(),
         mobu: args.mobu.clone(),
         bvh: args.bvh.clone(),
+        c3d: args.c3d.clone(),
         toes: args.toes,
         delimiter: if args.comma {
             export::Delimiter::Comma
@@ -229,7 +242,13 @@ fn export(args: ExportArgs) -> Result<()> {
         },
     };
     let samples = shapestudio::offline::export_simulated(&job)?;
-    for path in args.bvh.iter().chain(&args.gpo).chain(&args.mobu) {
+    for path in args
+        .bvh
+        .iter()
+        .chain(&args.c3d)
+        .chain(&args.gpo)
+        .chain(&args.mobu)
+    {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
     Ok(())

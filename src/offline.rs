@@ -3,10 +3,12 @@
 
 use anyhow::{Context, Result};
 use export::{
-    BvhSkeleton, BvhWriter, Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, PoseWriter,
+    BvhSkeleton, BvhWriter, C3dWriter, Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter,
+    PoseWriter,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use shapewrap::sim::{Motion, SimPerformer};
+use shapewrap::Joint;
 use shapewrap::{BodyPart, BodyPose, Subject};
 use std::fs::File;
 use std::io::BufWriter;
@@ -24,6 +26,7 @@ pub struct SimExport {
     pub gpo: Option<PathBuf>,
     pub mobu: Option<PathBuf>,
     pub bvh: Option<PathBuf>,
+    pub c3d: Option<PathBuf>,
     /// BVH with toe joints.
     pub toes: bool,
     pub delimiter: Delimiter,
@@ -67,6 +70,11 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
     if let Some(path) = &job.bvh {
         let skeleton = BvhSkeleton::new(&model, job.toes);
         let writer = BvhWriter::new(create(path)?, skeleton, 1.0 / job.rate_hz)
+            .with_context(|| format!("writing {}", path.display()))?;
+        writers.push((Box::new(writer), path));
+    }
+    if let Some(path) = &job.c3d {
+        let writer = C3dWriter::new(create(path)?, Joint::ALL.to_vec(), job.rate_hz as f32)
             .with_context(|| format!("writing {}", path.display()))?;
         writers.push((Box::new(writer), path));
     }

@@ -3,11 +3,13 @@
 //! text ([`gpo`]), the MotionBuilder quaternion text ([`mobu`]) and BVH ([`bvh`]).
 
 pub mod bvh;
+pub mod c3d;
 pub mod gpo;
 pub mod mobu;
 pub mod text;
 
 pub use bvh::{BvhSkeleton, BvhWriter};
+pub use c3d::{C3dError, C3dWriter};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};
 pub use text::Delimiter;
@@ -45,5 +47,17 @@ impl<W: std::io::Write + std::io::Seek> PoseWriter for BvhWriter<W> {
     }
     fn finish(&mut self) -> std::io::Result<()> {
         BvhWriter::finish(self)
+    }
+}
+
+impl<W: std::io::Write + std::io::Seek> PoseWriter for C3dWriter<W> {
+    fn write_pose(&mut self, pose: &BodyPose, _time_ms: f64) -> std::io::Result<()> {
+        C3dWriter::write_pose(self, pose).map_err(|e| match e {
+            C3dError::Io(e) => e,
+            refused => std::io::Error::other(refused),
+        })
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        C3dWriter::finish(self)
     }
 }

@@ -1,0 +1,76 @@
+//! C3D files read back by a reader someone else wrote (`c3dio`).
+
+use export::c3d::{labels, C3dWriter, AXIS_MM, MAX_FRAMES};
+use glam::Vec3;
+use shapewrap::sim::{Motion, SimPerformer};
+use shapewrap::{BodyPose, Joint, Subject};
+use std::io::Cursor;
+
+fn write(poses: &[BodyPose], joints: Vec<Joint>) -> Vec<u8> {
+    let mut writer = C3dWriter::new(Cursor::new(Vec::new()), joints, 100.0).unwrap();
+    for pose in poses {
+        writer.write_pose(pose).unwrap();
+    }
+    writer.finish().unwrap();
+    writer.into_inner().into_inner()
+}
+
+#[test]
+fn c3dio_reads_points_labels_units_and_rate() {
+    let performer = SimPerformer::new(Subject::default(), 1);
+    let poses: Vec<BodyPose> = (0..150)
+        .map(|k| performer.truth(Motion::Walk, k as f32 / 100.0))
+        .collect();
+    let joints = Joint::ALL.to_vec();
+    let bytes = write(&poses, joints.clone());
+    assert_eq!(bytes.len() % 512, 0);
+    let c3d = c3dio::C3d::from_bytes(&bytes).expect("c3dio reads it");
+    assert_eq!(c3d.points.frame_rate, 100.0);
+    assert_eq!(c3d.points.units.iter().collect::<String>().trim(), "mm");
+    assert_eq!(c3d.points.labels.len(), 3 * joints.len());
+    for (i, joint) in joints.iter().enumerate() {
+        for (k, label) in labels(*joint).iter().enumerate() {
+            assert_eq!(c3d.points.labels[3 * i + k].trim(), label);
+        }
+    }
+    assert_eq!(c3d.points.rows(), poses.len(), "frames");
+    assert_eq!(c3d.points.cols(), 3 * joints.len());
+    // ANALOG:USED 0 and RATE 0, as c3dio reads them
+    assert_eq!(c3d.analog.labels.len(), 0);
+    assert_eq!(c3d.analog.rate, 0.0);
+    assert_eq!(c3d.analog.analog.rows() * c3d.analog.analog.cols(), 0);
+    let mut worst = (0f32, 0f32);
+    for (frame, pose) in poses.iter().enumerate() {
+        for (i, joint) in joints.iter().enumerate() {
+            let point = |k: usize| Vec3::from(c3d.points.get(frame, 3 * i + k).unwrap().point);
+            let (at, x, y) = (point(0), point(1), point(2));
+            worst.0 = worst.0.max((at - pose.position(*joint)).length());
+            // the orientation, recovered from the three points
+            let (bone_x, bone_y) = ((x - at) / AXIS_MM, (y - at) / AXIS_MM);
+            let want = pose.rotation(*joint);
+            worst.1 = worst
+                .1
+                .max((bone_x - want * Vec3::X).length())
+                .max((bone_y - want * Vec3::Y).length());
+        }
+    }
+    assert!(worst.0 < 1e-3 && worst.1 < 1e-5, "{worst:?}");
+}
+
+#[test]
+fn a_take_longer_than_65535_frames_is_refused_clearly() {
+    let pose = BodyPose::default();
+    let mut writer = C3dWriter::new(Cursor::new(Vec::new()), vec![Joint::Hips], 100.0).unwrap();
+    for _ in 0..MAX_FRAMES {
+        writer.write_pose(&pose).unwrap();
+    }
+    let err = writer.write_pose(&pose).unwrap_err().to_string();
+    assert!(
+        err.contains("at most 65,535 frames") && err.contains("10 min 55 s"),
+        "{err}"
+    );
+    writer.finish().unwrap();
+    let bytes = writer.into_inner().into_inner();
+    let c3d = c3dio::C3d::from_bytes(&bytes).expect("what was written stays valid");
+    assert_eq!(c3d.points.rows() as u64, MAX_FRAMES);
+}
