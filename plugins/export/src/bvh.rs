@@ -186,10 +186,12 @@ fn t_pose(model: &BodyModel) -> [Quat; JOINT_COUNT] {
 /// `Rz(z) · Rx(x) · Ry(y)` → `[z, x, y]` in degrees (BVH's channel order).
 pub fn zxy_degrees(q: Quat) -> [f32; 3] {
     let m = Mat3::from_quat(q.normalize());
-    // the third row of Rz·Rx·Ry is (−cos x sin y, sin x, cos x cos y)
-    let sin_x = m.y_axis.z.clamp(-1.0, 1.0);
-    let x = sin_x.asin();
-    let (z, y) = if sin_x.abs() < 0.999_999 {
+    // the third row of Rz·Rx·Ry is (−cos x sin y, sin x, cos x cos y); atan2 rather than
+    // asin keeps full precision near ±90°
+    let sin_x = m.y_axis.z;
+    let cos_x = (m.x_axis.z * m.x_axis.z + m.z_axis.z * m.z_axis.z).sqrt();
+    let x = sin_x.atan2(cos_x);
+    let (z, y) = if cos_x > 1e-6 {
         (
             (-m.y_axis.x).atan2(m.y_axis.y),
             (-m.x_axis.z).atan2(m.z_axis.z),

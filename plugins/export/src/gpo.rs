@@ -121,10 +121,10 @@ impl GpoLayout {
 /// Roll, pitch and yaw (degrees) of a bone orientation: `R = Ry(yaw) · Rz(pitch) · Rx(roll)`.
 pub fn roll_pitch_yaw(rotation: Quat) -> [f32; 3] {
     let m = Mat3::from_quat(rotation.normalize());
-    // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch)
-    let sin_pitch = m.x_axis.y.clamp(-1.0, 1.0);
-    let pitch = sin_pitch.asin();
+    // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch); atan2 rather than asin
+    // keeps full precision for bones near vertical (the spine and head)
     let cos_pitch = (m.x_axis.x * m.x_axis.x + m.x_axis.z * m.x_axis.z).sqrt();
+    let pitch = m.x_axis.y.atan2(cos_pitch);
     let (yaw, roll) = if cos_pitch > 1e-6 {
         // the second row of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
         (
