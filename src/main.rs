@@ -55,7 +55,7 @@ struct ExportArgs {
     /// Write BVH here.
     #[arg(long, value_name = "FILE")]
     bvh: Option<PathBuf>,
-    /// Write C3D here (3 points per joint; at most 65,535 frames).
+    /// Write C3D here (3 points per joint).
     #[arg(long, value_name = "FILE")]
     c3d: Option<PathBuf>,
     /// BVH with toe joints (some packages take toes, some do not).
@@ -200,15 +200,6 @@ fn main() -> Result<()> {
 fn export(args: ExportArgs) -> Result<()> {
     if args.gpo.is_none() && args.mobu.is_none() && args.bvh.is_none() && args.c3d.is_none() {
         bail!("nothing to write: give --bvh, --c3d, --gpo and/or --mobu with a file");
-    }
-    if args.c3d.is_some() && args.seconds * args.rate > export::c3d::MAX_FRAMES as f64 {
-        bail!(
-            "a C3D file holds at most {} frames: {} s at {} Hz is {} frames",
-            export::c3d::MAX_FRAMES,
-            args.seconds,
-            args.rate,
-            (args.seconds * args.rate).round()
-        );
     }
     if !(args.rate > 0.0 && args.rate <= 1000.0) {
         bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);

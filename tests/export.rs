@@ -117,19 +117,6 @@ fn export_errors_are_clear() {
     );
     let (ok, said) = shapestudio(&["export", "--sim", "moonwalk", "--gpo", "a.txt"]);
     assert!(!ok && said.contains("`moonwalk` is not a motion"), "{said}");
-    let (ok, said) = shapestudio(&[
-        "export",
-        "--sim",
-        "walk",
-        "--seconds",
-        "700",
-        "--c3d",
-        "a.c3d",
-    ]);
-    assert!(
-        !ok && said.contains("at most 65535 frames: 700 s at 100 Hz is 70000 frames"),
-        "{said}"
-    );
     let (ok, said) = shapestudio(&["export", "--sim", "walk", "--rate", "0", "--gpo", "a.txt"]);
     assert!(!ok && said.contains("not a sample rate"), "{said}");
 }

@@ -3,9 +3,11 @@
 //! [`AXIS_MM`] along its bone's local X (`Hips_X`) and Y (`Hips_Y`). Axes and units are the
 //! internal frame's (X forward at homing, Y up, Z right; POINT:UNITS `mm`).
 //!
-//! The header stores the last frame as 16 bits, so a C3D file holds at most 65,535
-//! frames (10 min 55 s at 100 Hz): past that the writer refuses the frame with
-//! [`C3dError::TooManyFrames`], and what it has written stays a valid file.
+//! The header stores the last frame in 16 bits (65,535 frames: 10 min 55 s at 100 Hz).
+//! Longer takes are written whole: the 16-bit counts then say 65,535, and
+//! POINT:LONG_FRAMES (float) and TRIAL:ACTUAL_END_FIELD (32 bits in two words) carry the
+//! true count, as readers of long trials expect. Past 2²⁴ frames (46 hours at 100 Hz) the
+//! writer refuses a frame with [`C3dError::TooManyFrames`]; what it wrote stays valid.
 
 use glam::Vec3;
 use shapewrap::skeleton::Joint;
@@ -14,8 +16,12 @@ use std::io::{self, Seek, SeekFrom, Write};
 
 /// How far along the bone axes the two orientation points sit.
 pub const AXIS_MM: f32 = 100.0;
-/// The most frames a C3D file can say it has.
-pub const MAX_FRAMES: u64 = 65_535;
+/// The most frames a C3D file's 16-bit header counts hold; longer takes also carry
+/// POINT:LONG_FRAMES.
+pub const SHORT_FRAMES: u64 = 65_535;
+/// The most frames this writer writes: POINT:LONG_FRAMES is a float, exact to 2²⁴
+/// (46 hours at 100 Hz).
+pub const MAX_FRAMES: u64 = 1 << 24;
 
 const BLOCK: usize = 512;
 const LABEL_LEN: u8 = 24;
@@ -23,12 +29,13 @@ const DESCRIPTION_LEN: u8 = 40;
 const INTEL: u8 = 84;
 const POINT_GROUP: i8 = 1;
 const ANALOG_GROUP: i8 = 2;
+const TRIAL_GROUP: i8 = 3;
 
 #[derive(Debug, thiserror::Error)]
 pub enum C3dError {
     #[error(
-        "C3D holds at most 65,535 frames ({} at this rate); this take is longer: export \
-         it in parts, or to BVH or text",
+        "a C3D file counts at most 16,777,216 frames ({} at this rate); this take is \
+         longer: export it in parts",
         .0
     )]
     TooManyFrames(String),
@@ -43,7 +50,9 @@ pub struct C3dWriter<W: Write + Seek> {
     rate_hz: f32,
     frames: u64,
     frames_at_header: u64,
-    frames_at_parameter: u64,
+    /// Where the parameter section starts, and its frame-count slots within it.
+    parameters_at: u64,
+    slots: FrameSlots,
     buffer: Vec<u8>,
 }
 
@@ -51,7 +60,7 @@ impl<W: Write + Seek> C3dWriter<W> {
     /// A file of these joints' point triples at this frame rate.
     pub fn new(mut out: W, joints: Vec<Joint>, rate_hz: f32) -> io::Result<Self> {
         let points = 3 * joints.len();
-        let (parameters, frames_offset) = parameter_section(&joints, rate_hz);
+        let (parameters, slots) = parameter_section(&joints, rate_hz);
         let parameter_blocks = parameters.len() / BLOCK;
         let data_start = 2 + parameter_blocks;
         let mut header = vec![0u8; BLOCK];
@@ -77,7 +86,8 @@ impl<W: Write + Seek> C3dWriter<W> {
             rate_hz,
             frames: 0,
             frames_at_header: start + 8,
-            frames_at_parameter: start + BLOCK as u64 + frames_offset as u64,
+            parameters_at: start + BLOCK as u64,
+            slots,
             buffer: Vec::with_capacity(16 * points),
         })
     }
@@ -90,9 +100,8 @@ impl<W: Write + Seek> C3dWriter<W> {
         if self.frames >= MAX_FRAMES {
             let limit = MAX_FRAMES as f32 / self.rate_hz;
             return Err(C3dError::TooManyFrames(format!(
-                "{} min {:.0} s",
-                (limit / 60.0).floor(),
-                limit % 60.0
+                "{:.1} hours",
+                limit / 3600.0
             )));
         }
         self.buffer.clear();
@@ -116,14 +125,23 @@ impl<W: Write + Seek> C3dWriter<W> {
         Ok(())
     }
 
-    /// Fills in the frame counts, pads the last block and flushes.
+    /// Fills in the frame counts, pads the last block and flushes. Past 65,535 frames
+    /// the 16-bit counts say 65,535 and POINT:LONG_FRAMES and TRIAL:ACTUAL_END_FIELD
+    /// carry the true count, as C3D readers of long trials expect.
     pub fn finish(&mut self) -> io::Result<()> {
         let end = self.out.stream_position()?;
-        let frames = self.frames as u16; // at most MAX_FRAMES
+        let short = self.frames.min(u16::MAX as u64) as u16;
+        let end_field = [self.frames as u16, (self.frames >> 16) as u16];
+        let at = |offset: usize| SeekFrom::Start(self.parameters_at + offset as u64);
         self.out.seek(SeekFrom::Start(self.frames_at_header))?;
-        self.out.write_all(&frames.to_le_bytes())?;
-        self.out.seek(SeekFrom::Start(self.frames_at_parameter))?;
-        self.out.write_all(&frames.to_le_bytes())?;
+        self.out.write_all(&short.to_le_bytes())?;
+        self.out.seek(at(self.slots.frames))?;
+        self.out.write_all(&short.to_le_bytes())?;
+        self.out.seek(at(self.slots.long_frames))?;
+        self.out.write_all(&(self.frames as f32).to_le_bytes())?;
+        self.out.seek(at(self.slots.end_field))?;
+        self.out.write_all(&end_field[0].to_le_bytes())?;
+        self.out.write_all(&end_field[1].to_le_bytes())?;
         self.out.seek(SeekFrom::Start(end))?;
         let padding = (BLOCK - (end as usize % BLOCK)) % BLOCK;
         self.out.write_all(&vec![0u8; padding])?;
@@ -145,54 +163,29 @@ pub fn labels(joint: Joint) -> [String; 3] {
     ]
 }
 
-/// The parameter section, padded to whole blocks, and the offset of POINT:FRAMES' value.
-fn parameter_section(joints: &[Joint], rate_hz: f32) -> (Vec<u8>, usize) {
+/// Where, in the parameter section, the values that carry the frame count sit.
+#[derive(Clone, Copy, Debug, Default)]
+struct FrameSlots {
+    /// POINT:FRAMES (int16; 65,535 at most).
+    frames: usize,
+    /// POINT:LONG_FRAMES (float): the count for any length.
+    long_frames: usize,
+    /// TRIAL:ACTUAL_END_FIELD (two int16 words, low first).
+    end_field: usize,
+}
+
+/// Which parameter values are filled in later.
+#[derive(Clone, Copy, PartialEq)]
+enum Slot {
+    Frames,
+    LongFrames,
+    EndField,
+    DataStart,
+}
+
+/// The parameter section, padded to whole blocks, and where its frame counts go.
+fn parameter_section(joints: &[Joint], rate_hz: f32) -> (Vec<u8>, FrameSlots) {
     let points = 3 * joints.len();
-    let mut entries: Vec<Vec<u8>> = vec![
-        group("POINT", POINT_GROUP, "3-D point data"),
-        group("ANALOG", ANALOG_GROUP, "analog data"),
-        parameter(
-            POINT_GROUP,
-            "USED",
-            "points per frame",
-            Data::Int(vec![points as i16], vec![]),
-        ),
-        parameter(
-            POINT_GROUP,
-            "SCALE",
-            "negative: float data",
-            Data::Float(vec![-1.0], vec![]),
-        ),
-        parameter(
-            POINT_GROUP,
-            "RATE",
-            "frames per second",
-            Data::Float(vec![rate_hz], vec![]),
-        ),
-    ];
-    let frames_entry = entries.len();
-    const FRAMES_DESCRIPTION: &str = "frames in the file";
-    const DATA_START_DESCRIPTION: &str = "first block of point data";
-    entries.push(parameter(
-        POINT_GROUP,
-        "FRAMES",
-        FRAMES_DESCRIPTION,
-        Data::Int(vec![0], vec![]),
-    ));
-    entries.push(parameter(
-        POINT_GROUP,
-        "DATA_START",
-        DATA_START_DESCRIPTION,
-        Data::Int(vec![0], vec![]),
-    ));
-    // a scalar's two bytes sit just before its description's length and text
-    let value_at = |entry: &Vec<u8>, description: &str| entry.len() - description.len() - 1 - 2;
-    entries.push(parameter(
-        POINT_GROUP,
-        "UNITS",
-        "point units",
-        Data::Chars(vec!["mm".into()], 2),
-    ));
     let (labels, descriptions): (Vec<String>, Vec<String>) = joints
         .iter()
         .flat_map(|j| {
@@ -204,55 +197,119 @@ fn parameter_section(joints: &[Joint], rate_hz: f32) -> (Vec<u8>, usize) {
             ]
         })
         .unzip();
-    entries.push(parameter(
-        POINT_GROUP,
-        "LABELS",
-        "point labels",
-        Data::Chars(labels, LABEL_LEN),
-    ));
-    entries.push(parameter(
-        POINT_GROUP,
-        "DESCRIPTIONS",
-        "point descriptions",
-        Data::Chars(descriptions, DESCRIPTION_LEN),
-    ));
-    entries.push(parameter(
-        ANALOG_GROUP,
-        "USED",
-        "analog channels",
-        Data::Int(vec![0], vec![]),
-    ));
-    entries.push(parameter(
-        ANALOG_GROUP,
-        "RATE",
-        "analog samples per second",
-        Data::Float(vec![0.0], vec![]),
-    ));
-
-    // the blocks the section needs, then DATA_START can be set
-    let length: usize = 4 + entries.iter().map(Vec::len).sum::<usize>();
+    let scalar = |v: i16| Data::Int(vec![v], vec![]);
+    let float = |v: f32| Data::Float(vec![v], vec![]);
+    let p = POINT_GROUP;
+    let entries: Vec<(Entry, Option<Slot>)> = vec![
+        (group("POINT", p, "3-D point data"), None),
+        (group("ANALOG", ANALOG_GROUP, "analog data"), None),
+        (group("TRIAL", TRIAL_GROUP, "the trial"), None),
+        (
+            parameter(p, "USED", "points per frame", scalar(points as i16)),
+            None,
+        ),
+        (
+            parameter(p, "SCALE", "negative: float data", float(-1.0)),
+            None,
+        ),
+        (
+            parameter(p, "RATE", "frames per second", float(rate_hz)),
+            None,
+        ),
+        (
+            parameter(p, "FRAMES", "frames (65535 at most)", scalar(0)),
+            Some(Slot::Frames),
+        ),
+        (
+            parameter(p, "LONG_FRAMES", "frames, any number", float(0.0)),
+            Some(Slot::LongFrames),
+        ),
+        (
+            parameter(p, "DATA_START", "first block of point data", scalar(0)),
+            Some(Slot::DataStart),
+        ),
+        (
+            parameter(p, "UNITS", "point units", Data::Chars(vec!["mm".into()], 2)),
+            None,
+        ),
+        (
+            parameter(p, "LABELS", "point labels", Data::Chars(labels, LABEL_LEN)),
+            None,
+        ),
+        (
+            parameter(
+                p,
+                "DESCRIPTIONS",
+                "point descriptions",
+                Data::Chars(descriptions, DESCRIPTION_LEN),
+            ),
+            None,
+        ),
+        (
+            parameter(ANALOG_GROUP, "USED", "analog channels", scalar(0)),
+            None,
+        ),
+        (
+            parameter(
+                ANALOG_GROUP,
+                "RATE",
+                "analog samples per second",
+                float(0.0),
+            ),
+            None,
+        ),
+        (
+            parameter(
+                TRIAL_GROUP,
+                "ACTUAL_START_FIELD",
+                "first frame",
+                Data::Int(vec![1, 0], vec![2]),
+            ),
+            None,
+        ),
+        (
+            parameter(
+                TRIAL_GROUP,
+                "ACTUAL_END_FIELD",
+                "last frame",
+                Data::Int(vec![0, 0], vec![2]),
+            ),
+            Some(Slot::EndField),
+        ),
+    ];
+    let length: usize = 4 + entries.iter().map(|(e, _)| e.bytes.len()).sum::<usize>();
     let blocks = length.div_ceil(BLOCK);
-    let data_start = (2 + blocks) as i16;
-    let data_start_entry = frames_entry + 1;
-    let at = value_at(&entries[data_start_entry], DATA_START_DESCRIPTION);
-    entries[data_start_entry][at..at + 2].copy_from_slice(&data_start.to_le_bytes());
-
     let mut section = vec![0x01, 0x50, blocks as u8, INTEL];
-    let mut frames_offset = 0;
+    let mut slots = FrameSlots::default();
     let last = entries.len() - 1;
-    for (i, mut entry) in entries.into_iter().enumerate() {
+    for (i, (mut entry, slot)) in entries.into_iter().enumerate() {
         if i == last {
             // an offset of 0 ends the section
-            let name_len = entry[0] as usize;
-            entry[2 + name_len..4 + name_len].copy_from_slice(&0i16.to_le_bytes());
+            let name_len = entry.bytes[0] as usize;
+            entry.bytes[2 + name_len..4 + name_len].copy_from_slice(&0i16.to_le_bytes());
         }
-        if i == frames_entry {
-            frames_offset = section.len() + value_at(&entry, FRAMES_DESCRIPTION);
+        let at = section.len() + entry.value_at;
+        match slot {
+            Some(Slot::Frames) => slots.frames = at,
+            Some(Slot::LongFrames) => slots.long_frames = at,
+            Some(Slot::EndField) => slots.end_field = at,
+            Some(Slot::DataStart) => {
+                let data_start = (2 + blocks) as i16;
+                entry.bytes[entry.value_at..entry.value_at + 2]
+                    .copy_from_slice(&data_start.to_le_bytes());
+            }
+            None => {}
         }
-        section.extend_from_slice(&entry);
+        section.extend_from_slice(&entry.bytes);
     }
     section.resize(blocks * BLOCK, 0);
-    (section, frames_offset)
+    (section, slots)
+}
+
+/// A group or parameter record, and where its value starts.
+struct Entry {
+    bytes: Vec<u8>,
+    value_at: usize,
 }
 
 enum Data {
@@ -262,23 +319,28 @@ enum Data {
     Chars(Vec<String>, u8),
 }
 
-fn group(name: &str, id: i8, description: &str) -> Vec<u8> {
+fn group(name: &str, id: i8, description: &str) -> Entry {
     let mut entry = vec![name.len() as u8, (-id) as u8];
     entry.extend_from_slice(name.as_bytes());
     let next = 2 + 1 + description.len();
     entry.extend_from_slice(&(next as i16).to_le_bytes());
     entry.push(description.len() as u8);
     entry.extend_from_slice(description.as_bytes());
-    entry
+    Entry {
+        bytes: entry,
+        value_at: 0,
+    }
 }
 
-fn parameter(group: i8, name: &str, description: &str, data: Data) -> Vec<u8> {
+fn parameter(group: i8, name: &str, description: &str, data: Data) -> Entry {
     let mut body: Vec<u8> = Vec::new();
+    let mut value_at = 0;
     match data {
         Data::Int(values, dims) => {
             body.push(2);
             body.push(dims.len() as u8);
             body.extend_from_slice(&dims);
+            value_at = body.len();
             for v in values {
                 body.extend_from_slice(&v.to_le_bytes());
             }
@@ -287,6 +349,7 @@ fn parameter(group: i8, name: &str, description: &str, data: Data) -> Vec<u8> {
             body.push(4);
             body.push(dims.len() as u8);
             body.extend_from_slice(&dims);
+            value_at = body.len();
             for v in values {
                 body.extend_from_slice(&v.to_le_bytes());
             }
@@ -313,6 +376,10 @@ fn parameter(group: i8, name: &str, description: &str, data: Data) -> Vec<u8> {
     let mut entry = vec![name.len() as u8, group as u8];
     entry.extend_from_slice(name.as_bytes());
     entry.extend_from_slice(&((2 + body.len()) as i16).to_le_bytes());
+    let value_at = entry.len() + value_at;
     entry.extend_from_slice(&body);
-    entry
+    Entry {
+        bytes: entry,
+        value_at,
+    }
 }

@@ -58,19 +58,31 @@ fn c3dio_reads_points_labels_units_and_rate() {
 }
 
 #[test]
-fn a_take_longer_than_65535_frames_is_refused_clearly() {
-    let pose = BodyPose::default();
+fn a_take_longer_than_65535_frames_is_written_whole() {
+    use export::c3d::SHORT_FRAMES;
+    let frames = SHORT_FRAMES + 4465; // 70,000: 11 min 40 s at 100 Hz
+    let mut pose = BodyPose::default();
     let mut writer = C3dWriter::new(Cursor::new(Vec::new()), vec![Joint::Hips], 100.0).unwrap();
-    for _ in 0..MAX_FRAMES {
+    for k in 0..frames {
+        pose.positions[Joint::Hips.index()] = Vec3::new(k as f32, 900.0, 0.0);
         writer.write_pose(&pose).unwrap();
     }
-    let err = writer.write_pose(&pose).unwrap_err().to_string();
-    assert!(
-        err.contains("at most 65,535 frames") && err.contains("10 min 55 s"),
-        "{err}"
-    );
     writer.finish().unwrap();
     let bytes = writer.into_inner().into_inner();
-    let c3d = c3dio::C3d::from_bytes(&bytes).expect("what was written stays valid");
-    assert_eq!(c3d.points.rows() as u64, MAX_FRAMES);
+    let c3d = c3dio::C3d::from_bytes(&bytes).expect("c3dio reads it");
+    assert_eq!(
+        c3d.points.rows() as u64,
+        frames,
+        "every frame, none wrapped"
+    );
+    assert_eq!(
+        c3d.points.last_frame,
+        u16::MAX,
+        "the 16-bit count saturates"
+    );
+    for k in [0, 65_534, 65_535, 65_536, frames - 1] {
+        let x = c3d.points.get(k as usize, 0).unwrap().point[0];
+        assert_eq!(x, k as f32, "frame {k}");
+    }
+    let _ = MAX_FRAMES;
 }
