@@ -58,6 +58,9 @@ struct ExportArgs {
     /// Write C3D here (3 points per joint).
     #[arg(long, value_name = "FILE")]
     c3d: Option<PathBuf>,
+    /// Write Position/Bend/Twist text here (per tape, per region).
+    #[arg(long, value_name = "FILE")]
+    pbt: Option<PathBuf>,
     /// BVH with toe joints (some packages take toes, some do not).
     #[arg(long)]
     toes: bool,
@@ -198,8 +201,9 @@ fn main() -> Result<()> {
 }
 
 fn export(args: ExportArgs) -> Result<()> {
-    if args.gpo.is_none() && args.mobu.is_none() && args.bvh.is_none() && args.c3d.is_none() {
-        bail!("nothing to write: give --bvh, --c3d, --gpo and/or --mobu with a file");
+    let files = [&args.bvh, &args.c3d, &args.gpo, &args.mobu, &args.pbt];
+    if files.iter().all(|f| f.is_none()) {
+        bail!("nothing to write: give --bvh, --c3d, --gpo, --mobu and/or --pbt with a file");
     }
     if !(args.rate > 0.0 && args.rate <= 1000.0) {
         bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);
@@ -225,6 +229,7 @@ fn export(args: ExportArgs) -> Result<()> {
         mobu: args.mobu.clone(),
         bvh: args.bvh.clone(),
         c3d: args.c3d.clone(),
+        pbt: args.pbt.clone(),
         toes: args.toes,
         delimiter: if args.comma {
             export::Delimiter::Comma
@@ -233,13 +238,7 @@ fn export(args: ExportArgs) -> Result<()> {
         },
     };
     let samples = shapestudio::offline::export_simulated(&job)?;
-    for path in args
-        .bvh
-        .iter()
-        .chain(&args.c3d)
-        .chain(&args.gpo)
-        .chain(&args.mobu)
-    {
+    for path in files.iter().filter_map(|f| f.as_ref()) {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
     Ok(())

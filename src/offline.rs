@@ -4,7 +4,7 @@
 use anyhow::{Context, Result};
 use export::{
     BvhSkeleton, BvhWriter, C3dWriter, Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter,
-    PoseWriter,
+    PbtLayout, PbtWriter, PoseWriter,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use shapewrap::sim::{Motion, SimPerformer};
@@ -27,6 +27,7 @@ pub struct SimExport {
     pub mobu: Option<PathBuf>,
     pub bvh: Option<PathBuf>,
     pub c3d: Option<PathBuf>,
+    pub pbt: Option<PathBuf>,
     /// BVH with toe joints.
     pub toes: bool,
     pub delimiter: Delimiter,
@@ -77,6 +78,13 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
         let writer = C3dWriter::new(create(path)?, Joint::ALL.to_vec(), job.rate_hz as f32)
             .with_context(|| format!("writing {}", path.display()))?;
         writers.push((Box::new(writer), path));
+    }
+    if let Some(path) = &job.pbt {
+        let layout = PbtLayout::new(&model, &job.parts);
+        writers.push((
+            Box::new(PbtWriter::new(create(path)?, layout, job.delimiter)),
+            path,
+        ));
     }
     if let Some(path) = &job.mobu {
         let layout = MobuLayout::new(&job.parts);

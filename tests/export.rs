@@ -111,8 +111,9 @@ fn export_errors_are_clear() {
     );
     let (ok, said) = shapestudio(&["export", "--sim", "walk"]);
     assert!(
-        !ok && said
-            .contains("nothing to write: give --bvh, --c3d, --gpo and/or --mobu with a file"),
+        !ok && said.contains(
+            "nothing to write: give --bvh, --c3d, --gpo, --mobu and/or --pbt with a file"
+        ),
         "{said}"
     );
     let (ok, said) = shapestudio(&["export", "--sim", "moonwalk", "--gpo", "a.txt"]);
@@ -220,4 +221,26 @@ fn one_take_to_bvh_gpo_and_mobu_agree() {
         );
     }
     let _ = (std::fs::remove_file(bvh), std::fs::remove_file(gpo));
+}
+
+#[test]
+fn pbt_export_has_five_columns_per_region() {
+    let path = temp("arm.pbt.txt");
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "arm-wave",
+        "--seconds",
+        "0.3",
+        "--part",
+        "right-arm",
+        "--comma",
+        "--pbt",
+        path.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.lines().count(), 30);
+    assert!(text.lines().all(|l| l.split(',').count() == 5 * 16 + 1));
+    let _ = std::fs::remove_file(path);
 }

@@ -46,7 +46,9 @@ impl Seek for Sink {
 fn hour(c: &mut Criterion) {
     let performer = SimPerformer::new(Subject::default(), 1);
     // a walk cycle of distinct poses, played over and over
-    let poses: Vec<BodyPose> = (0..1100).map(|k| performer.truth(Motion::Walk, k as f32 / 100.0)).collect();
+    let poses: Vec<BodyPose> = (0..1100)
+        .map(|k| performer.truth(Motion::Walk, k as f32 / 100.0))
+        .collect();
     let model = BodyModel::new(Subject::default(), 5);
     let take = || (0..FRAMES).map(|k| &poses[k % poses.len()]);
 
@@ -75,8 +77,14 @@ fn hour(c: &mut Criterion) {
     };
 
     let mut group = c.benchmark_group("one-hour take, 360,000 frames");
-    group.sample_size(10).measurement_time(Duration::from_secs(20));
-    for (name, write) in [("BVH", &bvh as &dyn Fn() -> u64), ("C3D", &c3d), ("GPO text", &gpo)] {
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(20));
+    for (name, write) in [
+        ("BVH", &bvh as &dyn Fn() -> u64),
+        ("C3D", &c3d),
+        ("GPO text", &gpo),
+    ] {
         group.throughput(Throughput::Bytes(write()));
         group.bench_function(name, |b| b.iter(write));
     }

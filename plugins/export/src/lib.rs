@@ -1,17 +1,20 @@
 //! Joint-data writers: each format's file layout and the coordinate conventions it
 //! converts to at its boundary. So far: ShapeRecorder's Global Position and Orientation
-//! text ([`gpo`]), the MotionBuilder quaternion text ([`mobu`]) and BVH ([`bvh`]).
+//! text ([`gpo`]), the MotionBuilder quaternion text ([`mobu`]), Position/Bend/Twist
+//! text ([`pbt`]), BVH ([`bvh`]) and C3D ([`c3d`]).
 
 pub mod bvh;
 pub mod c3d;
 pub mod gpo;
 pub mod mobu;
+pub mod pbt;
 pub mod text;
 
 pub use bvh::{BvhSkeleton, BvhWriter};
 pub use c3d::{C3dError, C3dWriter};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};
+pub use pbt::{PbtLayout, PbtWriter};
 pub use text::Delimiter;
 
 use shapewrap::BodyPose;
@@ -59,5 +62,14 @@ impl<W: std::io::Write + std::io::Seek> PoseWriter for C3dWriter<W> {
     }
     fn finish(&mut self) -> std::io::Result<()> {
         C3dWriter::finish(self)
+    }
+}
+
+impl<W: std::io::Write> PoseWriter for PbtWriter<W> {
+    fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> std::io::Result<()> {
+        PbtWriter::write_pose(self, pose, time_ms)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.flush()
     }
 }

@@ -195,6 +195,8 @@ fn digit_base_rotation(side: Side, splay_degrees: f32) -> Quat {
 pub struct TapeShape {
     pub origin: Vec3,
     pub chains: Vec<Vec<Vec3>>,
+    /// The bend and twist every region of the tape read (spare regions included).
+    pub angles: Vec<RegionAngles>,
 }
 
 impl TapeShape {
@@ -423,7 +425,12 @@ impl BodyModel {
             } else {
                 0
             };
-            pose.tapes[i].chains.resize_with(chains, Vec::new);
+            let shape = &mut pose.tapes[i];
+            shape.chains.resize_with(chains, Vec::new);
+            shape.angles.clear();
+            if let Some(regions) = angles[i] {
+                shape.angles.extend_from_slice(regions);
+            }
         }
         // chains clamped to the hips first, then those clamped to bones they measure
         self.solve_chains(&CLAMPED_TO_HIPS, 0, angles, pose);

@@ -1,0 +1,130 @@
+//! Position / Bend / Twist text: one line per sample; for every present tape (in the
+//! order left arm, right arm, left leg, right leg, back, head, left glove, right glove),
+//! for every region along each of its chains (a glove's digits thumb first): the X, Y, Z
+//! of the region's end (mm, internal frame: X forward, Y up, Z right), then its bend and
+//! twist (degrees over the region). The time stamp in ms comes last.
+
+use crate::text::{Delimiter, TextLine};
+use shapewrap::{BodyModel, BodyPart, BodyPose};
+use std::io::{self, Write};
+
+/// Which tapes, and how many regions each contributes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PbtLayout {
+    tapes: Vec<(BodyPart, Vec<std::ops::Range<usize>>)>,
+}
+
+impl PbtLayout {
+    pub fn new(model: &BodyModel, parts: &[BodyPart]) -> Self {
+        let tapes = BodyPart::ALL
+            .iter()
+            .filter(|p| parts.contains(p))
+            .map(|part| {
+                let chains = model
+                    .layout(*part)
+                    .chains
+                    .iter()
+                    .map(|c| c.first_region..c.first_region + c.region_count())
+                    .collect();
+                (*part, chains)
+            })
+            .collect();
+        PbtLayout { tapes }
+    }
+
+    pub fn column_count(&self) -> usize {
+        let regions: usize = self
+            .tapes
+            .iter()
+            .flat_map(|(_, chains)| chains.iter().map(|c| c.len()))
+            .sum();
+        5 * regions + 1
+    }
+}
+
+pub struct PbtWriter<W: Write> {
+    out: W,
+    layout: PbtLayout,
+    line: TextLine,
+}
+
+impl<W: Write> PbtWriter<W> {
+    pub fn new(out: W, layout: PbtLayout, delimiter: Delimiter) -> Self {
+        PbtWriter {
+            out,
+            layout,
+            line: TextLine::new(delimiter),
+        }
+    }
+
+    /// Appends one sample. A tape the pose lacks (disconnected) writes zeros, so that
+    /// the columns stay where they are.
+    pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
+        self.line.clear();
+        for (part, chains) in &self.layout.tapes {
+            let shape = &pose.tapes[part.index()];
+            for (c, regions) in chains.iter().enumerate() {
+                for (k, r) in regions.clone().enumerate() {
+                    let end = shape.chains.get(c).and_then(|points| points.get(k + 1));
+                    let angles = shape.angles.get(r);
+                    match (end, angles) {
+                        (Some(end), Some(a)) => {
+                            self.line.push_vec3((*end + shape.origin).to_array());
+                            self.line.push(a.bend.to_degrees());
+                            self.line.push(a.twist.to_degrees());
+                        }
+                        _ => {
+                            self.line.push_vec3([0.0; 3]);
+                            self.line.push(0.0);
+                            self.line.push(0.0);
+                        }
+                    }
+                }
+            }
+        }
+        self.line.push_time(time_ms);
+        self.out.write_all(self.line.finish())
+    }
+
+    pub fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shapewrap::sim::{Motion, SimPerformer};
+    use shapewrap::Subject;
+
+    #[test]
+    fn regions_positions_and_angles_in_order() {
+        let performer = SimPerformer::new(Subject::default(), 1);
+        let mut model = performer.homed_model(5);
+        let sample = performer.all_region_angles(Motion::Walk, 0.3);
+        let mut pose = BodyPose::default();
+        model.solve(&std::array::from_fn(|i| Some(&sample[i][..])), &mut pose);
+        let parts = [BodyPart::LeftLeg, BodyPart::LeftHand];
+        let layout = PbtLayout::new(&model, &parts);
+        assert_eq!(layout.column_count(), 5 * (16 + 15) + 1);
+        let mut writer = PbtWriter::new(Vec::new(), layout.clone(), Delimiter::Comma);
+        writer.write_pose(&pose, 300.0).unwrap();
+        let text = String::from_utf8(writer.into_inner()).unwrap();
+        let v: Vec<f32> = text
+            .trim_end()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(v.len(), layout.column_count());
+        // the left leg's fifth region ends where the solved tape says, bending as read
+        let leg = &pose.tapes[BodyPart::LeftLeg.index()];
+        let end = leg.chains[0][5] + leg.origin;
+        assert_eq!(&v[20..23], &end.to_array());
+        assert!((v[23] - sample[BodyPart::LeftLeg.index()][4].bend.to_degrees()).abs() < 1e-4);
+        assert_eq!(*v.last().unwrap(), 300.0);
+    }
+}
