@@ -1,9 +1,11 @@
 //! Plugin assembly: the headless live app (`MinimalPlugins` + the suit pipeline + a
 //! status line), and the calibration session that starts every capture.
 
+use crate::offline::JointFiles;
 use anyhow::{bail, Context, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
+use export::{ExportPlugin, JointRecording};
 use shapewrap::reader::{PortConfig, ReaderConfig, SuitReader};
 use shapewrap::sim::{Motion, SimConfig, SimSuit};
 use shapewrap::{
@@ -34,6 +36,8 @@ pub struct LiveOptions {
     pub poll_hz: f64,
     pub interval: u32,
     pub run_for: Option<Duration>,
+    /// Joint data recorded from homing on.
+    pub record: JointFiles,
 }
 
 /// The simulated suit, kept alive as long as the app.
@@ -107,8 +111,15 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     if calibration_dir.is_none() {
         bail!("real tapes need --calibration-dir: the folder of their tape-<serial>.toml files");
     }
-    app.insert_resource(BodyModel::new(options.subject, options.interval))
-        .add_plugins(ShapeWrapPlugin)
+    let model = BodyModel::new(options.subject, options.interval);
+    let parts: Vec<BodyPart> = ports.iter().map(|p: &PortConfig| p.part).collect();
+    let mut recording = JointRecording::new(options.poll_hz);
+    for (writer, path) in options.record.open(&model, &parts, options.poll_hz)? {
+        recording.add(writer, path);
+    }
+    app.insert_resource(model)
+        .insert_resource(recording)
+        .add_plugins((ShapeWrapPlugin, ExportPlugin))
         .insert_resource(SuitInput(SuitReader::start(ports, reader_config)))
         .insert_resource(CalibrationDir(calibration_dir))
         .insert_resource(RunOptions {
@@ -120,7 +131,12 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
         .insert_resource(Session::WaitingForTapes)
         .add_systems(
             Update,
-            (run_session, print_notices, print_status, stop_when_done),
+            (
+                (run_session, start_recording).chain(),
+                print_notices,
+                print_status,
+                stop_when_done,
+            ),
         );
     Ok(app)
 }
@@ -203,6 +219,14 @@ fn run_session(
     };
     if let Some(next) = next {
         *session = next;
+    }
+}
+
+/// Joint data is recorded from homing on.
+fn start_recording(session: Res<Session>, mut recording: ResMut<JointRecording>) {
+    if *session == Session::Live && !recording.is_empty() && !recording.is_recording() {
+        recording.start();
+        println!("recording joint data");
     }
 }
 

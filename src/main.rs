@@ -3,6 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use shapestudio::app::{self, LiveOptions, Source};
+use shapestudio::offline::{export_simulated, JointFiles, SimExport};
 use shapewrap::reader::{list_ports, PortConfig};
 use shapewrap::sim::{Motion, SimConfig, SimSuit};
 use shapewrap::{BodyPart, Subject};
@@ -32,6 +33,50 @@ enum Command {
     Ports,
 }
 
+/// The joint-data files to write (the Output Settings' formats).
+#[derive(Args, Clone, Default)]
+struct FileArgs {
+    /// Write BVH here.
+    #[arg(long, value_name = "FILE")]
+    bvh: Option<PathBuf>,
+    /// BVH with toe joints (some packages take toes, some do not).
+    #[arg(long)]
+    toes: bool,
+    /// Write C3D here (3 points per joint).
+    #[arg(long, value_name = "FILE")]
+    c3d: Option<PathBuf>,
+    /// Write Global Position and Orientation text here.
+    #[arg(long, value_name = "FILE")]
+    gpo: Option<PathBuf>,
+    /// Write MotionBuilder / Quest3D / Virtools quaternion text here.
+    #[arg(long, value_name = "FILE")]
+    mobu: Option<PathBuf>,
+    /// Write Position/Bend/Twist text here (per tape, per region).
+    #[arg(long, value_name = "FILE")]
+    pbt: Option<PathBuf>,
+    /// Commas between the numbers of text files instead of spaces.
+    #[arg(long)]
+    comma: bool,
+}
+
+impl FileArgs {
+    fn files(&self) -> JointFiles {
+        JointFiles {
+            bvh: self.bvh.clone(),
+            c3d: self.c3d.clone(),
+            gpo: self.gpo.clone(),
+            mobu: self.mobu.clone(),
+            pbt: self.pbt.clone(),
+            toes: self.toes,
+            delimiter: if self.comma {
+                export::Delimiter::Comma
+            } else {
+                export::Delimiter::Space
+            },
+        }
+    }
+}
+
 #[derive(Args)]
 struct ExportArgs {
     /// The simulated motion to export (homing, idle, arm-wave, walk, squat, reach).
@@ -46,27 +91,8 @@ struct ExportArgs {
     /// Which tapes the suit has (default: all eight).
     #[arg(long = "part", value_parser = parse_part)]
     parts: Vec<BodyPart>,
-    /// Write Global Position and Orientation text here.
-    #[arg(long, value_name = "FILE")]
-    gpo: Option<PathBuf>,
-    /// Write MotionBuilder / Quest3D / Virtools quaternion text here.
-    #[arg(long, value_name = "FILE")]
-    mobu: Option<PathBuf>,
-    /// Write BVH here.
-    #[arg(long, value_name = "FILE")]
-    bvh: Option<PathBuf>,
-    /// Write C3D here (3 points per joint).
-    #[arg(long, value_name = "FILE")]
-    c3d: Option<PathBuf>,
-    /// Write Position/Bend/Twist text here (per tape, per region).
-    #[arg(long, value_name = "FILE")]
-    pbt: Option<PathBuf>,
-    /// BVH with toe joints (some packages take toes, some do not).
-    #[arg(long)]
-    toes: bool,
-    /// Commas between the numbers of text files instead of spaces.
-    #[arg(long)]
-    comma: bool,
+    #[command(flatten)]
+    files: FileArgs,
     /// The performer's subject file (TOML).
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
@@ -105,6 +131,9 @@ struct LiveArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long)]
     seconds: Option<f64>,
+    /// Record joint data to these files from homing on.
+    #[command(flatten)]
+    files: FileArgs,
 }
 
 #[derive(Args)]
@@ -192,6 +221,7 @@ fn main() -> Result<()> {
             home_after: 5.0,
             motion: Motion::Walk,
             seconds: None,
+            files: FileArgs::default(),
         }),
         Some(Command::Live(args)) => live(args),
         Some(Command::Simulate(args)) => simulate(args),
@@ -201,8 +231,8 @@ fn main() -> Result<()> {
 }
 
 fn export(args: ExportArgs) -> Result<()> {
-    let files = [&args.bvh, &args.c3d, &args.gpo, &args.mobu, &args.pbt];
-    if files.iter().all(|f| f.is_none()) {
+    let files = args.files.files();
+    if files.is_empty() {
         bail!("nothing to write: give --bvh, --c3d, --gpo, --mobu and/or --pbt with a file");
     }
     if !(args.rate > 0.0 && args.rate <= 1000.0) {
@@ -214,7 +244,7 @@ fn export(args: ExportArgs) -> Result<()> {
     if args.sim == Motion::Flat {
         bail!("`flat` is the tapes lying on a table, not a performance to export");
     }
-    let job = shapestudio::offline::SimExport {
+    let job = SimExport {
         motion: args.sim,
         seconds: args.seconds,
         rate_hz: args.rate,
@@ -225,20 +255,10 @@ fn export(args: ExportArgs) -> Result<()> {
         },
         subject: load_subject(&args.subject)?,
         seed: args.seed,
-        gpo: args.gpo.clone(),
-        mobu: args.mobu.clone(),
-        bvh: args.bvh.clone(),
-        c3d: args.c3d.clone(),
-        pbt: args.pbt.clone(),
-        toes: args.toes,
-        delimiter: if args.comma {
-            export::Delimiter::Comma
-        } else {
-            export::Delimiter::Space
-        },
+        files,
     };
-    let samples = shapestudio::offline::export_simulated(&job)?;
-    for path in files.iter().filter_map(|f| f.as_ref()) {
+    let samples = export_simulated(&job)?;
+    for path in job.files.paths() {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
     Ok(())
@@ -272,6 +292,7 @@ fn live(args: LiveArgs) -> Result<()> {
         poll_hz: args.rate,
         interval: args.interval,
         run_for: args.seconds.map(Duration::from_secs_f64),
+        record: args.files.files(),
     };
     app::run_headless(options)
 }

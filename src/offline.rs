@@ -1,5 +1,6 @@
-//! Offline export ("record joint data"): a simulated motion, sampled at the suit's rate,
-//! through the same counts, calibration and solve as live capture, into joint-data files.
+//! Joint-data files: which to write, opening them, and offline export ("record joint
+//! data") of a simulated motion, sampled at the suit's rate through the same counts,
+//! calibration and solve as live capture.
 
 use anyhow::{Context, Result};
 use export::{
@@ -8,11 +9,80 @@ use export::{
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use shapewrap::sim::{Motion, SimPerformer};
-use shapewrap::Joint;
-use shapewrap::{BodyPart, BodyPose, Subject};
+use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
+
+/// The joint-data files a user asked for (the Output Settings' format boxes).
+#[derive(Clone, Debug, Default)]
+pub struct JointFiles {
+    pub bvh: Option<PathBuf>,
+    pub c3d: Option<PathBuf>,
+    pub gpo: Option<PathBuf>,
+    pub mobu: Option<PathBuf>,
+    pub pbt: Option<PathBuf>,
+    /// BVH with toe joints.
+    pub toes: bool,
+    pub delimiter: Delimiter,
+}
+
+/// An open joint-data file.
+pub type OpenWriter = (Box<dyn PoseWriter + Send + Sync>, PathBuf);
+
+impl JointFiles {
+    pub fn paths(&self) -> Vec<&PathBuf> {
+        [&self.bvh, &self.c3d, &self.gpo, &self.mobu, &self.pbt]
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.paths().is_empty()
+    }
+
+    /// Creates every file, for a suit of `parts` solved by `model`, at `rate_hz`.
+    pub fn open(
+        &self,
+        model: &BodyModel,
+        parts: &[BodyPart],
+        rate_hz: f64,
+    ) -> Result<Vec<OpenWriter>> {
+        let create = |path: &PathBuf| -> Result<BufWriter<File>> {
+            let file =
+                File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+            Ok(BufWriter::new(file))
+        };
+        let mut writers: Vec<OpenWriter> = Vec::new();
+        if let Some(path) = &self.bvh {
+            let skeleton = BvhSkeleton::new(model, self.toes);
+            let writer = BvhWriter::new(create(path)?, skeleton, 1.0 / rate_hz)
+                .with_context(|| format!("writing {}", path.display()))?;
+            writers.push((Box::new(writer), path.clone()));
+        }
+        if let Some(path) = &self.c3d {
+            let writer = C3dWriter::new(create(path)?, Joint::ALL.to_vec(), rate_hz as f32)
+                .with_context(|| format!("writing {}", path.display()))?;
+            writers.push((Box::new(writer), path.clone()));
+        }
+        if let Some(path) = &self.gpo {
+            let writer = GpoWriter::new(create(path)?, GpoLayout::new(parts), self.delimiter);
+            writers.push((Box::new(writer), path.clone()));
+        }
+        if let Some(path) = &self.mobu {
+            let writer =
+                MobuWriter::new(create(path)?, MobuLayout::new(parts), model, self.delimiter);
+            writers.push((Box::new(writer), path.clone()));
+        }
+        if let Some(path) = &self.pbt {
+            let writer =
+                PbtWriter::new(create(path)?, PbtLayout::new(model, parts), self.delimiter);
+            writers.push((Box::new(writer), path.clone()));
+        }
+        Ok(writers)
+    }
+}
 
 /// What to export and where.
 #[derive(Clone, Debug)]
@@ -23,20 +93,12 @@ pub struct SimExport {
     pub parts: Vec<BodyPart>,
     pub subject: Subject,
     pub seed: u64,
-    pub gpo: Option<PathBuf>,
-    pub mobu: Option<PathBuf>,
-    pub bvh: Option<PathBuf>,
-    pub c3d: Option<PathBuf>,
-    pub pbt: Option<PathBuf>,
-    /// BVH with toe joints.
-    pub toes: bool,
-    pub delimiter: Delimiter,
+    pub files: JointFiles,
 }
 
 /// Writes every requested file; returns the number of samples.
 pub fn export_simulated(job: &SimExport) -> Result<u64> {
     let performer = SimPerformer::new(job.subject.clone(), job.seed);
-    // homing from the tapes' counts, as a session starts
     let decode = |motion: Motion, t: f32| -> Vec<Option<Vec<_>>> {
         BodyPart::ALL
             .iter()
@@ -51,46 +113,12 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
             })
             .collect()
     };
-    let mut model = shapewrap::BodyModel::new(job.subject.clone(), 5);
+    // homing from the tapes' counts, as a session starts
+    let mut model = BodyModel::new(job.subject.clone(), 5);
     let homing = decode(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| homing[i].as_deref()));
+    let mut writers = job.files.open(&model, &job.parts, job.rate_hz)?;
 
-    let create = |path: &PathBuf| -> Result<BufWriter<File>> {
-        let file =
-            File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        Ok(BufWriter::new(file))
-    };
-    let mut writers: Vec<(Box<dyn PoseWriter>, &PathBuf)> = Vec::new();
-    if let Some(path) = &job.gpo {
-        let layout = GpoLayout::new(&job.parts);
-        writers.push((
-            Box::new(GpoWriter::new(create(path)?, layout, job.delimiter)),
-            path,
-        ));
-    }
-    if let Some(path) = &job.bvh {
-        let skeleton = BvhSkeleton::new(&model, job.toes);
-        let writer = BvhWriter::new(create(path)?, skeleton, 1.0 / job.rate_hz)
-            .with_context(|| format!("writing {}", path.display()))?;
-        writers.push((Box::new(writer), path));
-    }
-    if let Some(path) = &job.c3d {
-        let writer = C3dWriter::new(create(path)?, Joint::ALL.to_vec(), job.rate_hz as f32)
-            .with_context(|| format!("writing {}", path.display()))?;
-        writers.push((Box::new(writer), path));
-    }
-    if let Some(path) = &job.pbt {
-        let layout = PbtLayout::new(&model, &job.parts);
-        writers.push((
-            Box::new(PbtWriter::new(create(path)?, layout, job.delimiter)),
-            path,
-        ));
-    }
-    if let Some(path) = &job.mobu {
-        let layout = MobuLayout::new(&job.parts);
-        let writer = MobuWriter::new(create(path)?, layout, &model, job.delimiter);
-        writers.push((Box::new(writer), path));
-    }
     let samples = (job.seconds * job.rate_hz).round().max(0.0) as u64;
     let progress = ProgressBar::new(samples);
     progress.set_style(

@@ -181,3 +181,31 @@ fn ports_lists_without_failing() {
     assert!(ok, "{stderr}");
     assert!(!stdout.is_empty());
 }
+
+#[test]
+fn live_records_joint_data_from_homing_on() {
+    let dir = std::env::temp_dir();
+    let (gpo, bvh) = (
+        dir.join(format!("live-{}.txt", std::process::id())),
+        dir.join(format!("live-{}.bvh", std::process::id())),
+    );
+    let (ok, stdout, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "3",
+        "--gpo",
+        gpo.to_str().unwrap(),
+        "--bvh",
+        bvh.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("recording joint data"), "{stdout}");
+    let lines = std::fs::read_to_string(&gpo).unwrap().lines().count();
+    let parsed = bvh_anim::from_bytes(std::fs::read(&bvh).unwrap()).expect("bvh_anim reads it");
+    assert_eq!(parsed.frames().len(), lines, "one sample in each file");
+    // 100 samples a second from homing (about a second in) to the end
+    assert!((100..300).contains(&lines), "{lines} samples");
+    assert!(stdout.contains(&format!("recorded {lines} samples to {}", bvh.display())));
+    let _ = (std::fs::remove_file(gpo), std::fs::remove_file(bvh));
+}

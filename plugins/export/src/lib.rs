@@ -8,6 +8,7 @@ pub mod c3d;
 pub mod gpo;
 pub mod mobu;
 pub mod pbt;
+pub mod record;
 pub mod text;
 
 pub use bvh::{BvhSkeleton, BvhWriter};
@@ -15,6 +16,7 @@ pub use c3d::{C3dError, C3dWriter};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};
 pub use pbt::{PbtLayout, PbtWriter};
+pub use record::{ExportPlugin, JointRecording};
 pub use text::Delimiter;
 
 use shapewrap::BodyPose;
