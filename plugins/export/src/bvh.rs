@@ -10,7 +10,7 @@
 //! `toes` the foot knuckle is the foot's End Site; with them it is a joint and the toe tip
 //! its End Site. Joint names are letters only (see the README).
 
-use crate::text::{Delimiter, TextLine};
+use crate::text::{Delimiter, TextLine, CM, DEGREES};
 use glam::{Mat3, Quat, Vec3};
 use shapewrap::body::forward_kinematics;
 use shapewrap::skeleton::{Joint, JOINT_COUNT};
@@ -257,7 +257,7 @@ impl<W: Write + Seek> BvhWriter<W> {
         }
         self.line.clear();
         self.line
-            .push_vec3(bvh_point(pose.position(Joint::Hips)).to_array());
+            .push_vec3(bvh_point(pose.position(Joint::Hips)).to_array(), CM);
         for joint in &self.skeleton.joints {
             let own = self.deltas[joint.joint.index()];
             let local = match joint.parent {
@@ -265,7 +265,7 @@ impl<W: Write + Seek> BvhWriter<W> {
                 Some(p) => self.deltas[self.skeleton.joints[p].joint.index()].inverse() * own,
             };
             let local = to_bvh() * local * to_bvh().inverse();
-            self.line.push_vec3(zxy_degrees(local));
+            self.line.push_vec3(zxy_degrees(local), DEGREES);
         }
         let line = self.line.finish();
         self.out.write_all(line)?;

@@ -9,7 +9,7 @@
 //! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
 //! homing) yaw and roll turn about the same axis; roll is then written 0.
 
-use crate::text::{Delimiter, TextLine};
+use crate::text::{Delimiter, TextLine, DEGREES, MM};
 use glam::{Mat3, Quat};
 use shapewrap::skeleton::{Digit, Joint, Side};
 use shapewrap::{BodyPart, BodyPose};
@@ -171,8 +171,12 @@ impl<W: Write> GpoWriter<W> {
         self.line.clear();
         for item in &self.layout.items {
             match *item {
-                GpoItem::Position(joint) => self.line.push_vec3(pose.position(joint).to_array()),
-                GpoItem::Angles(joint) => self.line.push_vec3(roll_pitch_yaw(pose.rotation(joint))),
+                GpoItem::Position(joint) => {
+                    self.line.push_vec3(pose.position(joint).to_array(), MM)
+                }
+                GpoItem::Angles(joint) => self
+                    .line
+                    .push_vec3(roll_pitch_yaw(pose.rotation(joint)), DEGREES),
             }
         }
         self.line.push_time(time_ms);
@@ -322,7 +326,7 @@ mod tests {
             .unwrap();
         assert!((values[at + 1] - knee.y as f64).abs() < 1e-3);
         assert_eq!(*values.last().unwrap(), 1234.5);
-        assert!(lines[1].ends_with(",1244.5"));
+        assert!(lines[1].ends_with(",1244.500"));
         let spaced = {
             let mut w = GpoWriter::new(Vec::new(), layout, Delimiter::Space);
             w.write_pose(&pose, 0.0).unwrap();

@@ -8,7 +8,7 @@
 //! as in the Global Position and Orientation format: an arm tape's 32, a leg's 21, the
 //! head's and the back's (chest) 7, a ShapeHand's 64.
 
-use crate::text::{Delimiter, TextLine};
+use crate::text::{Delimiter, TextLine, MM, UNIT};
 use glam::{Quat, Vec3};
 use shapewrap::skeleton::{Digit, Joint, Side, JOINT_COUNT};
 use shapewrap::{BodyModel, BodyPart, BodyPose};
@@ -183,11 +183,11 @@ impl<W: Write> MobuWriter<W> {
             match *item {
                 MobuItem::Position(j) => self
                     .line
-                    .push_vec3(mobu_position(pose.position(j)).to_array()),
+                    .push_vec3(mobu_position(pose.position(j)).to_array(), MM),
                 MobuItem::Rotation(j) => {
                     let q = mobu_rotation(pose.rotation(j), self.base[j.index()]);
                     for v in [q.w, q.x, q.y, q.z] {
-                        self.line.push(v);
+                        self.line.push(v as f64, UNIT);
                     }
                 }
             }

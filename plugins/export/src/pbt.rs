@@ -4,7 +4,7 @@
 //! of the region's end (mm, internal frame: X forward, Y up, Z right), then its bend and
 //! twist (degrees over the region). The time stamp in ms comes last.
 
-use crate::text::{Delimiter, TextLine};
+use crate::text::{Delimiter, TextLine, DEGREES, MM};
 use shapewrap::{BodyModel, BodyPart, BodyPose};
 use std::io::{self, Write};
 
@@ -69,14 +69,14 @@ impl<W: Write> PbtWriter<W> {
                     let angles = shape.angles.get(r);
                     match (end, angles) {
                         (Some(end), Some(a)) => {
-                            self.line.push_vec3((*end + shape.origin).to_array());
-                            self.line.push(a.bend.to_degrees());
-                            self.line.push(a.twist.to_degrees());
+                            self.line.push_vec3((*end + shape.origin).to_array(), MM);
+                            self.line.push(a.bend.to_degrees() as f64, DEGREES);
+                            self.line.push(a.twist.to_degrees() as f64, DEGREES);
                         }
                         _ => {
-                            self.line.push_vec3([0.0; 3]);
-                            self.line.push(0.0);
-                            self.line.push(0.0);
+                            self.line.push_vec3([0.0; 3], MM);
+                            self.line.push(0.0, DEGREES);
+                            self.line.push(0.0, DEGREES);
                         }
                     }
                 }
@@ -98,6 +98,7 @@ impl<W: Write> PbtWriter<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
     use shapewrap::sim::{Motion, SimPerformer};
     use shapewrap::Subject;
 
@@ -123,7 +124,7 @@ mod tests {
         // the left leg's fifth region ends where the solved tape says, bending as read
         let leg = &pose.tapes[BodyPart::LeftLeg.index()];
         let end = leg.chains[0][5] + leg.origin;
-        assert_eq!(&v[20..23], &end.to_array());
+        assert!((Vec3::from_slice(&v[20..23]) - end).length() < 1e-3);
         assert!((v[23] - sample[BodyPart::LeftLeg.index()][4].bend.to_degrees()).abs() < 1e-4);
         assert_eq!(*v.last().unwrap(), 300.0);
     }

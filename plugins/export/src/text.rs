@@ -1,5 +1,7 @@
-//! Lines of numbers for the text formats: shortest round-trip decimals (`ryu`), a
-//! space or comma between them, a newline at the end.
+//! Lines of numbers for the text formats: fixed decimals (a micrometre for lengths, a
+//! ten-thousandth of a degree for angles: far below what the suit resolves), a space or
+//! comma between them, a newline at the end. Fixed-point digits are written by hand:
+//! formatting floats is what an hour-long export spends its time on.
 
 /// What separates the numbers on a line (the Output Settings' "Comma delimited").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -18,11 +20,21 @@ impl Delimiter {
     }
 }
 
+/// Decimals for millimetres (a micrometre).
+pub const MM: u32 = 3;
+/// Decimals for centimetres (a micrometre).
+pub const CM: u32 = 4;
+/// Decimals for degrees.
+pub const DEGREES: u32 = 4;
+/// Decimals for quaternion components.
+pub const UNIT: u32 = 6;
+
+const POWERS: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+
 /// One line being built, reused from sample to sample.
 pub struct TextLine {
     bytes: Vec<u8>,
     delimiter: u8,
-    numbers: ryu::Buffer,
 }
 
 impl TextLine {
@@ -30,7 +42,6 @@ impl TextLine {
         TextLine {
             bytes: Vec::with_capacity(4096),
             delimiter: delimiter.byte(),
-            numbers: ryu::Buffer::new(),
         }
     }
 
@@ -38,34 +49,50 @@ impl TextLine {
         self.bytes.clear();
     }
 
-    fn separate(&mut self) {
+    /// A number with `decimals` digits after the point (at most 9). Not-a-number and
+    /// infinities (never expected) are written as 0; so is anything that rounds to 0,
+    /// without a minus sign.
+    #[inline]
+    pub fn push(&mut self, value: f64, decimals: u32) {
         if !self.bytes.is_empty() {
             self.bytes.push(self.delimiter);
         }
+        let decimals = decimals.min(9) as usize;
+        let scale = POWERS[decimals];
+        // rounding half away from zero, without a call into libm
+        let scaled = value * scale + 0.5f64.copysign(value);
+        let scaled = if scaled.is_finite() && scaled.abs() < 9e18 { scaled as i64 } else { 0 };
+        // digits are written from the right into a small buffer, then copied once
+        let mut buf = [0u8; 32];
+        let mut at = buf.len();
+        let mut rest = scaled.unsigned_abs();
+        let mut written = 0;
+        while rest > 0 || written <= decimals {
+            if written == decimals && decimals > 0 {
+                at -= 1;
+                buf[at] = b'.';
+            }
+            at -= 1;
+            buf[at] = b'0' + (rest % 10) as u8;
+            rest /= 10;
+            written += 1;
+        }
+        if scaled < 0 {
+            at -= 1;
+            buf[at] = b'-';
+        }
+        self.bytes.extend_from_slice(&buf[at..]);
     }
 
-    /// A number; not-a-number and infinities (never expected) are written as 0.
-    pub fn push(&mut self, value: f32) {
-        self.separate();
-        let value = if value.is_finite() { value } else { 0.0 };
-        // -0 reads oddly in a column of numbers
-        let value = if value == 0.0 { 0.0 } else { value };
-        self.bytes
-            .extend_from_slice(self.numbers.format_finite(value).as_bytes());
-    }
-
-    pub fn push_vec3(&mut self, values: [f32; 3]) {
+    pub fn push_vec3(&mut self, values: [f32; 3], decimals: u32) {
         for v in values {
-            self.push(v);
+            self.push(v as f64, decimals);
         }
     }
 
     /// A time stamp in ms, to the microsecond.
     pub fn push_time(&mut self, ms: f64) {
-        self.separate();
-        let rounded = (ms * 1000.0).round() / 1000.0;
-        self.bytes
-            .extend_from_slice(self.numbers.format_finite(rounded).as_bytes());
+        self.push(ms, 3);
     }
 
     /// The finished line, newline included.
@@ -80,16 +107,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn numbers_are_short_and_exact() {
+    fn numbers_have_fixed_decimals() {
         let mut line = TextLine::new(Delimiter::Comma);
-        line.push(930.25);
-        line.push(-0.0);
-        line.push(0.1);
-        line.push(f32::NAN);
+        line.push(930.25, MM);
+        line.push(-0.0001, MM);
+        line.push(-12.5, DEGREES);
+        line.push(f64::NAN, MM);
+        line.push(0.1234567, UNIT);
+        line.push(1e6, 0);
         line.push_time(10.0);
-        assert_eq!(line.finish(), b"930.25,0.0,0.1,0.0,10.0\n");
+        assert_eq!(
+            line.finish(),
+            b"930.250,0.000,-12.5000,0.000,0.123457,1000000,10.000\n"
+        );
         let mut line = TextLine::new(Delimiter::Space);
-        line.push_vec3([1.0, 2.5, -3.0]);
-        assert_eq!(line.finish(), b"1.0 2.5 -3.0\n");
+        line.push_vec3([1.0, 2.5, -3.0], MM);
+        assert_eq!(line.finish(), b"1.000 2.500 -3.000\n");
+    }
+
+    #[test]
+    fn values_read_back_within_half_a_step() {
+        let mut seed = 3u64;
+        for _ in 0..10_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let v = ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4000.0;
+            let mut line = TextLine::new(Delimiter::Space);
+            line.push(v, MM);
+            let text = String::from_utf8(line.finish().to_vec()).unwrap();
+            let back: f64 = text.trim_end().parse().unwrap();
+            assert!((back - v).abs() <= 0.0005 + 1e-9, "{v} → {text}");
+        }
     }
 }
