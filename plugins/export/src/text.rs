@@ -30,6 +30,15 @@ pub const DEGREES: u32 = 4;
 pub const UNIT: u32 = 6;
 
 const POWERS: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+const POWERS_U64: [u64; 20] = {
+    let mut p = [1u64; 20];
+    let mut i = 1;
+    while i < 20 {
+        p[i] = p[i - 1] * 10;
+        i += 1;
+    }
+    p
+};
 
 /// One line being built, reused from sample to sample.
 pub struct TextLine {
@@ -61,27 +70,37 @@ impl TextLine {
         let scale = POWERS[decimals];
         // rounding half away from zero, without a call into libm
         let scaled = value * scale + 0.5f64.copysign(value);
-        let scaled = if scaled.is_finite() && scaled.abs() < 9e18 { scaled as i64 } else { 0 };
-        // digits are written from the right into a small buffer, then copied once
-        let mut buf = [0u8; 32];
-        let mut at = buf.len();
+        let scaled = if scaled.is_finite() && scaled.abs() < 9e18 {
+            scaled as i64
+        } else {
+            0
+        };
+        let negative = scaled < 0;
         let mut rest = scaled.unsigned_abs();
-        let mut written = 0;
-        while rest > 0 || written <= decimals {
-            if written == decimals && decimals > 0 {
+        // digits, point and sign are laid out left to right in a fixed buffer that is
+        // copied whole (a fixed-size copy is a few moves) and then cut to length
+        let mut digits = decimals + 1;
+        while digits < 19 && rest >= POWERS_U64[digits] {
+            digits += 1;
+        }
+        let len = usize::from(negative) + digits + usize::from(decimals > 0);
+        let mut buf = [b'0'; 24];
+        let mut at = len;
+        for d in 0..digits {
+            if d == decimals && decimals > 0 {
                 at -= 1;
                 buf[at] = b'.';
             }
             at -= 1;
             buf[at] = b'0' + (rest % 10) as u8;
             rest /= 10;
-            written += 1;
         }
-        if scaled < 0 {
-            at -= 1;
-            buf[at] = b'-';
+        if negative {
+            buf[0] = b'-';
         }
-        self.bytes.extend_from_slice(&buf[at..]);
+        let start = self.bytes.len();
+        self.bytes.extend_from_slice(&buf);
+        self.bytes.truncate(start + len);
     }
 
     pub fn push_vec3(&mut self, values: [f32; 3], decimals: u32) {
