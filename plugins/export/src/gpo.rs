@@ -9,7 +9,7 @@
 //! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
 //! homing) yaw and roll turn about the same axis; roll is then written 0.
 
-use crate::text::{Delimiter, TextLine, DEGREES, MM};
+use crate::text::{Delimiter, TextFile, DEGREES, MM};
 use glam::{Mat3, Quat};
 use shapewrap::skeleton::{Digit, Joint, Side};
 use shapewrap::{BodyPart, BodyPose};
@@ -147,18 +147,16 @@ pub fn from_roll_pitch_yaw([roll, pitch, yaw]: [f32; 3]) -> Quat {
 
 /// Writes Global Position and Orientation lines.
 pub struct GpoWriter<W: Write> {
-    out: W,
     layout: GpoLayout,
-    line: TextLine,
+    file: TextFile<W>,
 }
 
 impl<W: Write> GpoWriter<W> {
     /// A writer with this layout; wrap files in a `BufWriter`.
     pub fn new(out: W, layout: GpoLayout, delimiter: Delimiter) -> Self {
         GpoWriter {
-            out,
             layout,
-            line: TextLine::new(delimiter),
+            file: TextFile::new(out, delimiter),
         }
     }
 
@@ -168,27 +166,24 @@ impl<W: Write> GpoWriter<W> {
 
     /// Appends one sample's line.
     pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
-        self.line.clear();
+        let line = self.file.line();
         for item in &self.layout.items {
             match *item {
-                GpoItem::Position(joint) => {
-                    self.line.push_vec3(pose.position(joint).to_array(), MM)
+                GpoItem::Position(joint) => line.push_vec3(pose.position(joint).to_array(), MM),
+                GpoItem::Angles(joint) => {
+                    line.push_vec3(roll_pitch_yaw(pose.rotation(joint)), DEGREES)
                 }
-                GpoItem::Angles(joint) => self
-                    .line
-                    .push_vec3(roll_pitch_yaw(pose.rotation(joint)), DEGREES),
             }
         }
-        self.line.push_time(time_ms);
-        self.out.write_all(self.line.finish())
+        self.file.end_line(time_ms)
     }
 
     pub fn into_inner(self) -> W {
-        self.out
+        self.file.into_inner()
     }
 
     pub fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
+        self.file.flush()
     }
 }
 

@@ -8,7 +8,7 @@
 //! as in the Global Position and Orientation format: an arm tape's 32, a leg's 21, the
 //! head's and the back's (chest) 7, a ShapeHand's 64.
 
-use crate::text::{Delimiter, TextLine, MM, UNIT};
+use crate::text::{Delimiter, TextFile, MM, UNIT};
 use glam::{Quat, Vec3};
 use shapewrap::skeleton::{Digit, Joint, Side, JOINT_COUNT};
 use shapewrap::{BodyModel, BodyPart, BodyPose};
@@ -156,20 +156,18 @@ pub fn mobu_rotation(rotation: Quat, base: Quat) -> Quat {
 
 /// Writes MotionBuilder quaternion lines.
 pub struct MobuWriter<W: Write> {
-    out: W,
     layout: MobuLayout,
     base: [Quat; JOINT_COUNT],
-    line: TextLine,
+    file: TextFile<W>,
 }
 
 impl<W: Write> MobuWriter<W> {
     /// `model` gives the base pose (its subject's homing pose, arms lowered).
     pub fn new(out: W, layout: MobuLayout, model: &BodyModel, delimiter: Delimiter) -> Self {
         MobuWriter {
-            out,
             layout,
             base: base_pose(model),
-            line: TextLine::new(delimiter),
+            file: TextFile::new(out, delimiter),
         }
     }
 
@@ -178,30 +176,29 @@ impl<W: Write> MobuWriter<W> {
     }
 
     pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
-        self.line.clear();
+        let line = self.file.line();
         for item in &self.layout.items {
             match *item {
-                MobuItem::Position(j) => self
-                    .line
-                    .push_vec3(mobu_position(pose.position(j)).to_array(), MM),
+                MobuItem::Position(j) => {
+                    line.push_vec3(mobu_position(pose.position(j)).to_array(), MM)
+                }
                 MobuItem::Rotation(j) => {
                     let q = mobu_rotation(pose.rotation(j), self.base[j.index()]);
                     for v in [q.w, q.x, q.y, q.z] {
-                        self.line.push(v as f64, UNIT);
+                        line.push(v as f64, UNIT);
                     }
                 }
             }
         }
-        self.line.push_time(time_ms);
-        self.out.write_all(self.line.finish())
+        self.file.end_line(time_ms)
     }
 
     pub fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
+        self.file.flush()
     }
 
     pub fn into_inner(self) -> W {
-        self.out
+        self.file.into_inner()
     }
 }
 

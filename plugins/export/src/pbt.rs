@@ -4,7 +4,7 @@
 //! of the region's end (mm, internal frame: X forward, Y up, Z right), then its bend and
 //! twist (degrees over the region). The time stamp in ms comes last.
 
-use crate::text::{Delimiter, TextLine, DEGREES, MM};
+use crate::text::{Delimiter, TextFile, DEGREES, MM};
 use shapewrap::{BodyModel, BodyPart, BodyPose};
 use std::io::{self, Write};
 
@@ -43,24 +43,22 @@ impl PbtLayout {
 }
 
 pub struct PbtWriter<W: Write> {
-    out: W,
     layout: PbtLayout,
-    line: TextLine,
+    file: TextFile<W>,
 }
 
 impl<W: Write> PbtWriter<W> {
     pub fn new(out: W, layout: PbtLayout, delimiter: Delimiter) -> Self {
         PbtWriter {
-            out,
             layout,
-            line: TextLine::new(delimiter),
+            file: TextFile::new(out, delimiter),
         }
     }
 
     /// Appends one sample. A tape the pose lacks (disconnected) writes zeros, so that
     /// the columns stay where they are.
     pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
-        self.line.clear();
+        let line = self.file.line();
         for (part, chains) in &self.layout.tapes {
             let shape = &pose.tapes[part.index()];
             for (c, regions) in chains.iter().enumerate() {
@@ -69,29 +67,28 @@ impl<W: Write> PbtWriter<W> {
                     let angles = shape.angles.get(r);
                     match (end, angles) {
                         (Some(end), Some(a)) => {
-                            self.line.push_vec3((*end + shape.origin).to_array(), MM);
-                            self.line.push(a.bend.to_degrees() as f64, DEGREES);
-                            self.line.push(a.twist.to_degrees() as f64, DEGREES);
+                            line.push_vec3((*end + shape.origin).to_array(), MM);
+                            line.push(a.bend.to_degrees() as f64, DEGREES);
+                            line.push(a.twist.to_degrees() as f64, DEGREES);
                         }
                         _ => {
-                            self.line.push_vec3([0.0; 3], MM);
-                            self.line.push(0.0, DEGREES);
-                            self.line.push(0.0, DEGREES);
+                            line.push_vec3([0.0; 3], MM);
+                            line.push(0.0, DEGREES);
+                            line.push(0.0, DEGREES);
                         }
                     }
                 }
             }
         }
-        self.line.push_time(time_ms);
-        self.out.write_all(self.line.finish())
+        self.file.end_line(time_ms)
     }
 
     pub fn flush(&mut self) -> io::Result<()> {
-        self.out.flush()
+        self.file.flush()
     }
 
     pub fn into_inner(self) -> W {
-        self.out
+        self.file.into_inner()
     }
 }
 

@@ -121,6 +121,41 @@ impl TextLine {
     }
 }
 
+/// A text file of lines of numbers: the output and the line being built.
+pub struct TextFile<W: std::io::Write> {
+    out: W,
+    line: TextLine,
+}
+
+impl<W: std::io::Write> TextFile<W> {
+    pub fn new(out: W, delimiter: Delimiter) -> Self {
+        TextFile {
+            out,
+            line: TextLine::new(delimiter),
+        }
+    }
+
+    /// A fresh line to fill.
+    pub fn line(&mut self) -> &mut TextLine {
+        self.line.clear();
+        &mut self.line
+    }
+
+    /// Ends the line with its time stamp (ms) and writes it.
+    pub fn end_line(&mut self, time_ms: f64) -> std::io::Result<()> {
+        self.line.push_time(time_ms);
+        self.out.write_all(self.line.finish())
+    }
+
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
