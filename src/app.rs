@@ -13,6 +13,8 @@ use shapewrap::{
     SuitInput, SuitNotice, TapeStatuses,
 };
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Where the tapes' data comes from.
@@ -65,6 +67,20 @@ struct RunOptions {
     run_for: Option<Duration>,
     home_after: Duration,
     motion: Motion,
+}
+
+/// A flag that Ctrl-C sets; the handler is installed once per process.
+fn interrupted_flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let set = flag.clone();
+        if let Err(e) = ctrlc::set_handler(move || set.store(true, Ordering::Relaxed)) {
+            eprintln!("Ctrl-C will not stop cleanly: {e}");
+        }
+        flag
+    })
+    .clone()
 }
 
 /// Builds the headless live app.
@@ -129,6 +145,7 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             motion,
         })
         .insert_resource(Session::WaitingForTapes)
+        .insert_resource(Interrupted(interrupted_flag()))
         .add_systems(
             Update,
             (
@@ -305,11 +322,20 @@ pub fn status_line(
     line
 }
 
-fn stop_when_done(options: Res<RunOptions>, mut exit: MessageWriter<AppExit>) {
-    if options
+/// Set by Ctrl-C (or SIGTERM): the app stops at the end of the update, so that the
+/// joint-data files are completed rather than cut off.
+#[derive(Resource, Clone)]
+struct Interrupted(Arc<AtomicBool>);
+
+fn stop_when_done(
+    options: Res<RunOptions>,
+    interrupted: Res<Interrupted>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let out_of_time = options
         .run_for
-        .is_some_and(|limit| options.started.elapsed() >= limit)
-    {
+        .is_some_and(|limit| options.started.elapsed() >= limit);
+    if out_of_time || interrupted.0.load(Ordering::Relaxed) {
         exit.write(AppExit::Success);
     }
 }

@@ -209,3 +209,38 @@ fn live_records_joint_data_from_homing_on() {
     assert!(stdout.contains(&format!("recorded {lines} samples to {}", bvh.display())));
     let _ = (std::fs::remove_file(gpo), std::fs::remove_file(bvh));
 }
+
+#[test]
+fn ctrl_c_completes_the_joint_data_files() {
+    let bvh = std::env::temp_dir().join(format!("interrupted-{}.bvh", std::process::id()));
+    let mut child = shapestudio()
+        .args(["live", "--headless", "--bvh", bvh.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    // wait until it records, then a second more
+    for line in lines.by_ref() {
+        if line.unwrap().contains("recording joint data") {
+            break;
+        }
+        assert!(started.elapsed() < Duration::from_secs(30));
+    }
+    std::thread::sleep(Duration::from_secs(1));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    assert!(child.wait().unwrap().success());
+    assert!(rest.iter().any(|l| l.starts_with("recorded ")), "{rest:?}");
+    let parsed = bvh_anim::from_bytes(std::fs::read(&bvh).unwrap()).expect("a complete BVH");
+    assert!(
+        parsed.frames().len() > 50,
+        "{} frames",
+        parsed.frames().len()
+    );
+    let _ = std::fs::remove_file(bvh);
+}
