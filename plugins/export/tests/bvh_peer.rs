@@ -5,7 +5,7 @@ use bvh_anim::ChannelType;
 use export::bvh::{bvh_point, from_zxy_degrees, BvhSkeleton, BvhWriter};
 use glam::{Quat, Vec3};
 use shapewrap::sim::{Motion, SimPerformer};
-use shapewrap::{BodyPose, Joint, Subject};
+use shapewrap::{BodyPose, Subject};
 use std::io::Cursor;
 
 fn vec3(v: &mint::Vector3<f32>) -> Vec3 {
@@ -142,5 +142,4 @@ fn forward_kinematics_of_what_bvh_anim_read_lands_on_the_pose() {
         assert!(worst_mm < 0.1, "{motion}: {worst_mm} mm");
         assert!(worst_deg < 0.01, "{motion}: {worst_deg}°");
     }
-    let _ = Joint::Hips;
 }

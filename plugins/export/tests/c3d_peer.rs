@@ -1,6 +1,6 @@
 //! C3D files read back by a reader someone else wrote (`c3dio`).
 
-use export::c3d::{labels, C3dWriter, AXIS_MM, MAX_FRAMES};
+use export::c3d::{labels, C3dWriter, AXIS_MM};
 use glam::Vec3;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyPose, Joint, Subject};
@@ -84,5 +84,4 @@ fn a_take_longer_than_65535_frames_is_written_whole() {
         let x = c3d.points.get(k as usize, 0).unwrap().point[0];
         assert_eq!(x, k as f32, "frame {k}");
     }
-    let _ = MAX_FRAMES;
 }
