@@ -257,7 +257,7 @@ impl<W: Write + Seek> BvhWriter<W> {
         }
         self.line.clear();
         self.line
-            .push_vec3(bvh_point(pose.position(Joint::Hips)).to_array(), CM);
+            .push_vec3::<CM>(bvh_point(pose.position(Joint::Hips)).to_array());
         for joint in &self.skeleton.joints {
             let own = self.deltas[joint.joint.index()];
             let local = match joint.parent {
@@ -265,7 +265,7 @@ impl<W: Write + Seek> BvhWriter<W> {
                 Some(p) => self.deltas[self.skeleton.joints[p].joint.index()].inverse() * own,
             };
             let local = to_bvh() * local * to_bvh().inverse();
-            self.line.push_vec3(zxy_degrees(local), DEGREES);
+            self.line.push_vec3::<DEGREES>(zxy_degrees(local));
         }
         let line = self.line.finish();
         self.out.write_all(line)?;

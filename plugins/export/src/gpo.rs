@@ -169,9 +169,9 @@ impl<W: Write> GpoWriter<W> {
         let line = self.file.line();
         for item in &self.layout.items {
             match *item {
-                GpoItem::Position(joint) => line.push_vec3(pose.position(joint).to_array(), MM),
+                GpoItem::Position(joint) => line.push_vec3::<MM>(pose.position(joint).to_array()),
                 GpoItem::Angles(joint) => {
-                    line.push_vec3(roll_pitch_yaw(pose.rotation(joint)), DEGREES)
+                    line.push_vec3::<DEGREES>(roll_pitch_yaw(pose.rotation(joint)))
                 }
             }
         }

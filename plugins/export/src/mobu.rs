@@ -180,12 +180,12 @@ impl<W: Write> MobuWriter<W> {
         for item in &self.layout.items {
             match *item {
                 MobuItem::Position(j) => {
-                    line.push_vec3(mobu_position(pose.position(j)).to_array(), MM)
+                    line.push_vec3::<MM>(mobu_position(pose.position(j)).to_array())
                 }
                 MobuItem::Rotation(j) => {
                     let q = mobu_rotation(pose.rotation(j), self.base[j.index()]);
                     for v in [q.w, q.x, q.y, q.z] {
-                        line.push(v as f64, UNIT);
+                        line.push::<UNIT>(v as f64);
                     }
                 }
             }

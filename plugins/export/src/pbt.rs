@@ -67,14 +67,14 @@ impl<W: Write> PbtWriter<W> {
                     let angles = shape.angles.get(r);
                     match (end, angles) {
                         (Some(end), Some(a)) => {
-                            line.push_vec3((*end + shape.origin).to_array(), MM);
-                            line.push(a.bend.to_degrees() as f64, DEGREES);
-                            line.push(a.twist.to_degrees() as f64, DEGREES);
+                            line.push_vec3::<MM>((*end + shape.origin).to_array());
+                            line.push::<DEGREES>(a.bend.to_degrees() as f64);
+                            line.push::<DEGREES>(a.twist.to_degrees() as f64);
                         }
                         _ => {
-                            line.push_vec3([0.0; 3], MM);
-                            line.push(0.0, DEGREES);
-                            line.push(0.0, DEGREES);
+                            line.push_vec3::<MM>([0.0; 3]);
+                            line.push::<DEGREES>(0.0);
+                            line.push::<DEGREES>(0.0);
                         }
                     }
                 }

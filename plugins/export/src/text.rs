@@ -21,15 +21,26 @@ impl Delimiter {
 }
 
 /// Decimals for millimetres (a micrometre).
-pub const MM: u32 = 3;
+pub const MM: usize = 3;
 /// Decimals for centimetres (a micrometre).
-pub const CM: u32 = 4;
+pub const CM: usize = 4;
 /// Decimals for degrees.
-pub const DEGREES: u32 = 4;
+pub const DEGREES: usize = 4;
 /// Decimals for quaternion components.
-pub const UNIT: u32 = 6;
+pub const UNIT: usize = 6;
 
-const POWERS: [f64; 10] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+/// "00" to "99", for writing two digits at a time.
+const PAIRS: [u8; 200] = {
+    let mut pairs = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        pairs[2 * i] = b'0' + (i / 10) as u8;
+        pairs[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    pairs
+};
+
 const POWERS_U64: [u64; 20] = {
     let mut p = [1u64; 20];
     let mut i = 1;
@@ -58,60 +69,78 @@ impl TextLine {
         self.bytes.clear();
     }
 
-    /// A number with `decimals` digits after the point (at most 9). Not-a-number and
+    /// A number with `D` digits after the point (at most 9). Not-a-number and
     /// infinities (never expected) are written as 0; so is anything that rounds to 0,
-    /// without a minus sign.
+    /// without a minus sign. `D` is a constant so that the divisions below become
+    /// multiplications.
     #[inline]
-    pub fn push(&mut self, value: f64, decimals: u32) {
+    pub fn push<const D: usize>(&mut self, value: f64) {
         if !self.bytes.is_empty() {
             self.bytes.push(self.delimiter);
         }
-        let decimals = decimals.min(9) as usize;
-        let scale = POWERS[decimals];
+        let unit = POWERS_U64[D];
         // rounding half away from zero, without a call into libm
-        let scaled = value * scale + 0.5f64.copysign(value);
+        let scaled = value * unit as f64 + 0.5f64.copysign(value);
         let scaled = if scaled.is_finite() && scaled.abs() < 9e18 {
             scaled as i64
         } else {
             0
         };
         let negative = scaled < 0;
-        let mut rest = scaled.unsigned_abs();
-        // digits, point and sign are laid out left to right in a fixed buffer that is
-        // copied whole (a fixed-size copy is a few moves) and then cut to length
-        let mut digits = decimals + 1;
-        while digits < 19 && rest >= POWERS_U64[digits] {
-            digits += 1;
+        let rest = scaled.unsigned_abs();
+        let (mut whole, mut fraction) = (rest / unit, rest % unit);
+        let mut whole_digits = 1;
+        while whole_digits < 19 && whole >= POWERS_U64[whole_digits] {
+            whole_digits += 1;
         }
-        let len = usize::from(negative) + digits + usize::from(decimals > 0);
-        let mut buf = [b'0'; 24];
+        let len = usize::from(negative) + whole_digits + if D > 0 { D + 1 } else { 0 };
+        // written in place, right to left, two digits at a time
+        let start = self.bytes.len();
+        self.bytes.resize(start + len, b'0');
+        let out = &mut self.bytes[start..];
         let mut at = len;
-        for d in 0..digits {
-            if d == decimals && decimals > 0 {
-                at -= 1;
-                buf[at] = b'.';
-            }
+        let mut left = D;
+        while left >= 2 {
+            let pair = (fraction % 100) as usize * 2;
+            out[at - 2..at].copy_from_slice(&PAIRS[pair..pair + 2]);
+            fraction /= 100;
+            at -= 2;
+            left -= 2;
+        }
+        if left == 1 {
+            out[at - 1] = b'0' + fraction as u8;
             at -= 1;
-            buf[at] = b'0' + (rest % 10) as u8;
-            rest /= 10;
+        }
+        if D > 0 {
+            out[at - 1] = b'.';
+            at -= 1;
+        }
+        while whole >= 100 {
+            let pair = (whole % 100) as usize * 2;
+            out[at - 2..at].copy_from_slice(&PAIRS[pair..pair + 2]);
+            whole /= 100;
+            at -= 2;
+        }
+        if whole >= 10 {
+            let pair = whole as usize * 2;
+            out[at - 2..at].copy_from_slice(&PAIRS[pair..pair + 2]);
+        } else {
+            out[at - 1] = b'0' + whole as u8;
         }
         if negative {
-            buf[0] = b'-';
+            out[0] = b'-';
         }
-        let start = self.bytes.len();
-        self.bytes.extend_from_slice(&buf);
-        self.bytes.truncate(start + len);
     }
 
-    pub fn push_vec3(&mut self, values: [f32; 3], decimals: u32) {
+    pub fn push_vec3<const D: usize>(&mut self, values: [f32; 3]) {
         for v in values {
-            self.push(v as f64, decimals);
+            self.push::<D>(v as f64);
         }
     }
 
     /// A time stamp in ms, to the microsecond.
     pub fn push_time(&mut self, ms: f64) {
-        self.push(ms, 3);
+        self.push::<3>(ms);
     }
 
     /// The finished line, newline included.
@@ -163,19 +192,19 @@ mod tests {
     #[test]
     fn numbers_have_fixed_decimals() {
         let mut line = TextLine::new(Delimiter::Comma);
-        line.push(930.25, MM);
-        line.push(-0.0001, MM);
-        line.push(-12.5, DEGREES);
-        line.push(f64::NAN, MM);
-        line.push(0.1234567, UNIT);
-        line.push(1e6, 0);
+        line.push::<MM>(930.25);
+        line.push::<MM>(-0.0001);
+        line.push::<DEGREES>(-12.5);
+        line.push::<MM>(f64::NAN);
+        line.push::<UNIT>(0.1234567);
+        line.push::<0>(1e6);
         line.push_time(10.0);
         assert_eq!(
             line.finish(),
             b"930.250,0.000,-12.5000,0.000,0.123457,1000000,10.000\n"
         );
         let mut line = TextLine::new(Delimiter::Space);
-        line.push_vec3([1.0, 2.5, -3.0], MM);
+        line.push_vec3::<MM>([1.0, 2.5, -3.0]);
         assert_eq!(line.finish(), b"1.000 2.500 -3.000\n");
     }
 
@@ -188,7 +217,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             let v = ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 4000.0;
             let mut line = TextLine::new(Delimiter::Space);
-            line.push(v, MM);
+            line.push::<MM>(v);
             let text = String::from_utf8(line.finish().to_vec()).unwrap();
             let back: f64 = text.trim_end().parse().unwrap();
             assert!((back - v).abs() <= 0.0005 + 1e-9, "{v} → {text}");
