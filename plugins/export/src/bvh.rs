@@ -18,12 +18,9 @@ use shapewrap::{BodyModel, BodyPose};
 use std::f32::consts::FRAC_PI_2;
 use std::io::{self, Seek, SeekFrom, Write};
 
-/// From the internal frame (X forward, Y up, Z right) to BVH's (X left, Y up, Z forward).
-fn to_bvh() -> Quat {
-    Quat::from_rotation_y(-FRAC_PI_2)
-}
-
-/// A point in BVH axes and centimetres, from the internal frame in millimetres.
+/// A point in BVH axes and centimetres, from the internal frame in millimetres: BVH's
+/// X left, Y up, Z forward is a quarter turn about Y from the internal X forward, Y up,
+/// Z right.
 pub fn bvh_point(p: Vec3) -> Vec3 {
     Vec3::new(-p.z, p.y, p.x) / 10.0
 }
@@ -264,7 +261,8 @@ impl<W: Write + Seek> BvhWriter<W> {
                 None => own,
                 Some(p) => self.deltas[self.skeleton.joints[p].joint.index()].inverse() * own,
             };
-            let local = to_bvh() * local * to_bvh().inverse();
+            // turned into BVH's axes: the quarter turn about Y only permutes the vector part
+            let local = Quat::from_xyzw(-local.z, local.y, local.x, local.w);
             self.line.push_vec3::<DEGREES>(zxy_degrees(local));
         }
         let line = self.line.finish();
