@@ -109,11 +109,7 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
                 sim.parts().len(),
                 dir.display()
             );
-            let ports = sim
-                .ports()
-                .into_iter()
-                .map(|(part, path)| PortConfig { part, path })
-                .collect();
+            let ports = sim.port_configs();
             app.insert_resource(SimulatedSuit(sim));
             (ports, Some(dir), Duration::ZERO, motion)
         }

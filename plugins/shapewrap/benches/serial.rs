@@ -4,7 +4,7 @@
 //! frames a second; the pty itself must not be what limits us.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use shapewrap::reader::{PortConfig, ReaderConfig, ReaderEvent, SuitReader};
+use shapewrap::reader::{ReaderConfig, ReaderEvent, SuitReader};
 use shapewrap::sim::{Motion, SimConfig, SimSuit};
 use shapewrap::BodyPart;
 use std::time::Duration;
@@ -18,11 +18,7 @@ fn suit(parts: Vec<BodyPart>, pace: Option<u32>, tag: &str) -> (SimSuit, SuitRea
         ..SimConfig::default()
     })
     .unwrap();
-    let ports = sim
-        .ports()
-        .into_iter()
-        .map(|(part, path)| PortConfig { part, path })
-        .collect();
+    let ports = sim.port_configs();
     let reader = SuitReader::start(
         ports,
         ReaderConfig {

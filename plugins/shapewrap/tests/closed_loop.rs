@@ -4,7 +4,7 @@
 
 use shapewrap::body::TapeAngles;
 use shapewrap::calibration::{FlatCapture, RegionAngles, TapeCalibration};
-use shapewrap::reader::{PortConfig, ReaderConfig, ReaderEvent, SuitReader};
+use shapewrap::reader::{ReaderConfig, ReaderEvent, SuitReader};
 use shapewrap::sim::{script_sample, Motion, SimClock, SimConfig, SimSuit};
 use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
 use std::collections::BTreeMap;
@@ -42,11 +42,7 @@ fn every_joint_follows_the_simulated_performer() {
     let cal_dir = temp_dir("closed-loop-cal");
     sim.write_calibrations(&cal_dir).unwrap();
 
-    let ports = sim
-        .ports()
-        .into_iter()
-        .map(|(part, path)| PortConfig { part, path })
-        .collect();
+    let ports = sim.port_configs();
     let reader = SuitReader::start(
         ports,
         ReaderConfig {

@@ -3,7 +3,7 @@
 
 use bevy_app::{App, Update};
 use bevy_ecs::prelude::*;
-use shapewrap::reader::{PortConfig, ReaderConfig, SuitReader};
+use shapewrap::reader::{ReaderConfig, SuitReader};
 use shapewrap::sim::{Motion, SimConfig, SimSuit};
 use shapewrap::{
     BodyPart, BodyPose, CalibrationDir, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice,
@@ -27,11 +27,7 @@ fn keep_notices(mut notices: MessageReader<SuitNotice>, mut said: ResMut<Said>) 
 }
 
 fn app_on(sim: &SimSuit, cal_dir: PathBuf) -> App {
-    let ports = sim
-        .ports()
-        .into_iter()
-        .map(|(part, path)| PortConfig { part, path })
-        .collect();
+    let ports = sim.port_configs();
     let mut app = App::new();
     app.add_plugins(ShapeWrapPlugin)
         .insert_resource(SuitInput(SuitReader::start(ports, ReaderConfig::default())))

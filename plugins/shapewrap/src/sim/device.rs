@@ -154,6 +154,14 @@ impl SimSuit {
             .collect()
     }
 
+    /// Every tape's port, as the readers take them.
+    pub fn port_configs(&self) -> Vec<crate::reader::PortConfig> {
+        self.ports()
+            .into_iter()
+            .map(|(part, path)| crate::reader::PortConfig { part, path })
+            .collect()
+    }
+
     /// Writes each tape's factory calibration file into `dir`.
     pub fn write_calibrations(
         &self,
