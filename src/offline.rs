@@ -99,15 +99,17 @@ pub struct SimExport {
 /// Writes every requested file; returns the number of samples.
 pub fn export_simulated(job: &SimExport) -> Result<u64> {
     let performer = SimPerformer::new(job.subject.clone(), job.seed);
+    // through the tapes' counts and calibration, as live capture sees them
     let decode = |motion: Motion, t: f32| -> Vec<Option<Vec<_>>> {
+        let counts = performer.all_counts(motion, t);
         BodyPart::ALL
             .iter()
-            .map(|part| {
+            .zip(&counts)
+            .map(|(part, counts)| {
                 job.parts.contains(part).then(|| {
-                    let counts = performer.counts(*part, motion, t);
-                    let calibration = performer.calibration(*part);
-                    calibration
-                        .angles(&counts)
+                    performer
+                        .calibration(*part)
+                        .angles(counts)
                         .expect("the simulator's own calibration fits")
                 })
             })

@@ -15,12 +15,6 @@ fn shapestudio(args: &[&str]) -> (bool, String) {
     (out.status.success(), text)
 }
 
-/// The angle between two orientations, without `acos`'s loss of precision near zero.
-fn angle_deg(a: glam::Quat, b: glam::Quat) -> f32 {
-    let d = a.inverse() * b;
-    (2.0 * glam::Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())).to_degrees()
-}
-
 fn temp(name: &str) -> std::path::PathBuf {
     std::env::temp_dir().join(format!("{name}-{}", std::process::id()))
 }
@@ -61,7 +55,9 @@ fn gpo_export_writes_what_the_performer_did() {
                     worst_mm = worst_mm.max(d);
                 }
                 GpoItem::Angles(j) => {
-                    let a = angle_deg(from_roll_pitch_yaw(v), truth.rotation(*j));
+                    let a =
+                        shapewrap::body::angle_between(from_roll_pitch_yaw(v), truth.rotation(*j))
+                            .to_degrees();
                     worst_deg = worst_deg.max(a);
                 }
             }
@@ -162,7 +158,7 @@ fn mobu_export_has_the_manuals_columns_and_turns() {
                     let bone = to_mobu.inverse() * q * to_mobu * base[j.index()];
                     worst.1 = worst
                         .1
-                        .max(bone.angle_between(truth.rotation(*j)).to_degrees());
+                        .max(shapewrap::body::angle_between(bone, truth.rotation(*j)).to_degrees());
                     at += 4;
                 }
             }

@@ -12,11 +12,6 @@ fn vec3(v: &mint::Vector3<f32>) -> Vec3 {
     Vec3::new(v.x, v.y, v.z)
 }
 
-fn angle_deg(a: Quat, b: Quat) -> f32 {
-    let d = a.inverse() * b;
-    (2.0 * Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())).to_degrees()
-}
-
 fn poses(motion: Motion) -> Vec<BodyPose> {
     let performer = SimPerformer::new(Subject::default(), 1);
     (0..60)
@@ -131,7 +126,9 @@ fn forward_kinematics_of_what_bvh_anim_read_lands_on_the_pose() {
                 // the bone: back to the internal frame, onto the T-pose
                 let bone =
                     to_bvh.inverse() * rotation * to_bvh * skeleton.rest()[ours.joint.index()];
-                worst_deg = worst_deg.max(angle_deg(bone, pose.rotation(ours.joint)));
+                worst_deg = worst_deg.max(
+                    shapewrap::body::angle_between(bone, pose.rotation(ours.joint)).to_degrees(),
+                );
                 if let (Some(site), Some((end, _))) = (data.end_site(), ours.end_site) {
                     let tip = position + rotation * vec3(site);
                     worst_mm = worst_mm.max((tip - bvh_point(pose.position(end))).length() * 10.0);

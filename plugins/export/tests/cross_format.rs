@@ -12,11 +12,6 @@ use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
 use std::collections::HashMap;
 use std::io::Cursor;
 
-fn angle_deg(a: Quat, b: Quat) -> f32 {
-    let d = a.inverse() * b;
-    (2.0 * Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())).to_degrees()
-}
-
 type Frame = HashMap<Joint, (Vec3, Quat)>;
 
 fn from_gpo(text: &str, layout: &GpoLayout) -> Vec<Frame> {
@@ -140,7 +135,7 @@ fn gpo_bvh_and_c3d_agree_on_every_joint() {
                 continue;
             };
             worst_mm = worst_mm.max((*b_pos - *c_pos).length());
-            worst_deg = worst_deg.max(angle_deg(*b_rot, *c_rot));
+            worst_deg = worst_deg.max(shapewrap::body::angle_between(*b_rot, *c_rot).to_degrees());
             if let Some((g_pos, g_rot)) = g.get(joint) {
                 // GPO has no position for some bones (the collarbones): angles only
                 if layout.items().contains(&GpoItem::Position(*joint)) {
@@ -151,8 +146,8 @@ fn gpo_bvh_and_c3d_agree_on_every_joint() {
                 let has_angles = layout.items().contains(&GpoItem::Angles(*joint));
                 if has_angles {
                     worst_deg = worst_deg
-                        .max(angle_deg(*g_rot, *c_rot))
-                        .max(angle_deg(*g_rot, *b_rot));
+                        .max(shapewrap::body::angle_between(*g_rot, *c_rot).to_degrees())
+                        .max(shapewrap::body::angle_between(*g_rot, *b_rot).to_degrees());
                 }
             }
             compared += 1;

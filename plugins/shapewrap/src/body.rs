@@ -580,6 +580,13 @@ pub fn joint_offsets(subject: &Subject) -> [Vec3; JOINT_COUNT] {
     std::array::from_fn(|i| joint_offset(subject, Joint::ALL[i]))
 }
 
+/// The angle between two orientations (radians), precise near zero, where `acos` of
+/// their dot product loses half its digits.
+pub fn angle_between(a: Quat, b: Quat) -> f32 {
+    let d = a.inverse() * b;
+    2.0 * Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())
+}
+
 /// Where a joint sits in its parent bone's frame (mm).
 pub fn joint_offset(subject: &Subject, joint: Joint) -> Vec3 {
     use Joint::*;

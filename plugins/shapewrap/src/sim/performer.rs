@@ -78,9 +78,13 @@ impl SimPerformer {
 
     /// The true pose of a motion at time `t`.
     pub fn truth(&self, motion: Motion, t: f32) -> BodyPose {
+        // built field by field: `BodyPose::default()` would set up a whole body model
         let mut pose = BodyPose {
+            positions: [glam::Vec3::ZERO; JOINT_COUNT],
             rotations: world_rotations(self.model.homing_rotations(), &motion.local_rotations(t)),
-            ..BodyPose::default()
+            present: [false; BodyPart::ALL.len()],
+            tapes: Default::default(),
+            sequence: 0,
         };
         forward_kinematics(
             self.subject(),
@@ -93,11 +97,15 @@ impl SimPerformer {
 
     /// The bend and twist every region of a tape reads in this pose.
     pub fn region_angles(&self, part: BodyPart, motion: Motion, t: f32) -> Vec<RegionAngles> {
-        let mut angles = vec![RegionAngles::default(); REGIONS_PER_TAPE];
-        if motion == Motion::Flat {
-            return angles;
+        match motion {
+            Motion::Flat => vec![RegionAngles::default(); REGIONS_PER_TAPE],
+            _ => self.region_angles_in(part, &self.truth(motion, t)),
         }
-        let truth = self.truth(motion, t);
+    }
+
+    /// The bend and twist every region of a tape reads in a true pose.
+    fn region_angles_in(&self, part: BodyPart, truth: &BodyPose) -> Vec<RegionAngles> {
+        let mut angles = vec![RegionAngles::default(); REGIONS_PER_TAPE];
         let rotation = |j: Joint| truth.rotations[j.index()].as_dquat();
         for chain in &self.model.layout(part).chains {
             let mut frame = rotation(chain.parent) * chain.base_rotation.as_dquat();
@@ -113,11 +121,16 @@ impl SimPerformer {
         angles
     }
 
-    /// Every tape's region angles in this pose, by [`BodyPart::index`].
+    /// Every tape's region angles in this pose, by [`BodyPart::index`]: the true pose is
+    /// worked out once for all of them.
     pub fn all_region_angles(&self, motion: Motion, t: f32) -> Vec<Vec<RegionAngles>> {
+        if motion == Motion::Flat {
+            return vec![vec![RegionAngles::default(); REGIONS_PER_TAPE]; BodyPart::ALL.len()];
+        }
+        let truth = self.truth(motion, t);
         BodyPart::ALL
             .iter()
-            .map(|p| self.region_angles(*p, motion, t))
+            .map(|p| self.region_angles_in(*p, &truth))
             .collect()
     }
 
@@ -134,6 +147,16 @@ impl SimPerformer {
         let angles = self.region_angles(part, motion, t);
         self.calibration(part)
             .counts_for(&angles, 2 * REGIONS_PER_TAPE)
+    }
+
+    /// Every tape's raw counts in this pose, by [`BodyPart::index`].
+    pub fn all_counts(&self, motion: Motion, t: f32) -> Vec<Vec<u16>> {
+        let angles = self.all_region_angles(motion, t);
+        BodyPart::ALL
+            .iter()
+            .zip(&angles)
+            .map(|(p, a)| self.calibration(*p).counts_for(a, 2 * REGIONS_PER_TAPE))
+            .collect()
     }
 }
 
