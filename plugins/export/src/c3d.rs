@@ -333,44 +333,39 @@ fn group(name: &str, id: i8, description: &str) -> Entry {
 }
 
 fn parameter(group: i8, name: &str, description: &str, data: Data) -> Entry {
-    let mut body: Vec<u8> = Vec::new();
-    let mut value_at = 0;
-    match data {
-        Data::Int(values, dims) => {
-            body.push(2);
-            body.push(dims.len() as u8);
-            body.extend_from_slice(&dims);
-            value_at = body.len();
-            for v in values {
-                body.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-        Data::Float(values, dims) => {
-            body.push(4);
-            body.push(dims.len() as u8);
-            body.extend_from_slice(&dims);
-            value_at = body.len();
-            for v in values {
-                body.extend_from_slice(&v.to_le_bytes());
-            }
-        }
+    // the element size (-1 for characters), the dimensions, the values
+    let (kind, dims, values): (i8, Vec<u8>, Vec<u8>) = match data {
+        Data::Int(values, dims) => (
+            2,
+            dims,
+            values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
+        Data::Float(values, dims) => (
+            4,
+            dims,
+            values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        ),
         Data::Chars(strings, width) => {
-            body.push((-1i8) as u8);
-            if strings.len() == 1 && width as usize == strings[0].len() {
-                body.push(1);
-                body.push(width);
+            let dims = if strings.len() == 1 && width as usize == strings[0].len() {
+                vec![width]
             } else {
-                body.push(2);
-                body.push(width);
-                body.push(strings.len() as u8);
-            }
-            for s in strings {
-                let mut bytes: Vec<u8> = s.bytes().take(width as usize).collect();
-                bytes.resize(width as usize, b' ');
-                body.extend_from_slice(&bytes);
-            }
+                vec![width, strings.len() as u8]
+            };
+            let bytes = strings
+                .iter()
+                .flat_map(|s| {
+                    let mut bytes: Vec<u8> = s.bytes().take(width as usize).collect();
+                    bytes.resize(width as usize, b' ');
+                    bytes
+                })
+                .collect();
+            (-1, dims, bytes)
         }
-    }
+    };
+    let mut body = vec![kind as u8, dims.len() as u8];
+    body.extend_from_slice(&dims);
+    let value_at = body.len();
+    body.extend_from_slice(&values);
     body.push(description.len() as u8);
     body.extend_from_slice(description.as_bytes());
     let mut entry = vec![name.len() as u8, group as u8];
