@@ -10,8 +10,9 @@
 //! `toes` the foot knuckle is the foot's End Site; with them it is a joint and the toe tip
 //! its End Site. Joint names are letters only (see the README).
 
+use crate::angles::{atan2, atan2_4, scaled_matrix};
 use crate::text::{Delimiter, TextLine, CM, DEGREES};
-use glam::{Mat3, Quat, Vec3};
+use glam::{Quat, Vec3, Vec4};
 use shapewrap::body::forward_kinematics;
 use shapewrap::skeleton::{Joint, JOINT_COUNT};
 use shapewrap::{BodyModel, BodyPose};
@@ -182,21 +183,20 @@ fn t_pose(model: &BodyModel) -> [Quat; JOINT_COUNT] {
 
 /// `Rz(z) · Rx(x) · Ry(y)` → `[z, x, y]` in degrees (BVH's channel order).
 pub fn zxy_degrees(q: Quat) -> [f32; 3] {
-    let m = Mat3::from_quat(q.normalize());
+    let m = scaled_matrix(q);
     // the third row of Rz·Rx·Ry is (−cos x sin y, sin x, cos x cos y); atan2 rather than
     // asin keeps full precision near ±90°
     let sin_x = m.y_axis.z;
     let cos_x = (m.x_axis.z * m.x_axis.z + m.z_axis.z * m.z_axis.z).sqrt();
-    let x = sin_x.atan2(cos_x);
-    let (z, y) = if cos_x > 1e-6 {
-        (
-            (-m.y_axis.x).atan2(m.y_axis.y),
-            (-m.x_axis.z).atan2(m.z_axis.z),
-        )
-    } else {
+    let [x, mut z, mut y, _] = atan2_4(
+        Vec4::new(sin_x, -m.y_axis.x, -m.x_axis.z, 0.0),
+        Vec4::new(cos_x, m.y_axis.y, m.z_axis.z, 1.0),
+    )
+    .to_array();
+    if cos_x <= 1e-6 * q.length_squared() {
         // gimbal: Y folded into Z
-        (m.x_axis.y.atan2(m.x_axis.x), 0.0)
-    };
+        (z, y) = (atan2(m.x_axis.y, m.x_axis.x), 0.0);
+    }
     [z.to_degrees(), x.to_degrees(), y.to_degrees()]
 }
 
@@ -219,6 +219,8 @@ pub struct BvhWriter<W: Write + Seek> {
     frames_at: u64,
     line: TextLine,
     deltas: [Quat; JOINT_COUNT],
+    /// Each hierarchy joint's channels, in hierarchy order.
+    angles: Vec<[f32; 3]>,
 }
 
 impl<W: Write + Seek> BvhWriter<W> {
@@ -231,11 +233,12 @@ impl<W: Write + Seek> BvhWriter<W> {
         writeln!(out, "Frame Time: {frame_time_s:.6}")?;
         Ok(BvhWriter {
             out,
-            skeleton,
             frames: 0,
             frames_at,
             line: TextLine::new(Delimiter::Space),
             deltas: [Quat::IDENTITY; JOINT_COUNT],
+            angles: vec![[0.0; 3]; skeleton.joints.len()],
+            skeleton,
         })
     }
 
@@ -252,10 +255,9 @@ impl<W: Write + Seek> BvhWriter<W> {
         {
             *delta = *rotation * rest.inverse();
         }
-        self.line.clear();
-        self.line
-            .push_vec3::<CM>(bvh_point(pose.position(Joint::Hips)).to_array());
-        for joint in &self.skeleton.joints {
+        // all angles first, then all digits: the joints' angles are independent of each
+        // other and overlap in the processor
+        for (angles, joint) in self.angles.iter_mut().zip(&self.skeleton.joints) {
             let own = self.deltas[joint.joint.index()];
             let local = match joint.parent {
                 None => own,
@@ -263,7 +265,13 @@ impl<W: Write + Seek> BvhWriter<W> {
             };
             // turned into BVH's axes: the quarter turn about Y only permutes the vector part
             let local = Quat::from_xyzw(-local.z, local.y, local.x, local.w);
-            self.line.push_vec3::<DEGREES>(zxy_degrees(local));
+            *angles = zxy_degrees(local);
+        }
+        self.line.clear();
+        self.line
+            .push_vec3::<CM>(bvh_point(pose.position(Joint::Hips)).to_array());
+        for angles in &self.angles {
+            self.line.push_vec3::<DEGREES>(*angles);
         }
         let line = self.line.finish();
         self.out.write_all(line)?;
@@ -303,6 +311,18 @@ mod tests {
             for (a, b) in angles.iter().zip(back) {
                 assert!((a - b).abs() < 0.01, "{angles:?} {back:?}");
             }
+        }
+    }
+
+    #[test]
+    fn at_the_gimbal_y_folds_into_z() {
+        for x in [90.0, -90.0] {
+            let q = from_zxy_degrees([30.0, x, 20.0]);
+            let [z, back_x, y] = zxy_degrees(q);
+            assert!((back_x - x).abs() < 0.05 && y == 0.0, "{z} {back_x} {y}");
+            let same = from_zxy_degrees([z, back_x, y]);
+            let off = shapewrap::body::angle_between(q, same).to_degrees();
+            assert!(off < 0.05, "{z} {back_x} {y}: {off}°");
         }
     }
 

@@ -9,8 +9,9 @@
 //! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
 //! homing) yaw and roll turn about the same axis; roll is then written 0.
 
+use crate::angles::{atan2, atan2_4, scaled_matrix};
 use crate::text::{Delimiter, TextFile, DEGREES, MM};
-use glam::{Mat3, Quat};
+use glam::{Quat, Vec4};
 use shapewrap::skeleton::{Digit, Joint, Side};
 use shapewrap::{BodyPart, BodyPose};
 use std::io::{self, Write};
@@ -120,21 +121,20 @@ impl GpoLayout {
 
 /// Roll, pitch and yaw (degrees) of a bone orientation: `R = Ry(yaw) · Rz(pitch) · Rx(roll)`.
 pub fn roll_pitch_yaw(rotation: Quat) -> [f32; 3] {
-    let m = Mat3::from_quat(rotation.normalize());
+    let m = scaled_matrix(rotation);
     // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch); atan2 rather than asin
-    // keeps full precision for bones near vertical (the spine and head)
+    // keeps full precision for bones near vertical (the spine and head); the second row
+    // of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
     let cos_pitch = (m.x_axis.x * m.x_axis.x + m.x_axis.z * m.x_axis.z).sqrt();
-    let pitch = m.x_axis.y.atan2(cos_pitch);
-    let (yaw, roll) = if cos_pitch > 1e-6 {
-        // the second row of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
-        (
-            (-m.x_axis.z).atan2(m.x_axis.x),
-            (-m.z_axis.y).atan2(m.y_axis.y),
-        )
-    } else {
+    let [pitch, mut yaw, mut roll, _] = atan2_4(
+        Vec4::new(m.x_axis.y, -m.x_axis.z, -m.z_axis.y, 0.0),
+        Vec4::new(cos_pitch, m.x_axis.x, m.y_axis.y, 1.0),
+    )
+    .to_array();
+    if cos_pitch <= 1e-6 * rotation.length_squared() {
         // straight up or down: R · Z = (sin yaw, 0, cos yaw) with roll taken as 0
-        (m.z_axis.x.atan2(m.z_axis.z), 0.0)
-    };
+        (yaw, roll) = (atan2(m.z_axis.x, m.z_axis.z), 0.0);
+    }
     [roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()]
 }
 
@@ -149,12 +149,15 @@ pub fn from_roll_pitch_yaw([roll, pitch, yaw]: [f32; 3]) -> Quat {
 pub struct GpoWriter<W: Write> {
     layout: GpoLayout,
     file: TextFile<W>,
+    /// Each item's three values for the line being written.
+    values: Vec<[f32; 3]>,
 }
 
 impl<W: Write> GpoWriter<W> {
     /// A writer with this layout; wrap files in a `BufWriter`.
     pub fn new(out: W, layout: GpoLayout, delimiter: Delimiter) -> Self {
         GpoWriter {
+            values: vec![[0.0; 3]; layout.items.len()],
             layout,
             file: TextFile::new(out, delimiter),
         }
@@ -166,13 +169,19 @@ impl<W: Write> GpoWriter<W> {
 
     /// Appends one sample's line.
     pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
+        // all angles first, then all digits: the bones' angles are independent of each
+        // other and overlap in the processor
+        for (values, item) in self.values.iter_mut().zip(&self.layout.items) {
+            *values = match *item {
+                GpoItem::Position(joint) => pose.position(joint).to_array(),
+                GpoItem::Angles(joint) => roll_pitch_yaw(pose.rotation(joint)),
+            };
+        }
         let line = self.file.line();
-        for item in &self.layout.items {
-            match *item {
-                GpoItem::Position(joint) => line.push_vec3::<MM>(pose.position(joint).to_array()),
-                GpoItem::Angles(joint) => {
-                    line.push_vec3::<DEGREES>(roll_pitch_yaw(pose.rotation(joint)))
-                }
+        for (values, item) in self.values.iter().zip(&self.layout.items) {
+            match item {
+                GpoItem::Position(_) => line.push_vec3::<MM>(*values),
+                GpoItem::Angles(_) => line.push_vec3::<DEGREES>(*values),
             }
         }
         self.file.end_line(time_ms)

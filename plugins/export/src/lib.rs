@@ -3,6 +3,7 @@
 //! text ([`gpo`]), the MotionBuilder quaternion text ([`mobu`]), Position/Bend/Twist
 //! text ([`pbt`]), BVH ([`bvh`]) and C3D ([`c3d`]).
 
+pub mod angles;
 pub mod bvh;
 pub mod c3d;
 pub mod gpo;

@@ -1,0 +1,106 @@
+//! What the writers' Euler angles are made from, written for speed: an hour-long export
+//! takes about 60 million of them.
+
+use glam::{Mat3, Quat, Vec3, Vec4};
+use std::f32::consts::{FRAC_PI_2, PI};
+
+/// The rotation matrix of `q` times `|q|²`, without normalising: angles taken from
+/// ratios of its entries (as atan2 takes them) are those of the unit quaternion, and the
+/// square root and division of a normalise are left out.
+#[inline]
+pub fn scaled_matrix(q: Quat) -> Mat3 {
+    let (w, x, y, z) = (q.w, q.x, q.y, q.z);
+    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
+    let (xy, xz, yz, wx, wy, wz) = (x * y, x * z, y * z, w * x, w * y, w * z);
+    Mat3::from_cols(
+        Vec3::new(ww + xx - yy - zz, 2.0 * (xy + wz), 2.0 * (xz - wy)),
+        Vec3::new(2.0 * (xy - wz), ww - xx + yy - zz, 2.0 * (yz + wx)),
+        Vec3::new(2.0 * (xz + wy), 2.0 * (yz - wx), ww - xx - yy + zz),
+    )
+}
+
+/// atan(a)/a as a polynomial in a², for a in [0, 1]: a least-squares fit on Chebyshev
+/// nodes reweighted towards minimax. Evaluated in f32 its error is at most 1.4e-7 rad
+/// (8e-6°), about one f32 step at 1 rad.
+const ATAN: [f32; 8] = [
+    0.999_999_34,
+    -0.333_298_6,
+    0.199_465_66,
+    -0.139_086_3,
+    0.096_421_99,
+    -0.055_912_334,
+    0.021_862_956,
+    -0.004_054_565,
+];
+
+/// The angle of the point (x, y) from the +x axis, in (−π, π], as `f32::atan2`.
+#[inline]
+pub fn atan2(y: f32, x: f32) -> f32 {
+    atan2_4(Vec4::splat(y), Vec4::splat(x)).x
+}
+
+/// Four [`atan2`]s at once, lane by lane: a writer's three Euler angles take one call.
+/// A zero x with a minus sign counts as +0 (no rotation matrix tells the two apart).
+#[inline]
+pub fn atan2_4(y: Vec4, x: Vec4) -> Vec4 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (small, large) = (ax.min(ay), ax.max(ay));
+    let a = Vec4::select(large.cmpgt(Vec4::ZERO), small / large, Vec4::ZERO);
+    // Estrin's scheme: pairs, then pairs of pairs, so that the chain of dependent
+    // multiplies is three long rather than Horner's eight
+    let t = a * a;
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let c = ATAN.map(Vec4::splat);
+    let low = (c[0] + c[1] * t) + (c[2] + c[3] * t) * t2;
+    let high = (c[4] + c[5] * t) + (c[6] + c[7] * t) * t2;
+    let mut angle = (low + high * t4) * a;
+    angle = Vec4::select(ay.cmpgt(ax), Vec4::splat(FRAC_PI_2) - angle, angle);
+    angle = Vec4::select(x.cmplt(Vec4::ZERO), Vec4::splat(PI) - angle, angle);
+    angle.copysign(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_scaled_matrix_is_the_rotation_times_the_squared_norm() {
+        for (q, scale) in [
+            (Quat::from_euler(glam::EulerRot::ZXY, 0.3, -1.2, 2.5), 1.0),
+            (Quat::from_rotation_y(-2.0), 0.8),
+            (Quat::from_xyzw(0.1, -0.7, 0.2, 0.6).normalize(), 1.3),
+        ] {
+            let scaled = scaled_matrix(q * scale);
+            let exact = Mat3::from_quat(q) * (scale * scale);
+            assert!(scaled.abs_diff_eq(exact, 1e-6), "{scaled} {exact}");
+        }
+    }
+
+    #[test]
+    fn matches_libm_everywhere() {
+        let mut worst = 0f64;
+        for i in 0..200_000 {
+            let turn = i as f64 / 200_000.0 * std::f64::consts::TAU;
+            for radius in [1e-3, 1.0, 250.0] {
+                let (y, x) = ((turn.sin() * radius) as f32, (turn.cos() * radius) as f32);
+                let exact = (y as f64).atan2(x as f64);
+                let error = (atan2(y, x) as f64 - exact).abs();
+                // ±π are the same direction
+                worst = worst.max(error.min((error - std::f64::consts::TAU).abs()));
+            }
+        }
+        // f32 steps are 2.4e-7 near π, where the result is π minus the polynomial
+        assert!(worst < 4e-7, "worst error {worst:e} rad");
+        for (y, x) in [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+        ] {
+            assert_eq!(atan2(y, x), f32::atan2(y, x), "atan2({y}, {x})");
+        }
+    }
+}
