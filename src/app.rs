@@ -16,6 +16,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use takes::{TakeCommand, TakeNotice, Takes, TakesPlugin};
 
 /// Where the tapes' data comes from.
 #[derive(Clone, Debug)]
@@ -40,6 +41,8 @@ pub struct LiveOptions {
     pub run_for: Option<Duration>,
     /// Joint data recorded from homing on.
     pub record: JointFiles,
+    /// A raw take recorded from homing on, into this new folder.
+    pub take: Option<PathBuf>,
 }
 
 /// The simulated suit, kept alive as long as the app.
@@ -70,7 +73,7 @@ struct RunOptions {
 }
 
 /// A flag that Ctrl-C sets; the handler is installed once per process.
-fn interrupted_flag() -> Arc<AtomicBool> {
+pub fn interrupted_flag() -> Arc<AtomicBool> {
     static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
     FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));
@@ -131,7 +134,9 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     }
     app.insert_resource(model)
         .insert_resource(recording)
-        .add_plugins((ShapeWrapPlugin, ExportPlugin))
+        .insert_resource(Takes::new(options.poll_hz))
+        .insert_resource(TakeToRecord(options.take.clone()))
+        .add_plugins((ShapeWrapPlugin, TakesPlugin, ExportPlugin))
         .insert_resource(SuitInput(SuitReader::start(ports, reader_config)))
         .insert_resource(CalibrationDir(calibration_dir))
         .insert_resource(RunOptions {
@@ -235,16 +240,39 @@ fn run_session(
     }
 }
 
-/// Joint data is recorded from homing on.
-fn start_recording(session: Res<Session>, mut recording: ResMut<JointRecording>) {
-    if *session == Session::Live && !recording.is_empty() && !recording.is_recording() {
+/// The raw take asked for on the command line, until it starts.
+#[derive(Resource)]
+struct TakeToRecord(Option<PathBuf>);
+
+/// Joint data and the raw take are recorded from homing on, starting in the same update,
+/// so that the take replays into the same joint data.
+fn start_recording(
+    session: Res<Session>,
+    model: Res<BodyModel>,
+    mut recording: ResMut<JointRecording>,
+    mut take: ResMut<TakeToRecord>,
+    mut take_commands: MessageWriter<TakeCommand>,
+) {
+    if *session != Session::Live || !model.is_homed() {
+        return;
+    }
+    if !recording.is_empty() && !recording.is_recording() {
         recording.start();
         println!("recording joint data");
     }
+    if let Some(dir) = take.0.take() {
+        take_commands.write(TakeCommand::StartRecording(dir));
+    }
 }
 
-fn print_notices(mut notices: MessageReader<SuitNotice>) {
+fn print_notices(
+    mut notices: MessageReader<SuitNotice>,
+    mut take_notices: MessageReader<TakeNotice>,
+) {
     for notice in notices.read() {
+        println!("{}", notice.0);
+    }
+    for notice in take_notices.read() {
         println!("{}", notice.0);
     }
 }

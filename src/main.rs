@@ -3,7 +3,9 @@
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use shapestudio::app::{self, LiveOptions, Source};
-use shapestudio::offline::{export_simulated, JointFiles, SimExport};
+use shapestudio::offline::{
+    export_simulated, export_take, stop_flag, JointFiles, SimExport, TakeExport,
+};
 use shapewrap::reader::{list_ports, PortConfig};
 use shapewrap::sim::{Motion, SimConfig, SimSuit};
 use shapewrap::{BodyPart, Subject};
@@ -27,8 +29,10 @@ enum Command {
     Live(LiveArgs),
     /// Run the simulated suit on pseudo-terminals and print their paths.
     Simulate(SimulateArgs),
-    /// Record joint data offline: a simulated motion into joint-data files.
+    /// Record joint data offline: a raw take (or a simulated motion) into joint-data files.
     Export(ExportArgs),
+    /// Check a take's raw files: frames per tape, damaged records.
+    Check(CheckArgs),
     /// List this machine's serial ports.
     Ports,
 }
@@ -79,10 +83,20 @@ impl FileArgs {
 
 #[derive(Args)]
 struct ExportArgs {
-    /// The simulated motion to export (homing, idle, arm-wave, walk, squat, reach).
+    /// The take folder to export (recorded with `live --take`).
+    #[arg(
+        value_name = "TAKE",
+        required_unless_present = "sim",
+        conflicts_with = "sim"
+    )]
+    take: Option<PathBuf>,
+    /// Instead of a take: a simulated motion (homing, idle, arm-wave, walk, squat, reach).
     #[arg(long, value_parser = parse_motion)]
-    sim: Motion,
-    /// How long a take to make.
+    sim: Option<Motion>,
+    /// From a take: stop at this many seconds into it.
+    #[arg(long, value_name = "SECONDS")]
+    until: Option<f64>,
+    /// With --sim: how long a take to make.
     #[arg(long, default_value_t = 10.0)]
     seconds: f64,
     /// Samples per second.
@@ -99,6 +113,12 @@ struct ExportArgs {
     /// Chooses the simulated suit's fit and calibration.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    /// The take folder.
+    take: PathBuf,
 }
 
 #[derive(Args)]
@@ -131,6 +151,9 @@ struct LiveArgs {
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long)]
     seconds: Option<f64>,
+    /// Record raw data from homing on into this new take folder (one .rsd per tape).
+    #[arg(long, value_name = "DIR")]
+    take: Option<PathBuf>,
     /// Record joint data to these files from homing on.
     #[command(flatten)]
     files: FileArgs,
@@ -221,11 +244,13 @@ fn main() -> Result<()> {
             home_after: 5.0,
             motion: Motion::Walk,
             seconds: None,
+            take: None,
             files: FileArgs::default(),
         }),
         Some(Command::Live(args)) => live(args),
         Some(Command::Simulate(args)) => simulate(args),
         Some(Command::Export(args)) => export(args),
+        Some(Command::Check(args)) => check(args),
         Some(Command::Ports) => ports(),
     }
 }
@@ -241,11 +266,33 @@ fn export(args: ExportArgs) -> Result<()> {
     if !(args.seconds >= 0.0 && args.seconds.is_finite()) {
         bail!("--seconds {} is not a duration", args.seconds);
     }
-    if args.sim == Motion::Flat {
+    let Some(motion) = args.sim else {
+        let take = args.take.expect("clap requires a take without --sim");
+        if let Some(until) = args.until {
+            if !(until >= 0.0 && until.is_finite()) {
+                bail!("--until {until} is not a time into the take");
+            }
+        }
+        let job = TakeExport {
+            take: take.clone(),
+            files,
+            until: args.until.map(Duration::from_secs_f64),
+        };
+        let samples = export_take(&job, &stop_flag())?;
+        for path in job.files.paths() {
+            println!(
+                "{samples} samples of {} to {}",
+                take.display(),
+                path.display()
+            );
+        }
+        return Ok(());
+    };
+    if motion == Motion::Flat {
         bail!("`flat` is the tapes lying on a table, not a performance to export");
     }
     let job = SimExport {
-        motion: args.sim,
+        motion,
         seconds: args.seconds,
         rate_hz: args.rate,
         parts: if args.parts.is_empty() {
@@ -260,6 +307,39 @@ fn export(args: ExportArgs) -> Result<()> {
     let samples = export_simulated(&job)?;
     for path in job.files.paths() {
         println!("{samples} samples of {} to {}", job.motion, path.display());
+    }
+    Ok(())
+}
+
+fn check(args: CheckArgs) -> Result<()> {
+    let mut take = takes::Take::open(&args.take)?;
+    println!(
+        "take {}: {} tapes at {} Hz",
+        take.meta.name,
+        take.tapes.len(),
+        take.meta.rate_hz
+    );
+    let mut damaged = 0;
+    for tape in &mut take.tapes {
+        let (part, serial) = (tape.header().part, tape.header().serial);
+        let scan = tape.scan();
+        println!(
+            "{part:>10}  tape {serial}: {} intact records, {} damaged{}",
+            scan.intact,
+            scan.damaged.len(),
+            if scan.trailing_bytes > 0 {
+                format!(", the last cut short ({} bytes)", scan.trailing_bytes)
+            } else {
+                String::new()
+            }
+        );
+        for error in scan.damaged.iter().take(5) {
+            println!("            {error}");
+        }
+        damaged += scan.damaged.len();
+    }
+    if damaged > 0 {
+        bail!("{damaged} damaged records");
     }
     Ok(())
 }
@@ -293,6 +373,7 @@ fn live(args: LiveArgs) -> Result<()> {
         interval: args.interval,
         run_for: args.seconds.map(Duration::from_secs_f64),
         record: args.files.files(),
+        take: args.take,
     };
     app::run_headless(options)
 }

@@ -1,8 +1,10 @@
 //! Joint-data files: which to write, opening them, and offline export ("record joint
-//! data") of a simulated motion, sampled at the suit's rate through the same counts,
-//! calibration and solve as live capture.
+//! data"): of a raw take, replayed through the same pipeline as live capture one frame
+//! per update, or of a simulated motion, sampled at the suit's rate through the same
+//! counts, calibration and solve.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
+use bevy::prelude::*;
 use export::{
     BvhSkeleton, BvhWriter, C3dWriter, Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter,
     PbtLayout, PbtWriter, PoseWriter,
@@ -13,6 +15,10 @@ use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use takes::{Take, TakeCommand, TakeNotice, Takes, TakesPlugin};
 
 /// The joint-data files a user asked for (the Output Settings' format boxes).
 #[derive(Clone, Debug, Default)]
@@ -148,4 +154,91 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(samples)
+}
+
+/// A raw take to make joint data from.
+#[derive(Clone, Debug)]
+pub struct TakeExport {
+    pub take: PathBuf,
+    pub files: JointFiles,
+    /// Stop at this point of the take.
+    pub until: Option<Duration>,
+}
+
+/// Replays the take through the pipeline, one raw frame per update, into every
+/// requested file; returns the number of joint samples. Setting `stop` (Ctrl-C) ends
+/// it early with the files complete up to there.
+pub fn export_take(job: &TakeExport, stop: &AtomicBool) -> Result<u64> {
+    let take = Take::open(&job.take)?;
+    let model = BodyModel::new(take.meta.subject.clone(), take.meta.interval);
+    let rate_hz = take.meta.rate_hz;
+    let parts = take.parts();
+    drop(take);
+    let mut recording = export::JointRecording::new(rate_hz);
+    for (writer, path) in job.files.open(&model, &parts, rate_hz)? {
+        recording.add(writer, path);
+    }
+    let mut app = App::new();
+    app.insert_resource(model)
+        .insert_resource(Takes {
+            offline: true,
+            ..Takes::new(rate_hz)
+        })
+        .add_plugins((
+            shapewrap::ShapeWrapPlugin,
+            TakesPlugin,
+            export::ExportPlugin,
+        ))
+        .insert_resource(recording);
+    app.world_mut()
+        .write_message(TakeCommand::Open(job.take.clone()));
+    // the first update opens the take and shows frame 0, the state the live solve was
+    // in when recording started; joint data starts with the frame after it, as live
+    app.update();
+    for notice in app
+        .world_mut()
+        .resource_mut::<Messages<TakeNotice>>()
+        .drain()
+    {
+        println!("{}", notice.0);
+    }
+    let world = app.world_mut();
+    let Some(frames) = world.resource::<Takes>().player.as_ref().map(|p| p.len()) else {
+        bail!("{}: could not be opened", job.take.display());
+    };
+    world.resource_mut::<export::JointRecording>().start();
+
+    let progress = ProgressBar::new(frames as u64);
+    progress.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} raw frames, {eta} left")
+            .expect("a valid template"),
+    );
+    loop {
+        let takes = app.world().resource::<Takes>();
+        let player = takes.player.as_ref().expect("opened above");
+        let next = player.position().map_or(0, |p| p + 1);
+        let past_until = job
+            .until
+            .is_some_and(|until| next < player.len() && player.frame_time(next) > until);
+        if !player.has_next() || past_until || stop.load(Ordering::Relaxed) {
+            break;
+        }
+        app.update();
+        if next.is_multiple_of(256) {
+            progress.set_position(next as u64);
+        }
+    }
+    progress.finish_and_clear();
+    let mut recording = app.world_mut().resource_mut::<export::JointRecording>();
+    if let Some(problem) = recording.problem() {
+        bail!("{problem}");
+    }
+    let samples = recording.samples();
+    recording.finish().map_err(anyhow::Error::msg)?;
+    Ok(samples)
+}
+
+/// A flag for Ctrl-C to set.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    crate::app::interrupted_flag()
 }

@@ -1,12 +1,12 @@
 //! Recording joint data from the running pipeline: [`ExportPlugin`] appends the latest
 //! `BodyPose` to every open writer once per sample period, after the suit's solve. The
-//! same writers serve offline export; live recording follows the wall clock, so for
-//! takes that matter record raw data and make joint data from it afterwards.
+//! period is kept on the data clock (frame arrival times), so replaying a raw take
+//! through the same pipeline gives the same samples as the live session.
 
 use crate::PoseWriter;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
-use shapewrap::{BodyPose, SuitSystems};
+use shapewrap::{BodyPose, SuitSystems, TapeReadings};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -21,7 +21,8 @@ pub struct JointRecording {
 }
 
 struct Recording {
-    next: Instant,
+    /// When the next sample is due, on the data clock; set by the first pose.
+    next: Option<Instant>,
 }
 
 impl JointRecording {
@@ -42,9 +43,7 @@ impl JointRecording {
     }
 
     pub fn start(&mut self) {
-        self.recording = Some(Recording {
-            next: Instant::now(),
-        });
+        self.recording = Some(Recording { next: None });
     }
 
     pub fn is_recording(&self) -> bool {
@@ -78,14 +77,15 @@ impl JointRecording {
         let Some(recording) = &mut self.recording else {
             return;
         };
-        if now < recording.next {
+        let next = recording.next.get_or_insert(now);
+        if now < *next {
             return;
         }
         // one sample per period, on the period's grid, whatever the update rate
         let time_ms = self.samples as f64 * self.period.as_secs_f64() * 1000.0;
-        recording.next += self.period;
-        if recording.next < now {
-            recording.next = now + self.period;
+        *next += self.period;
+        if *next < now {
+            *next = now + self.period;
         }
         for (writer, path) in &mut self.writers {
             if let Err(e) = writer.write_pose(pose, time_ms) {
@@ -109,9 +109,15 @@ impl Plugin for ExportPlugin {
     }
 }
 
-fn record_joint_data(pose: Res<BodyPose>, mut recording: ResMut<JointRecording>) {
-    if pose.sequence > 0 {
-        recording.record(&pose, Instant::now());
+/// Samples on the data clock (when the newest frame arrived) rather than the wall clock,
+/// so that a replayed take samples the same poses as the live session did.
+fn record_joint_data(
+    pose: Res<BodyPose>,
+    readings: Res<TapeReadings>,
+    mut recording: ResMut<JointRecording>,
+) {
+    if let Some(arrival) = readings.newest_arrival().filter(|_| pose.sequence > 0) {
+        recording.record(&pose, arrival);
     }
 }
 

@@ -15,8 +15,8 @@ pub mod subject;
 pub use body::{BodyModel, BodyPose};
 pub use calibration::{RegionAngles, TapeCalibration};
 pub use plugin::{
-    CalibrationDir, Calibrations, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice, SuitSystems,
-    TapeReadings, TapeStatus, TapeStatuses,
+    CalibrationDir, Calibrations, FedEvents, HomingCounts, ShapeWrapPlugin, SuitCommand, SuitInput,
+    SuitNotice, SuitSystems, TapeReadings, TapeStatus, TapeStatuses,
 };
 pub use skeleton::{BodyPart, Joint};
 pub use subject::Subject;

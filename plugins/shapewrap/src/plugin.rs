@@ -32,6 +32,16 @@ pub enum SuitSystems {
 #[derive(Resource)]
 pub struct SuitInput(pub SuitReader);
 
+/// Events from a source other than the reader threads (a take being replayed), put here
+/// before [`SuitSystems::Receive`], which takes them in exactly as the readers' own.
+#[derive(Resource, Default)]
+pub struct FedEvents(pub Vec<ReaderEvent>);
+
+/// The raw counts of every tape at the last homing capture: what a take needs to
+/// capture the same homing again.
+#[derive(Resource, Clone, Debug, Default, PartialEq)]
+pub struct HomingCounts(pub Option<[Option<Vec<u16>>; PARTS]>);
+
 /// Where calibration files are read from and saved to.
 #[derive(Resource, Clone, Debug, Default)]
 pub struct CalibrationDir(pub Option<PathBuf>);
@@ -122,6 +132,16 @@ pub struct TapeReadings {
     pub angles: [Option<Vec<RegionAngles>>; PARTS],
     /// Which tapes delivered a frame this update.
     pub fresh: [bool; PARTS],
+    /// Every frame taken in this update, in arrival order (`latest` keeps only the last
+    /// of each tape; a raw recording needs them all).
+    pub received: Vec<ReceivedFrame>,
+}
+
+impl TapeReadings {
+    /// When the newest frame of this update arrived: the pipeline's data clock.
+    pub fn newest_arrival(&self) -> Option<Instant> {
+        self.received.iter().map(|f| f.received).max()
+    }
 }
 
 /// The loaded calibration of each tape.
@@ -150,6 +170,8 @@ impl Plugin for ShapeWrapPlugin {
             .init_resource::<Calibrations>()
             .init_resource::<FlatCaptureState>()
             .init_resource::<BodyPose>()
+            .init_resource::<FedEvents>()
+            .init_resource::<HomingCounts>()
             .add_message::<SuitCommand>()
             .add_message::<SuitNotice>()
             .configure_sets(
@@ -174,47 +196,49 @@ impl Plugin for ShapeWrapPlugin {
 
 fn receive_frames(
     input: Option<Res<SuitInput>>,
+    mut fed: ResMut<FedEvents>,
     mut statuses: ResMut<TapeStatuses>,
     mut readings: ResMut<TapeReadings>,
     mut notices: MessageWriter<SuitNotice>,
 ) {
     readings.fresh = [false; PARTS];
+    readings.received.clear();
     let now = Instant::now();
-    if let Some(input) = input {
-        for event in input.0.events().try_iter() {
-            match event {
-                ReaderEvent::Connected { part, path } => {
-                    let status = &mut statuses.0[part.index()];
-                    status.new_connection();
-                    status.connected = true;
-                    status.problem = None;
-                    notices.write(SuitNotice(format!(
-                        "{part}: connected on {}",
-                        path.display()
-                    )));
-                    status.path = Some(path);
+    let from_readers = input.iter().flat_map(|input| input.0.events().try_iter());
+    for event in fed.0.drain(..).chain(from_readers) {
+        match event {
+            ReaderEvent::Connected { part, path } => {
+                let status = &mut statuses.0[part.index()];
+                status.new_connection();
+                status.connected = true;
+                status.problem = None;
+                notices.write(SuitNotice(format!(
+                    "{part}: connected on {}",
+                    path.display()
+                )));
+                status.path = Some(path);
+            }
+            ReaderEvent::Disconnected { part, reason } => {
+                let status = &mut statuses.0[part.index()];
+                if status.connected {
+                    notices.write(SuitNotice(format!("{part}: {reason}")));
                 }
-                ReaderEvent::Disconnected { part, reason } => {
-                    let status = &mut statuses.0[part.index()];
-                    if status.connected {
-                        notices.write(SuitNotice(format!("{part}: {reason}")));
-                    }
-                    status.connected = false;
-                    status.rate_hz = 0.0;
-                    status.window = None;
-                    status.problem = Some(reason);
-                    readings.angles[part.index()] = None;
-                }
-                ReaderEvent::Frame(frame) => {
-                    let i = frame.part.index();
-                    let status = &mut statuses.0[i];
-                    status.frames += 1;
-                    status.serial = Some(frame.frame.serial);
-                    status.inputs = frame.frame.inputs;
-                    status.decoded(frame.decode);
-                    readings.latest[i] = Some(frame);
-                    readings.fresh[i] = true;
-                }
+                status.connected = false;
+                status.rate_hz = 0.0;
+                status.window = None;
+                status.problem = Some(reason);
+                readings.angles[part.index()] = None;
+            }
+            ReaderEvent::Frame(frame) => {
+                let i = frame.part.index();
+                let status = &mut statuses.0[i];
+                status.frames += 1;
+                status.serial = Some(frame.frame.serial);
+                status.inputs = frame.frame.inputs;
+                status.decoded(frame.decode);
+                readings.latest[i] = Some(frame);
+                readings.fresh[i] = true;
+                readings.received.push(frame);
             }
         }
     }
@@ -329,6 +353,7 @@ fn capture_homing(
     mut commands: MessageReader<SuitCommand>,
     readings: Res<TapeReadings>,
     mut model: ResMut<BodyModel>,
+    mut homing_counts: ResMut<HomingCounts>,
     mut notices: MessageWriter<SuitNotice>,
 ) {
     for command in commands.read() {
@@ -336,6 +361,9 @@ fn capture_homing(
             SuitCommand::CaptureHoming => {
                 let angles: TapeAngles = std::array::from_fn(|i| readings.angles[i].as_deref());
                 model.capture_homing(&angles);
+                homing_counts.0 = Some(std::array::from_fn(|i| {
+                    angles[i].and(readings.latest[i].map(|r| r.frame.counts().to_vec()))
+                }));
                 let parts: Vec<&str> = BodyPart::ALL
                     .iter()
                     .filter(|p| angles[p.index()].is_some())
@@ -348,6 +376,7 @@ fn capture_homing(
             }
             SuitCommand::ClearHoming => {
                 model.clear_homing();
+                homing_counts.0 = None;
                 notices.write(SuitNotice("homing cleared".into()));
             }
             SuitCommand::CaptureFlat { .. } => {}

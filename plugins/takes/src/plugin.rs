@@ -1,0 +1,291 @@
+//! [`TakesPlugin`]: raw recording and VCR playback in the ECS. A take being played feeds
+//! the suit pipeline through [`FedEvents`] before it takes in the readers' frames, so
+//! everything downstream (solve, export, stream, avatar) sees no difference; recording
+//! takes every frame the pipeline took in.
+
+use crate::player::{TakePlayer, Transport, FAST_FORWARD};
+use crate::recorder::RawRecorder;
+use crate::take::Take;
+use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
+use bevy_ecs::prelude::*;
+use shapewrap::{
+    BodyModel, BodyPart, CalibrationDir, Calibrations, FedEvents, HomingCounts, SuitSystems,
+    TapeReadings, TapeStatuses,
+};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TakeSystems {
+    /// Commands, then the played take's frames into the pipeline (before it receives).
+    Feed,
+    /// The frames taken in, into the raw files (after the pipeline receives).
+    Record,
+}
+
+/// What the user asks of the takes (ShapeRecorder's record button and VCR transport).
+#[derive(Message, Clone, Debug, PartialEq)]
+pub enum TakeCommand {
+    /// Record raw data into a new take folder.
+    StartRecording(PathBuf),
+    /// Open a take for playback; it shows its first frame.
+    Open(PathBuf),
+    Close,
+    /// Stops the recording, or the playback.
+    Stop,
+    Play,
+    FastForward,
+    Rewind,
+    StepBack,
+    StepForward,
+    Seek(usize),
+}
+
+/// What the takes tell the user.
+#[derive(Message, Clone, Debug, PartialEq)]
+pub struct TakeNotice(pub String);
+
+/// The recording and the open take.
+#[derive(Resource, Default)]
+pub struct Takes {
+    pub recorder: Option<RawRecorder>,
+    pub player: Option<TakePlayer>,
+    /// Raw recordings' poll rate, for their headers.
+    pub rate_hz: f64,
+    /// Offline ("record joint data"): the open take advances one frame per update,
+    /// whatever the clock, and plays from the start by itself.
+    pub offline: bool,
+}
+
+impl Takes {
+    pub fn new(rate_hz: f64) -> Self {
+        Takes {
+            rate_hz,
+            ..Self::default()
+        }
+    }
+
+    pub fn is_recording(&self) -> bool {
+        self.recorder.is_some()
+    }
+}
+
+pub struct TakesPlugin;
+
+impl Plugin for TakesPlugin {
+    fn build(&self, app: &mut App) {
+        if !app.world().contains_resource::<Takes>() {
+            app.insert_resource(Takes::new(100.0));
+        }
+        app.add_message::<TakeCommand>()
+            .add_message::<TakeNotice>()
+            .configure_sets(PreUpdate, TakeSystems::Feed.before(SuitSystems::Receive))
+            .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Receive))
+            .add_systems(
+                PreUpdate,
+                (take_commands, feed_take).chain().in_set(TakeSystems::Feed),
+            )
+            .add_systems(PreUpdate, record_raw.in_set(TakeSystems::Record))
+            .add_systems(Last, finish_on_exit);
+    }
+}
+
+/// The resources a take's playback replaces.
+#[derive(bevy_ecs::system::SystemParam)]
+struct Pipeline<'w> {
+    model: ResMut<'w, BodyModel>,
+    homing: ResMut<'w, HomingCounts>,
+    calibrations: ResMut<'w, Calibrations>,
+    calibration_dir: ResMut<'w, CalibrationDir>,
+    readings: ResMut<'w, TapeReadings>,
+    statuses: ResMut<'w, TapeStatuses>,
+    fed: ResMut<'w, FedEvents>,
+}
+
+fn take_commands(
+    mut commands: MessageReader<TakeCommand>,
+    mut takes: ResMut<Takes>,
+    mut pipeline: Pipeline,
+    mut notices: MessageWriter<TakeNotice>,
+) {
+    for command in commands.read() {
+        let takes = &mut *takes;
+        let mut say = |text: String| {
+            notices.write(TakeNotice(text));
+        };
+        if takes.recorder.is_some() && *command != TakeCommand::Stop {
+            say(format!("{command:?} refused: recording (only stop works)"));
+            continue;
+        }
+        match command {
+            TakeCommand::StartRecording(dir) => {
+                if takes.player.is_some() {
+                    say("close the open take before recording".into());
+                    continue;
+                }
+                match RawRecorder::start(
+                    dir,
+                    takes.rate_hz,
+                    &pipeline.model,
+                    &pipeline.homing,
+                    &pipeline.calibrations,
+                    &pipeline.readings,
+                ) {
+                    Ok(recorder) => {
+                        say(format!("recording raw data to {}", dir.display()));
+                        takes.recorder = Some(recorder);
+                    }
+                    Err(e) => say(format!("cannot record: {e}")),
+                }
+            }
+            TakeCommand::Stop => {
+                if let Some(recorder) = takes.recorder.take() {
+                    say(finished(recorder));
+                } else if let Some(player) = &mut takes.player {
+                    player.stop();
+                }
+            }
+            TakeCommand::Open(dir) => match Take::open(dir) {
+                Ok(take) => {
+                    let player = TakePlayer::new(take);
+                    say(opened(&player));
+                    load_take(&player, &mut pipeline);
+                    if takes.offline {
+                        takes.player.insert(player).play(1.0);
+                    } else {
+                        let mut player = player;
+                        pipeline.fed.0.extend(player.seek(0));
+                        takes.player = Some(player);
+                    }
+                }
+                Err(e) => say(format!("cannot open the take: {e}")),
+            },
+            TakeCommand::Close => takes.player = None,
+            transport => {
+                let Some(player) = &mut takes.player else {
+                    say(format!("{transport:?}: no take is open"));
+                    continue;
+                };
+                let events = match transport {
+                    TakeCommand::Play => {
+                        player.play(1.0);
+                        Vec::new()
+                    }
+                    TakeCommand::FastForward => {
+                        player.play(FAST_FORWARD);
+                        Vec::new()
+                    }
+                    TakeCommand::Rewind => player.rewind(),
+                    TakeCommand::StepBack => player.step_back(),
+                    TakeCommand::StepForward => player.step_forward(),
+                    TakeCommand::Seek(frame) => {
+                        player.stop();
+                        player.seek(*frame)
+                    }
+                    _ => unreachable!("the other commands are matched above"),
+                };
+                pipeline.fed.0.extend(events);
+            }
+        }
+    }
+}
+
+fn opened(player: &TakePlayer) -> String {
+    let take = player.take();
+    let mut text = format!(
+        "opened take {} ({}): {} frames of {} tapes",
+        take.meta.name,
+        take.dir.display(),
+        player.len(),
+        take.tapes.len()
+    );
+    for tape in &take.tapes {
+        if tape.trailing_bytes() > 0 {
+            text += &format!(
+                "; {}: the last record was cut short ({} bytes), as a recording that was killed leaves it",
+                tape.path().display(),
+                tape.trailing_bytes()
+            );
+        }
+    }
+    if let Some(first) = player.damage.first() {
+        text += &format!(
+            "; {} damaged records skipped, the first: {first}",
+            player.damage.len()
+        );
+    }
+    text
+}
+
+/// The take's subject, calibrations and homing in place of the live session's.
+fn load_take(player: &TakePlayer, pipeline: &mut Pipeline) {
+    let take = player.take();
+    let mut model = BodyModel::new(take.meta.subject.clone(), take.meta.interval);
+    let homing: [Option<Vec<u16>>; BodyPart::ALL.len()] =
+        std::array::from_fn(|i| take.homing_counts(BodyPart::ALL[i]).map(<[u16]>::to_vec));
+    let angles: Vec<Option<Vec<_>>> = BodyPart::ALL
+        .iter()
+        .map(|part| {
+            let counts = homing[part.index()].as_ref()?;
+            let tape = take.tapes.iter().position(|t| t.header().part == *part)?;
+            take.calibrations[tape].angles(counts).ok()
+        })
+        .collect();
+    if angles.iter().any(Option::is_some) {
+        model.capture_homing(&std::array::from_fn(|i| angles[i].as_deref()));
+    }
+    *pipeline.model = model;
+    pipeline.homing.0 = Some(homing);
+    pipeline.calibrations.0 = Default::default();
+    pipeline.calibration_dir.0 = Some(take.dir.clone());
+    *pipeline.readings = TapeReadings::default();
+    *pipeline.statuses = TapeStatuses::default();
+    pipeline.fed.0.extend(player.connect_events());
+}
+
+fn finished(recorder: RawRecorder) -> String {
+    let dir = recorder.dir().to_path_buf();
+    let frames = recorder.frames();
+    let problems = recorder.finish();
+    let mut text = format!("take {}: {frames} raw frames", dir.display());
+    for problem in problems {
+        text += &format!("; {problem}");
+    }
+    text
+}
+
+fn feed_take(mut takes: ResMut<Takes>, mut fed: ResMut<FedEvents>) {
+    let offline = takes.offline;
+    let Some(player) = &mut takes.player else {
+        return;
+    };
+    if offline {
+        if player.transport() != Transport::Stopped {
+            fed.0.extend(player.next_frame());
+        }
+    } else {
+        fed.0.extend(player.due(Instant::now()));
+    }
+}
+
+fn record_raw(
+    mut takes: ResMut<Takes>,
+    readings: Res<TapeReadings>,
+    mut notices: MessageWriter<TakeNotice>,
+) {
+    if let Some(recorder) = &mut takes.recorder {
+        for problem in recorder.record(&readings.received) {
+            notices.write(TakeNotice(problem));
+        }
+    }
+}
+
+/// Closes the raw files when the app stops.
+fn finish_on_exit(mut exits: MessageReader<AppExit>, mut takes: ResMut<Takes>) {
+    if exits.read().next().is_none() {
+        return;
+    }
+    if let Some(recorder) = takes.recorder.take() {
+        println!("{}", finished(recorder));
+    }
+}
