@@ -88,6 +88,12 @@ pub fn interrupted_flag() -> Arc<AtomicBool> {
 
 /// Builds the headless live app.
 pub fn headless_app(options: LiveOptions) -> Result<App> {
+    if let Some(take) = options.take.as_ref().filter(|take| take.exists()) {
+        bail!(
+            "{}: the take already exists; takes are never overwritten",
+            take.display()
+        );
+    }
     let mut app = App::new();
     app.add_plugins(MinimalPlugins.set(ScheduleRunnerPlugin::run_loop(Duration::from_millis(5))));
     let reader_config = ReaderConfig {

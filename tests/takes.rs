@@ -1,0 +1,232 @@
+//! Raw takes as a user makes and uses them: `live --take`, `export TAKE`, `check TAKE`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+use takes::{RsdReader, Take};
+
+fn shapestudio() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+}
+
+fn run(args: &[&str]) -> (bool, String, String) {
+    let out = shapestudio()
+        .args(args)
+        .output()
+        .expect("running shapestudio");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shapestudio-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(path: &Path) -> String {
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn a_take_replays_into_the_same_joint_data_as_the_live_session() {
+    let dir = scratch("roundtrip");
+    let take = dir.join("walk-01");
+    let live = |ext: &str| text(&dir.join(format!("live.{ext}")));
+    let replay = |ext: &str| text(&dir.join(format!("replay.{ext}")));
+    let (ok, stdout, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "3",
+        "--take",
+        &text(&take),
+        "--gpo",
+        &live("txt"),
+        "--bvh",
+        &live("bvh"),
+        "--c3d",
+        &live("c3d"),
+        "--mobu",
+        &live("mobu"),
+    ]);
+    assert!(ok, "{stdout}\n{stderr}");
+    assert!(stdout.contains("recording raw data to"), "{stdout}");
+
+    let (ok, stdout, stderr) = run(&[
+        "export",
+        &text(&take),
+        "--gpo",
+        &replay("txt"),
+        "--bvh",
+        &replay("bvh"),
+        "--c3d",
+        &replay("c3d"),
+        "--mobu",
+        &replay("mobu"),
+    ]);
+    assert!(ok, "{stdout}\n{stderr}");
+    assert!(stdout.contains("opened take walk-01"), "{stdout}");
+    for ext in ["txt", "bvh", "c3d", "mobu"] {
+        let (a, b) = (
+            std::fs::read(live(ext)).unwrap(),
+            std::fs::read(replay(ext)).unwrap(),
+        );
+        assert!(a.len() > 1000, "{ext}: {} bytes", a.len());
+        assert!(a == b, "{ext}: the replay differs from the live session");
+    }
+    let lines = std::fs::read_to_string(live("txt"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(
+        lines > 150,
+        "{lines} samples in 3 s at 100 Hz after calibration"
+    );
+
+    // the take's files: one per tape, intact
+    let (ok, stdout, _) = run(&["check", &text(&take)]);
+    assert!(ok, "{stdout}");
+    assert_eq!(stdout.matches("0 damaged").count(), 8, "{stdout}");
+
+    // --until stops early, with complete files
+    let (ok, stdout, stderr) = run(&[
+        "export",
+        &text(&take),
+        "--until",
+        "1",
+        "--bvh",
+        &text(&dir.join("first.bvh")),
+    ]);
+    assert!(ok, "{stdout}\n{stderr}");
+    let first = std::fs::read_to_string(dir.join("first.bvh")).unwrap();
+    let frames: usize = first
+        .lines()
+        .find_map(|l| l.strip_prefix("Frames: "))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!(
+        (80..=110).contains(&frames),
+        "{frames} frames in the first second"
+    );
+    assert_eq!(
+        first.lines().count(),
+        first
+            .find("MOTION")
+            .map(|at| first[..at].lines().count())
+            .unwrap()
+            + 3
+            + frames
+    );
+
+    // a take is never overwritten
+    let (ok, _, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "1",
+        "--take",
+        &text(&take),
+    ]);
+    assert!(!ok && stderr.contains("already exists"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_take_killed_mid_recording_keeps_every_frame_written() {
+    let dir = scratch("sigkill");
+    let take = dir.join("killed");
+    let mut child = shapestudio()
+        .args(["live", "--headless", "--take", &text(&take)])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let arm = take.join("left-arm.rsd");
+    let started = Instant::now();
+    // wait until a second or so of frames is on disk, then kill without warning
+    let mut seen = 0;
+    while seen < 64 + 150 * 92 {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no take appeared"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+        seen = std::fs::metadata(&arm).map(|m| m.len()).unwrap_or(0);
+    }
+    let before: Vec<u64> = shapewrap::BodyPart::ALL
+        .iter()
+        .map(|p| std::fs::metadata(takes::take::rsd_path(&take, *p)).map_or(0, |m| m.len()))
+        .collect();
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+
+    let opened = Take::open(&take).unwrap();
+    assert_eq!(opened.tapes.len(), 8);
+    for (mut tape, seen) in opened.tapes.into_iter().zip(before) {
+        let record_len = tape.header().record_len() as u64;
+        let on_disk_before = (seen.saturating_sub(64)) / record_len;
+        let scan = tape.scan();
+        assert!(scan.damaged.is_empty(), "{:?}", scan.damaged);
+        assert!(
+            scan.trailing_bytes < record_len,
+            "at most the record being written is lost"
+        );
+        assert!(
+            scan.intact >= on_disk_before && scan.intact > 100,
+            "{}: {} records, {on_disk_before} were on disk before the kill",
+            tape.path().display(),
+            scan.intact
+        );
+        // numbered without gaps
+        let last = tape.read(scan.intact - 1).unwrap();
+        assert_eq!(u64::from(last.index), scan.intact - 1);
+    }
+    // and the killed take still makes joint data
+    let gpo = dir.join("killed.txt");
+    let (ok, stdout, stderr) = run(&["export", &text(&take), "--gpo", &text(&gpo)]);
+    assert!(ok, "{stdout}\n{stderr}");
+    assert!(std::fs::read_to_string(&gpo).unwrap().lines().count() > 50);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn check_names_the_damaged_record() {
+    let dir = scratch("check");
+    let take = dir.join("short");
+    let (ok, _, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "2",
+        "--take",
+        &text(&take),
+    ]);
+    assert!(ok, "{stderr}");
+    let head = take.join("head.rsd");
+    let record_len = RsdReader::open(&head).unwrap().header().record_len();
+    let mut bytes = std::fs::read(&head).unwrap();
+    bytes[64 + 5 * record_len + 30] ^= 0x10; // one bit of record 5's counts
+    std::fs::write(&head, bytes).unwrap();
+    let (ok, stdout, stderr) = run(&["check", &text(&take)]);
+    assert!(!ok, "{stdout}");
+    assert!(
+        stdout.contains("head.rsd: record 5 (byte ") && stdout.contains("checksum mismatch"),
+        "{stdout}"
+    );
+    assert!(stderr.contains("1 damaged records"), "{stderr}");
+    // the take still plays, without the damaged record
+    let (ok, stdout, stderr) = run(&["export", &text(&take), "--gpo", &text(&dir.join("a.txt"))]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("1 damaged records skipped"), "{stdout}");
+    // bad input: not a take
+    let (ok, _, stderr) = run(&["export", &text(&dir), "--gpo", &text(&dir.join("b.txt"))]);
+    assert!(!ok && stderr.contains("take.toml"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
