@@ -16,7 +16,8 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use takes::{TakeCommand, TakeNotice, Takes, TakesPlugin};
+use takes::remote::RemoteTrigger;
+use takes::{RemoteTakes, TakeCommand, TakeNotice, Takes, TakesPlugin};
 
 /// Where the tapes' data comes from.
 #[derive(Clone, Debug)]
@@ -43,6 +44,10 @@ pub struct LiveOptions {
     pub record: JointFiles,
     /// A raw take recorded from homing on, into this new folder.
     pub take: Option<PathBuf>,
+    /// Takes started and stopped by an optical system's UDP packets received here,
+    /// recorded into `takes_dir/<Name>`.
+    pub remote_trigger: Option<std::net::SocketAddr>,
+    pub takes_dir: PathBuf,
 }
 
 /// The simulated suit, kept alive as long as the app.
@@ -137,6 +142,16 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     let mut recording = JointRecording::new(options.poll_hz);
     for (writer, path) in options.record.open(&model, &parts, options.poll_hz)? {
         recording.add(writer, path);
+    }
+    if let Some(address) = options.remote_trigger {
+        let trigger = RemoteTrigger::start(address)
+            .with_context(|| format!("cannot listen for capture packets on {address}"))?;
+        println!(
+            "listening for CaptureStart/CaptureStop on {}; takes go to {}",
+            trigger.address(),
+            options.takes_dir.display()
+        );
+        app.insert_resource(RemoteTakes::new(trigger, options.takes_dir.clone()));
     }
     app.insert_resource(model)
         .insert_resource(recording)

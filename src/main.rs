@@ -154,6 +154,13 @@ struct LiveArgs {
     /// Record raw data from homing on into this new take folder (one .rsd per tape).
     #[arg(long, value_name = "DIR")]
     take: Option<PathBuf>,
+    /// Start and stop takes with an optical system's UDP CaptureStart/CaptureStop
+    /// packets received on this address (e.g. 0.0.0.0:30000).
+    #[arg(long, value_name = "ADDR:PORT")]
+    remote_trigger: Option<std::net::SocketAddr>,
+    /// Where remotely triggered takes go (each in a folder named by the packet).
+    #[arg(long, value_name = "DIR", default_value = "takes")]
+    takes_dir: PathBuf,
     /// Record joint data to these files from homing on.
     #[command(flatten)]
     files: FileArgs,
@@ -245,6 +252,8 @@ fn main() -> Result<()> {
             motion: Motion::Walk,
             seconds: None,
             take: None,
+            remote_trigger: None,
+            takes_dir: PathBuf::from("takes"),
             files: FileArgs::default(),
         }),
         Some(Command::Live(args)) => live(args),
@@ -374,6 +383,8 @@ fn live(args: LiveArgs) -> Result<()> {
         run_for: args.seconds.map(Duration::from_secs_f64),
         record: args.files.files(),
         take: args.take,
+        remote_trigger: args.remote_trigger,
+        takes_dir: args.takes_dir,
     };
     app::run_headless(options)
 }

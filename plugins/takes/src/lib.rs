@@ -6,10 +6,11 @@ mod crc;
 pub mod player;
 pub mod plugin;
 pub mod recorder;
+pub mod remote;
 pub mod rsd;
 pub mod take;
 
 pub use player::{TakePlayer, Transport};
-pub use plugin::{TakeCommand, TakeNotice, TakeSystems, Takes, TakesPlugin};
+pub use plugin::{RemoteTakes, TakeCommand, TakeNotice, TakeSystems, Takes, TakesPlugin};
 pub use rsd::{RsdError, RsdHeader, RsdReader, RsdRecord, RsdWriter};
 pub use take::{Take, TakeError, TakeMeta};

@@ -5,6 +5,7 @@
 
 use crate::player::{TakePlayer, Transport, FAST_FORWARD};
 use crate::recorder::RawRecorder;
+use crate::remote::{take_folder_name, RemoteCapture, RemoteTrigger};
 use crate::take::Take;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
@@ -83,10 +84,70 @@ impl Plugin for TakesPlugin {
             .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Receive))
             .add_systems(
                 PreUpdate,
-                (take_commands, feed_take).chain().in_set(TakeSystems::Feed),
+                (remote_trigger, take_commands, feed_take)
+                    .chain()
+                    .in_set(TakeSystems::Feed),
             )
             .add_systems(PreUpdate, record_raw.in_set(TakeSystems::Record))
             .add_systems(Last, finish_on_exit);
+    }
+}
+
+/// Takes started and stopped by an optical system's `CaptureStart` / `CaptureStop`
+/// packets, recorded into `dir/<Name>`.
+#[derive(Resource)]
+pub struct RemoteTakes {
+    pub trigger: RemoteTrigger,
+    pub dir: PathBuf,
+    /// A start waiting out its packet's delay.
+    pending: Option<(Instant, PathBuf)>,
+}
+
+impl RemoteTakes {
+    pub fn new(trigger: RemoteTrigger, dir: PathBuf) -> Self {
+        RemoteTakes {
+            trigger,
+            dir,
+            pending: None,
+        }
+    }
+}
+
+fn remote_trigger(
+    remote: Option<ResMut<RemoteTakes>>,
+    takes: Res<Takes>,
+    mut commands: MessageWriter<TakeCommand>,
+    mut notices: MessageWriter<TakeNotice>,
+) {
+    let Some(mut remote) = remote else {
+        return;
+    };
+    let now = Instant::now();
+    let events: Vec<RemoteCapture> = remote.trigger.events().try_iter().collect();
+    for event in events {
+        match event {
+            RemoteCapture::Start { name, delay, .. } => match take_folder_name(&name) {
+                Some(folder) => remote.pending = Some((now + delay, remote.dir.join(folder))),
+                None => {
+                    notices.write(TakeNotice(format!(
+                        "remote CaptureStart refused: `{name}` is not a take name"
+                    )));
+                }
+            },
+            RemoteCapture::Stop { .. } => {
+                remote.pending = None;
+                if takes.is_recording() {
+                    commands.write(TakeCommand::Stop);
+                }
+            }
+        }
+    }
+    if remote.pending.as_ref().is_some_and(|(at, _)| now >= *at) {
+        let (_, dir) = remote.pending.take().expect("checked above");
+        if takes.is_recording() {
+            commands.write(TakeCommand::Stop);
+        }
+        commands.write(TakeCommand::StartRecording(dir));
     }
 }
 
