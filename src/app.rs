@@ -1,7 +1,7 @@
 //! Plugin assembly: the headless live app (`MinimalPlugins` + the suit pipeline + a
 //! status line), and the calibration session that starts every capture.
 
-use crate::offline::JointFiles;
+use crate::offline::{export_take, AutoExport, JointFiles, TakeExport};
 use anyhow::{bail, Context, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
@@ -17,7 +17,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use takes::remote::RemoteTrigger;
-use takes::{RemoteTakes, TakeCommand, TakeNotice, Takes, TakesPlugin};
+use takes::trigger::{TriggerLine, TriggerSettings, TriggeredTakes};
+use takes::{
+    RemoteTakes, SerialTrigger, TakeClosed, TakeCommand, TakeNotice, TakeSystems, Takes,
+    TakesPlugin,
+};
 
 /// Where the tapes' data comes from.
 #[derive(Clone, Debug)]
@@ -48,6 +52,17 @@ pub struct LiveOptions {
     /// recorded into `takes_dir/<Name>`.
     pub remote_trigger: Option<std::net::SocketAddr>,
     pub takes_dir: PathBuf,
+    /// Serial-port triggered recording, armed once homing is captured.
+    pub trigger: Option<TriggerOptions>,
+}
+
+/// Serial-port triggered recording: where triggers come from, the Triggered Output
+/// Properties, and the joint data written after each take closes.
+#[derive(Clone, Debug)]
+pub struct TriggerOptions {
+    pub port: Option<PathBuf>,
+    pub settings: TriggerSettings,
+    pub export: AutoExport,
 }
 
 /// The simulated suit, kept alive as long as the app.
@@ -152,6 +167,18 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             options.takes_dir.display()
         );
         app.insert_resource(RemoteTakes::new(trigger, options.takes_dir.clone()));
+    }
+    if let Some(trigger) = &options.trigger {
+        app.insert_resource(SerialTrigger {
+            line: trigger.port.clone().map(TriggerLine::start),
+            machine: TriggeredTakes::new(trigger.settings.clone()),
+            armed: false,
+        })
+        .insert_resource(ExportsAfterTakes {
+            export: trigger.export.clone(),
+            running: Vec::new(),
+        })
+        .add_systems(Last, export_closed_takes.after(TakeSystems::Finish));
     }
     app.insert_resource(model)
         .insert_resource(recording)
@@ -273,9 +300,17 @@ fn start_recording(
     mut recording: ResMut<JointRecording>,
     mut take: ResMut<TakeToRecord>,
     mut take_commands: MessageWriter<TakeCommand>,
+    trigger: Option<ResMut<SerialTrigger>>,
 ) {
     if *session != Session::Live || !model.is_homed() {
         return;
+    }
+    if let Some(mut trigger) = trigger.filter(|t| !t.armed) {
+        trigger.armed = true;
+        println!(
+            "trigger armed: takes go to {}",
+            trigger.machine.settings().base.display()
+        );
     }
     if !recording.is_empty() && !recording.is_recording() {
         recording.start();
@@ -382,5 +417,49 @@ fn stop_when_done(
         .is_some_and(|limit| options.started.elapsed() >= limit);
     if out_of_time || interrupted.0.load(Ordering::Relaxed) {
         exit.write(AppExit::Success);
+    }
+}
+
+/// Joint data written from each triggered take once it closes, each on its own thread
+/// so that capture goes on meanwhile.
+#[derive(Resource)]
+struct ExportsAfterTakes {
+    export: AutoExport,
+    running: Vec<(PathBuf, std::thread::JoinHandle<Result<u64>>)>,
+}
+
+fn export_closed_takes(
+    mut closed: MessageReader<TakeClosed>,
+    mut exits: MessageReader<AppExit>,
+    mut exports: ResMut<ExportsAfterTakes>,
+) {
+    for TakeClosed(take) in closed.read() {
+        let files = exports.export.files_for(take);
+        if files.is_empty() {
+            continue;
+        }
+        let job = TakeExport {
+            take: take.clone(),
+            files,
+            until: None,
+            quiet: true,
+        };
+        let never = AtomicBool::new(false);
+        let handle = std::thread::spawn(move || export_take(&job, &never));
+        exports.running.push((take.clone(), handle));
+    }
+    // finished ones are reported; at exit, every one is waited for
+    let exiting = exits.read().next().is_some();
+    let running = std::mem::take(&mut exports.running);
+    for (take, handle) in running {
+        if !exiting && !handle.is_finished() {
+            exports.running.push((take, handle));
+            continue;
+        }
+        match handle.join() {
+            Ok(Ok(samples)) => println!("joint data of {}: {samples} samples", take.display()),
+            Ok(Err(e)) => println!("joint data of {}: {e:#}", take.display()),
+            Err(_) => println!("joint data of {}: the export failed", take.display()),
+        }
     }
 }

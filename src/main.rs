@@ -2,15 +2,17 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use shapestudio::app::{self, LiveOptions, Source};
+use shapestudio::app::{self, LiveOptions, Source, TriggerOptions};
 use shapestudio::offline::{
-    export_simulated, export_take, stop_flag, JointFiles, SimExport, TakeExport,
+    export_simulated, export_take, stop_flag, AutoExport, JointFiles, JointFormat, SimExport,
+    TakeExport,
 };
 use shapewrap::reader::{list_ports, PortConfig};
-use shapewrap::sim::{Motion, SimConfig, SimSuit};
+use shapewrap::sim::{Motion, SimConfig, SimSuit, SimTriggerLine};
 use shapewrap::{BodyPart, Subject};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use takes::trigger::{StopRule, TriggerSettings};
 
 #[derive(Parser)]
 #[command(
@@ -33,6 +35,8 @@ enum Command {
     Export(ExportArgs),
     /// Check a take's raw files: frames per tape, damaged records.
     Check(CheckArgs),
+    /// Capture live with serial-port triggered raw recording (and joint data after each take).
+    Trigger(TriggerArgs),
     /// List this machine's serial ports.
     Ports,
 }
@@ -116,6 +120,37 @@ struct ExportArgs {
 }
 
 #[derive(Args)]
+struct TriggerArgs {
+    /// The serial port whose breaks (receive line low ≥ 10 bit times) are triggers.
+    #[arg(long, value_name = "PATH")]
+    trigger_port: Option<PathBuf>,
+    /// The tapes' external-trigger input going high is a trigger too.
+    #[arg(long)]
+    tape_trigger: bool,
+    /// Close each take after this many samples.
+    #[arg(long, value_name = "N")]
+    stop_after_samples: Option<u64>,
+    /// Close each take after this time limit.
+    #[arg(long, value_name = "SECONDS")]
+    stop_after_seconds: Option<f64>,
+    /// Close each take at the next trigger (the default).
+    #[arg(long, conflicts_with_all = ["stop_after_samples", "stop_after_seconds"])]
+    stop_on_second_trigger: bool,
+    /// Append every trigger's data to the take BASE instead of making BASE1, BASE2, …
+    #[arg(long)]
+    append: bool,
+    /// The takes' base name (a path): BASE1, BASE2, … or, appending, BASE.
+    #[arg(long, value_name = "BASE", default_value = "takes/take")]
+    base: PathBuf,
+    /// After each take closes, write its joint data in this format into its folder
+    /// (gpo, bvh, c3d, mobu, pbt); repeat for more. --toes and --comma apply.
+    #[arg(long = "export", value_name = "FORMAT", value_parser = parse_format)]
+    export: Vec<JointFormat>,
+    #[command(flatten)]
+    live: LiveArgs,
+}
+
+#[derive(Args)]
 struct CheckArgs {
     /// The take folder.
     take: PathBuf,
@@ -186,6 +221,9 @@ struct SimulateArgs {
     /// Answer as fast as possible instead of at 115200 baud.
     #[arg(long)]
     no_pacing: bool,
+    /// Also a trigger line (a pty linked as LINK_DIR/trigger) that sends a break this often.
+    #[arg(long, value_name = "SECONDS")]
+    trigger_every: Option<f64>,
     /// Where to put the port links (default: a fresh folder under the temp dir).
     #[arg(long, value_name = "DIR")]
     link_dir: Option<PathBuf>,
@@ -224,6 +262,11 @@ fn parse_part(text: &str) -> Result<BodyPart, String> {
     })
 }
 
+fn parse_format(text: &str) -> Result<JointFormat, String> {
+    JointFormat::from_name(text)
+        .ok_or_else(|| format!("`{text}` is not a format (gpo, bvh, c3d, mobu, pbt)"))
+}
+
 fn parse_motion(text: &str) -> Result<Motion, String> {
     Motion::from_name(text).ok_or_else(|| {
         let names: Vec<&str> = Motion::ALL.iter().map(|m| m.name()).collect();
@@ -260,6 +303,7 @@ fn main() -> Result<()> {
         Some(Command::Simulate(args)) => simulate(args),
         Some(Command::Export(args)) => export(args),
         Some(Command::Check(args)) => check(args),
+        Some(Command::Trigger(args)) => trigger(args),
         Some(Command::Ports) => ports(),
     }
 }
@@ -286,6 +330,7 @@ fn export(args: ExportArgs) -> Result<()> {
             take: take.clone(),
             files,
             until: args.until.map(Duration::from_secs_f64),
+            quiet: false,
         };
         let samples = export_take(&job, &stop_flag())?;
         for path in job.files.paths() {
@@ -354,6 +399,44 @@ fn check(args: CheckArgs) -> Result<()> {
 }
 
 fn live(args: LiveArgs) -> Result<()> {
+    app::run_headless(live_options(args)?)
+}
+
+fn trigger(args: TriggerArgs) -> Result<()> {
+    if args.trigger_port.is_none() && !args.tape_trigger {
+        bail!("no trigger source: give --trigger-port PATH and/or --tape-trigger");
+    }
+    let stop = match (args.stop_after_samples, args.stop_after_seconds) {
+        (Some(_), Some(_)) => bail!("give one stop rule"),
+        (Some(0), None) => bail!("--stop-after-samples 0 would record nothing"),
+        (Some(n), None) => StopRule::Samples(n),
+        (None, Some(s)) if s > 0.0 && s.is_finite() => StopRule::Time(Duration::from_secs_f64(s)),
+        (None, Some(s)) => bail!("--stop-after-seconds {s} is not a time limit"),
+        (None, None) => StopRule::SecondPulse,
+    };
+    if args.base.file_name().is_none() {
+        bail!("--base {} has no name to number", args.base.display());
+    }
+    let export = AutoExport {
+        formats: args.export,
+        toes: args.live.files.toes,
+        delimiter: args.live.files.files().delimiter,
+    };
+    let mut options = live_options(args.live)?;
+    options.trigger = Some(TriggerOptions {
+        port: args.trigger_port,
+        settings: TriggerSettings {
+            stop,
+            append: args.append,
+            base: args.base,
+            from_tapes: args.tape_trigger,
+        },
+        export,
+    });
+    app::run_headless(options)
+}
+
+fn live_options(args: LiveArgs) -> Result<LiveOptions> {
     if !args.headless {
         eprintln!("the studio window is not built yet: running headless");
     }
@@ -385,8 +468,9 @@ fn live(args: LiveArgs) -> Result<()> {
         take: args.take,
         remote_trigger: args.remote_trigger,
         takes_dir: args.takes_dir,
+        trigger: None,
     };
-    app::run_headless(options)
+    Ok(options)
 }
 
 fn simulate(args: SimulateArgs) -> Result<()> {
@@ -421,10 +505,31 @@ fn simulate(args: SimulateArgs) -> Result<()> {
         println!("{part:>10}  {}  ({})", path.display(), target.display());
     }
     println!("calibration {}", calibration_dir.display());
+    let mut trigger = match args.trigger_every {
+        Some(every) if every > 0.0 && every.is_finite() => {
+            let line =
+                SimTriggerLine::start(&sim.port_path(BodyPart::Back).with_file_name("trigger"))
+                    .context("making the trigger pty")?;
+            println!(
+                "   trigger  {}  (a break every {every} s)",
+                line.path().display()
+            );
+            Some((line, Duration::from_secs_f64(every), Instant::now()))
+        }
+        Some(every) => bail!("--trigger-every {every} is not an interval"),
+        None => None,
+    };
     let started = Instant::now();
     let mut next_motion = Instant::now();
     let mut library = Motion::LIBRARY.iter().cycle();
     loop {
+        if let Some((line, every, last)) = &mut trigger {
+            if last.elapsed() >= *every {
+                *last += *every;
+                line.pulse().context("pulsing the trigger pty")?;
+                println!("trigger");
+            }
+        }
         if let Some(cycle) = args.cycle {
             if Instant::now() >= next_motion {
                 let motion = *library.next().expect("the library cycles");

@@ -33,6 +33,61 @@ pub struct JointFiles {
     pub delimiter: Delimiter,
 }
 
+/// A joint-data format (the Output Settings' boxes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointFormat {
+    Gpo,
+    Bvh,
+    C3d,
+    Mobu,
+    Pbt,
+}
+
+impl JointFormat {
+    pub fn from_name(name: &str) -> Option<Self> {
+        Some(match name {
+            "gpo" => JointFormat::Gpo,
+            "bvh" => JointFormat::Bvh,
+            "c3d" => JointFormat::C3d,
+            "mobu" => JointFormat::Mobu,
+            "pbt" => JointFormat::Pbt,
+            _ => return None,
+        })
+    }
+}
+
+/// Formats to write next to each raw take when it closes (triggered recording).
+#[derive(Clone, Debug, Default)]
+pub struct AutoExport {
+    pub formats: Vec<JointFormat>,
+    pub toes: bool,
+    pub delimiter: Delimiter,
+}
+
+impl AutoExport {
+    /// The files in the take's folder, named after it: `shot1/shot1.bvh`, `shot1.c3d`,
+    /// `shot1.txt` (GPO), `shot1.mobu.txt`, `shot1.pbt.txt`.
+    pub fn files_for(&self, take: &std::path::Path) -> JointFiles {
+        let name = take.file_name().unwrap_or_default().to_string_lossy();
+        let path = |suffix: &str| Some(take.join(format!("{name}{suffix}")));
+        let mut files = JointFiles {
+            toes: self.toes,
+            delimiter: self.delimiter,
+            ..JointFiles::default()
+        };
+        for format in &self.formats {
+            match format {
+                JointFormat::Gpo => files.gpo = path(".txt"),
+                JointFormat::Bvh => files.bvh = path(".bvh"),
+                JointFormat::C3d => files.c3d = path(".c3d"),
+                JointFormat::Mobu => files.mobu = path(".mobu.txt"),
+                JointFormat::Pbt => files.pbt = path(".pbt.txt"),
+            }
+        }
+        files
+    }
+}
+
 /// An open joint-data file.
 pub type OpenWriter = (Box<dyn PoseWriter + Send + Sync>, PathBuf);
 
@@ -163,6 +218,8 @@ pub struct TakeExport {
     pub files: JointFiles,
     /// Stop at this point of the take.
     pub until: Option<Duration>,
+    /// No progress bar or notices (an export running beside a live session).
+    pub quiet: bool,
 }
 
 /// Replays the take through the pipeline, one raw frame per update, into every
@@ -208,7 +265,11 @@ pub fn export_take(job: &TakeExport, stop: &AtomicBool) -> Result<u64> {
     };
     world.resource_mut::<export::JointRecording>().start();
 
-    let progress = ProgressBar::new(frames as u64);
+    let progress = if job.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(frames as u64)
+    };
     progress.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} raw frames, {eta} left")
             .expect("a valid template"),

@@ -9,8 +9,12 @@ pub mod recorder;
 pub mod remote;
 pub mod rsd;
 pub mod take;
+pub mod trigger;
 
 pub use player::{TakePlayer, Transport};
-pub use plugin::{RemoteTakes, TakeCommand, TakeNotice, TakeSystems, Takes, TakesPlugin};
+pub use plugin::{
+    RemoteTakes, SerialTrigger, TakeClosed, TakeCommand, TakeNotice, TakeSystems, Takes,
+    TakesPlugin,
+};
 pub use rsd::{RsdError, RsdHeader, RsdReader, RsdRecord, RsdWriter};
 pub use take::{Take, TakeError, TakeMeta};

@@ -7,6 +7,7 @@ use crate::player::{TakePlayer, Transport, FAST_FORWARD};
 use crate::recorder::RawRecorder;
 use crate::remote::{take_folder_name, RemoteCapture, RemoteTrigger};
 use crate::take::Take;
+use crate::trigger::{TriggerAction, TriggerEvent, TriggerLine, TriggeredTakes};
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
 use shapewrap::{
@@ -22,6 +23,8 @@ pub enum TakeSystems {
     Feed,
     /// The frames taken in, into the raw files (after the pipeline receives).
     Record,
+    /// Closing the raw files when the app stops (in `Last`).
+    Finish,
 }
 
 /// What the user asks of the takes (ShapeRecorder's record button and VCR transport).
@@ -29,6 +32,8 @@ pub enum TakeSystems {
 pub enum TakeCommand {
     /// Record raw data into a new take folder.
     StartRecording(PathBuf),
+    /// Record raw data on at the end of an existing take.
+    AppendTo(PathBuf),
     /// Open a take for playback; it shows its first frame.
     Open(PathBuf),
     Close,
@@ -45,6 +50,10 @@ pub enum TakeCommand {
 /// What the takes tell the user.
 #[derive(Message, Clone, Debug, PartialEq)]
 pub struct TakeNotice(pub String);
+
+/// A raw recording was closed: its take folder (for joint data made after it).
+#[derive(Message, Clone, Debug, PartialEq)]
+pub struct TakeClosed(pub PathBuf);
 
 /// The recording and the open take.
 #[derive(Resource, Default)]
@@ -80,16 +89,22 @@ impl Plugin for TakesPlugin {
         }
         app.add_message::<TakeCommand>()
             .add_message::<TakeNotice>()
+            .add_message::<TakeClosed>()
             .configure_sets(PreUpdate, TakeSystems::Feed.before(SuitSystems::Receive))
             .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Receive))
             .add_systems(
                 PreUpdate,
-                (remote_trigger, take_commands, feed_take)
+                (remote_trigger, serial_trigger, take_commands, feed_take)
                     .chain()
                     .in_set(TakeSystems::Feed),
             )
-            .add_systems(PreUpdate, record_raw.in_set(TakeSystems::Record))
-            .add_systems(Last, finish_on_exit);
+            .add_systems(
+                PreUpdate,
+                (trigger_frames, record_raw)
+                    .chain()
+                    .in_set(TakeSystems::Record),
+            )
+            .add_systems(Last, finish_on_exit.in_set(TakeSystems::Finish));
     }
 }
 
@@ -168,6 +183,7 @@ fn take_commands(
     mut takes: ResMut<Takes>,
     mut pipeline: Pipeline,
     mut notices: MessageWriter<TakeNotice>,
+    mut closed: MessageWriter<TakeClosed>,
 ) {
     for command in commands.read() {
         let takes = &mut *takes;
@@ -199,8 +215,25 @@ fn take_commands(
                     Err(e) => say(format!("cannot record: {e}")),
                 }
             }
+            TakeCommand::AppendTo(dir) => {
+                if takes.player.is_some() {
+                    say("close the open take before recording".into());
+                    continue;
+                }
+                match RawRecorder::resume(dir, &pipeline.readings) {
+                    Ok(recorder) => {
+                        say(format!(
+                            "recording raw data on at the end of {}",
+                            dir.display()
+                        ));
+                        takes.recorder = Some(recorder);
+                    }
+                    Err(e) => say(format!("cannot record: {e}")),
+                }
+            }
             TakeCommand::Stop => {
                 if let Some(recorder) = takes.recorder.take() {
+                    closed.write(TakeClosed(recorder.dir().to_path_buf()));
                     say(finished(recorder));
                 } else if let Some(player) = &mut takes.player {
                     player.stop();
@@ -315,6 +348,77 @@ fn finished(recorder: RawRecorder) -> String {
     text
 }
 
+/// Triggered recording: the trigger port's breaks and the state machine. Triggers count
+/// only while `armed` (a session arms it once homing is captured).
+#[derive(Resource)]
+pub struct SerialTrigger {
+    pub line: Option<TriggerLine>,
+    pub machine: TriggeredTakes,
+    pub armed: bool,
+}
+
+fn trigger_command(action: TriggerAction, commands: &mut MessageWriter<TakeCommand>) {
+    commands.write(match action {
+        TriggerAction::Start(dir) if dir.join(crate::take::META_FILE).exists() => {
+            TakeCommand::AppendTo(dir)
+        }
+        TriggerAction::Start(dir) => TakeCommand::StartRecording(dir),
+        TriggerAction::Stop => TakeCommand::Stop,
+    });
+}
+
+fn serial_trigger(
+    trigger: Option<ResMut<SerialTrigger>>,
+    mut commands: MessageWriter<TakeCommand>,
+    mut notices: MessageWriter<TakeNotice>,
+) {
+    let Some(mut trigger) = trigger else {
+        return;
+    };
+    let trigger = &mut *trigger;
+    let Some(line) = &trigger.line else {
+        return;
+    };
+    let now = Instant::now();
+    for event in line.events().try_iter() {
+        match event {
+            TriggerEvent::Pulse if !trigger.armed => {
+                notices.write(TakeNotice("trigger ignored: not armed yet (homing)".into()));
+            }
+            TriggerEvent::Pulse => {
+                if let Some(action) = trigger.machine.pulse(now) {
+                    trigger_command(action, &mut commands);
+                }
+            }
+            TriggerEvent::Connected(path) => {
+                notices.write(TakeNotice(format!("trigger port {} open", path.display())));
+            }
+            TriggerEvent::Disconnected(problem) => {
+                notices.write(TakeNotice(problem));
+            }
+        }
+    }
+}
+
+/// The tapes' trigger bits and the stop rules, over the frames just taken in.
+fn trigger_frames(
+    trigger: Option<ResMut<SerialTrigger>>,
+    takes: Res<Takes>,
+    readings: Res<TapeReadings>,
+    mut commands: MessageWriter<TakeCommand>,
+) {
+    let Some(mut trigger) = trigger.filter(|t| t.armed) else {
+        return;
+    };
+    if trigger.machine.is_recording() && !takes.is_recording() {
+        // stopped by the user, or it could not start
+        trigger.machine.stopped();
+    }
+    for action in trigger.machine.frames(&readings.received, Instant::now()) {
+        trigger_command(action, &mut commands);
+    }
+}
+
 fn feed_take(mut takes: ResMut<Takes>, mut fed: ResMut<FedEvents>) {
     let offline = takes.offline;
     let Some(player) = &mut takes.player else {
@@ -342,11 +446,16 @@ fn record_raw(
 }
 
 /// Closes the raw files when the app stops.
-fn finish_on_exit(mut exits: MessageReader<AppExit>, mut takes: ResMut<Takes>) {
+fn finish_on_exit(
+    mut exits: MessageReader<AppExit>,
+    mut takes: ResMut<Takes>,
+    mut closed: MessageWriter<TakeClosed>,
+) {
     if exits.read().next().is_none() {
         return;
     }
     if let Some(recorder) = takes.recorder.take() {
+        closed.write(TakeClosed(recorder.dir().to_path_buf()));
         println!("{}", finished(recorder));
     }
 }

@@ -90,6 +90,44 @@ impl RawRecorder {
         Ok(recorder)
     }
 
+    /// Reopens a take to add to it (triggered recording's "append"): its tapes' files
+    /// continue after their last whole record, ticks and host time stamps go on from the
+    /// take's, and each tape's latest frame is recorded first, as at a start.
+    pub fn resume(dir: &Path, readings: &TapeReadings) -> Result<Self, TakeError> {
+        let take = crate::take::Take::open(dir)?;
+        let now = Instant::now();
+        let unix_now = SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .unwrap_or_default();
+        let since_start = unix_now.saturating_sub(Duration::from_nanos(take.meta.started_unix_ns));
+        let reference = now.checked_sub(since_start).unwrap_or(now);
+        let mut tick = 0;
+        let mut writers: [Option<RsdWriter>; PARTS] = Default::default();
+        for mut tape in take.tapes {
+            if let Some(last) = tape.len().checked_sub(1) {
+                tick = tick.max(tape.read(last)?.tick + 1);
+            }
+            let part = tape.header().part;
+            drop(tape);
+            writers[part.index()] = Some(RsdWriter::append_to(&rsd_path(dir, part))?);
+        }
+        let mut recorder = RawRecorder {
+            dir: dir.to_path_buf(),
+            reference,
+            started_unix_ns: take.meta.started_unix_ns,
+            rate_hz: take.meta.rate_hz,
+            tick,
+            writers,
+            failed: Default::default(),
+            frames: 0,
+            last_sync: now,
+        };
+        for frame in readings.latest.iter().flatten() {
+            recorder.append(frame)?;
+        }
+        Ok(recorder)
+    }
+
     pub fn dir(&self) -> &Path {
         &self.dir
     }

@@ -4,7 +4,9 @@
 pub mod device;
 pub mod motion;
 pub mod performer;
+pub mod trigger;
 
 pub use device::{script_sample, SimClock, SimConfig, SimError, SimSuit};
 pub use motion::Motion;
 pub use performer::{SimPerformer, SIM_SERIALS};
+pub use trigger::SimTriggerLine;
