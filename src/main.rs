@@ -35,6 +35,8 @@ enum Command {
     Export(ExportArgs),
     /// Check a take's raw files: frames per tape, damaged records.
     Check(CheckArgs),
+    /// Play a take through the pipeline, with the VCR transport typed on standard input.
+    Play(PlayArgs),
     /// Capture live with serial-port triggered raw recording (and joint data after each take).
     Trigger(TriggerArgs),
     /// List this machine's serial ports.
@@ -148,6 +150,15 @@ struct TriggerArgs {
     export: Vec<JointFormat>,
     #[command(flatten)]
     live: LiveArgs,
+}
+
+#[derive(Args)]
+struct PlayArgs {
+    /// The take folder.
+    take: PathBuf,
+    /// Start stopped on frame 0 instead of playing.
+    #[arg(long)]
+    paused: bool,
 }
 
 #[derive(Args)]
@@ -303,6 +314,7 @@ fn main() -> Result<()> {
         Some(Command::Simulate(args)) => simulate(args),
         Some(Command::Export(args)) => export(args),
         Some(Command::Check(args)) => check(args),
+        Some(Command::Play(args)) => shapestudio::playback::run_player(args.take, !args.paused),
         Some(Command::Trigger(args)) => trigger(args),
         Some(Command::Ports) => ports(),
     }

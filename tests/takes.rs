@@ -230,3 +230,50 @@ fn check_names_the_damaged_record() {
     assert!(!ok && stderr.contains("take.toml"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn play_takes_the_vcr_transport_on_standard_input() {
+    use std::io::Write;
+    let dir = scratch("play");
+    let take = dir.join("short");
+    let (ok, _, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "2",
+        "--take",
+        &text(&take),
+    ]);
+    assert!(ok, "{stderr}");
+    let mut child = shapestudio()
+        .args(["play", &text(&take), "--paused"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin
+        .write_all(b"seek 10\nfwd\nfwd\nback\nbogus\nrew\nseek 99999\nplay\n")
+        .unwrap();
+    drop(stdin); // end of input: the player stops once the take has played out
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    let frames: Vec<&str> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("frame "))
+        .map(|l| l.split('/').next().unwrap())
+        .collect();
+    let total: usize = stdout
+        .lines()
+        .find_map(|l| l.split("): ").nth(1)?.split(" frames").next()?.parse().ok())
+        .unwrap();
+    let last = (total - 1).to_string();
+    assert_eq!(
+        frames,
+        ["0", "10", "11", "12", "11", "0", last.as_str()],
+        "{stdout}"
+    );
+    assert!(stdout.contains("`bogus`: the commands are"), "{stdout}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
