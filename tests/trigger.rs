@@ -67,7 +67,15 @@ fn triggers_make_numbered_takes_with_their_joint_data() {
         let take = dir.join(format!("shot{n}"));
         let gpo = std::fs::read_to_string(take.join(format!("shot{n}.txt"))).unwrap();
         let samples = gpo.lines().count();
-        assert!((55..=61).contains(&samples), "shot{n}: {samples} samples");
+        // joint data is sampled at 100 Hz of the take's own time, at most once a frame
+        // (a loaded machine polls slower)
+        let player = takes::TakePlayer::new(takes::Take::open(&take).unwrap());
+        let span = player.frame_time(player.len() - 1) - player.frame_time(1);
+        let on_the_grid = (span.as_secs_f64() * 100.0) as usize + 1;
+        assert!(
+            samples + 3 >= on_the_grid.min(60) && samples <= on_the_grid.max(61) + 3,
+            "shot{n}: {samples} samples over {span:?}"
+        );
         let bvh = std::fs::read_to_string(take.join(format!("shot{n}.bvh"))).unwrap();
         let parsed = bvh_anim::from_str(&bvh).unwrap();
         assert_eq!(parsed.frames().len(), samples);

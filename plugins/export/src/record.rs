@@ -81,10 +81,12 @@ impl JointRecording {
         if now < *next {
             return;
         }
-        // one sample per period, on the period's grid, whatever the update rate
+        // one sample per period, on the period's grid, whatever the update rate; a
+        // sample that came late (frames jitter around the grid) is made up at the next
+        // update, but after a gap of more than a period (no data) the grid starts again
         let time_ms = self.samples as f64 * self.period.as_secs_f64() * 1000.0;
         *next += self.period;
-        if *next < now {
+        if *next + self.period < now {
             *next = now + self.period;
         }
         for (writer, path) in &mut self.writers {
@@ -138,5 +140,54 @@ fn finish_on_exit(mut exits: MessageReader<AppExit>, mut recording: ResMut<Joint
             }
         }
         Err(e) => eprintln!("{e}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Arc;
+
+    struct Counter(Arc<AtomicU64>);
+
+    impl PoseWriter for Counter {
+        fn write_pose(&mut self, _: &BodyPose, _: f64) -> std::io::Result<()> {
+            self.0.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        }
+        fn finish(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn samples_follow_the_data_clock() {
+        let count = Arc::new(AtomicU64::new(0));
+        let mut recording = JointRecording::new(100.0);
+        recording.add(Box::new(Counter(count.clone())), "count".into());
+        recording.start();
+        let pose = BodyPose::default();
+        let base = Instant::now();
+        let at = |ms: f64| base + Duration::from_secs_f64(ms / 1000.0);
+        // frames every 10 ms, jittering by up to 3 ms around the grid: one sample each
+        // (a frame early on the grid is made up by the next: one may be owed at the end)
+        for k in 0..1000 {
+            let jitter = [0.0, 3.0, -3.0, 2.5, -2.5][k % 5];
+            recording.record(&pose, at(10.0 * k as f64 + jitter));
+        }
+        let after_jitter = count.load(Ordering::Relaxed);
+        assert!((999..=1000).contains(&after_jitter), "{after_jitter}");
+        // updates twice a period: one sample a period (and the one owed)
+        for k in 0..200 {
+            recording.record(&pose, at(10_000.0 + 5.0 * k as f64));
+        }
+        assert_eq!(count.load(Ordering::Relaxed), 1100);
+        // after a second without data the grid starts again, with no burst of samples
+        for k in 0..10 {
+            recording.record(&pose, at(12_000.0 + 10.0 * k as f64));
+        }
+        assert_eq!(count.load(Ordering::Relaxed), 1110);
+        assert_eq!(recording.samples(), 1110);
     }
 }

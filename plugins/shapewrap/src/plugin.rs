@@ -194,9 +194,19 @@ impl Plugin for ShapeWrapPlugin {
     }
 }
 
+/// Events held over to the next update: a tape's second frame in one update waits, so
+/// that every frame is solved (and recorded in an update of its own), however late the
+/// updates run.
+#[derive(Default)]
+struct HeldOver(std::collections::VecDeque<ReaderEvent>);
+
+/// Held-over events beyond this are dropped, oldest first: the pipeline cannot keep up.
+const MAX_HELD_OVER: usize = 4096;
+
 fn receive_frames(
     input: Option<Res<SuitInput>>,
     mut fed: ResMut<FedEvents>,
+    mut held: Local<HeldOver>,
     mut statuses: ResMut<TapeStatuses>,
     mut readings: ResMut<TapeReadings>,
     mut notices: MessageWriter<SuitNotice>,
@@ -205,7 +215,28 @@ fn receive_frames(
     readings.received.clear();
     let now = Instant::now();
     let from_readers = input.iter().flat_map(|input| input.0.events().try_iter());
-    for event in fed.0.drain(..).chain(from_readers) {
+    let events: Vec<ReaderEvent> = held
+        .0
+        .drain(..)
+        .chain(fed.0.drain(..))
+        .chain(from_readers)
+        .collect();
+    // once a tape has a frame this update, its later events wait, in order
+    let mut waiting = [false; PARTS];
+    for event in events {
+        let part = match &event {
+            ReaderEvent::Connected { part, .. } | ReaderEvent::Disconnected { part, .. } => *part,
+            ReaderEvent::Frame(frame) => frame.part,
+        };
+        let i = part.index();
+        if waiting[i] || (readings.fresh[i] && matches!(event, ReaderEvent::Frame(_))) {
+            waiting[i] = true;
+            if held.0.len() == MAX_HELD_OVER {
+                held.0.pop_front();
+            }
+            held.0.push_back(event);
+            continue;
+        }
         match event {
             ReaderEvent::Connected { part, path } => {
                 let status = &mut statuses.0[part.index()];
@@ -230,7 +261,6 @@ fn receive_frames(
                 readings.angles[part.index()] = None;
             }
             ReaderEvent::Frame(frame) => {
-                let i = frame.part.index();
                 let status = &mut statuses.0[i];
                 status.frames += 1;
                 status.serial = Some(frame.frame.serial);

@@ -1,11 +1,13 @@
 //! Playing a take back: its timeline of frames and the VCR transport over it.
 //!
-//! A take's frame is one tick of the recording session: the frames of every tape that
-//! the pipeline took in together. Frame 0 is each tape's latest frame when recording
-//! started (the state the live solve was in); then one frame per tick that had data.
-//! Playing frame k feeds its records to the pipeline as the readers would have; landing
-//! on frame k out of order (a seek, a step back) feeds each tape's latest record at or
-//! before it, so the pose shown is the pose of frame k either way.
+//! A take's frame is what the recording session's pipeline took in together in one
+//! update (one tick), with one change: where a tape delivered twice in a tick (the
+//! computer fell behind), the tick is split before the tape's second frame, so every
+//! raw frame is solved, whatever the speed of the computer that recorded it. Frame 0
+//! is each tape's latest frame when recording started (the state the live solve was
+//! in). Playing frame k feeds its records to the pipeline as the readers would have;
+//! landing on frame k out of order (a seek, a step back) feeds each tape's latest
+//! record at or before it, so the pose shown is the pose of frame k either way.
 
 use crate::rsd::{RsdError, RsdRecord};
 use crate::take::Take;
@@ -16,25 +18,12 @@ use std::time::{Duration, Instant};
 /// Fast-forward's speed, times real time.
 pub const FAST_FORWARD: f64 = 4.0;
 
-/// Where each tape's intact records are, by tick.
-struct TapeTimeline {
-    /// (tick, record number), in record order; damaged records are left out.
-    ticks: Vec<(u32, u64)>,
-}
-
-impl TapeTimeline {
-    /// The records of tick `tick`.
-    fn at(&self, tick: u32) -> &[(u32, u64)] {
-        let from = self.ticks.partition_point(|(t, _)| *t < tick);
-        let to = self.ticks.partition_point(|(t, _)| *t <= tick);
-        &self.ticks[from..to]
-    }
-
-    /// The last record at or before `tick`.
-    fn latest(&self, tick: u32) -> Option<u64> {
-        let to = self.ticks.partition_point(|(t, _)| *t <= tick);
-        to.checked_sub(1).map(|i| self.ticks[i].1)
-    }
+/// One record in playing order.
+#[derive(Clone, Copy)]
+struct Entry {
+    /// Which of the take's tapes.
+    tape: u8,
+    record: u32,
 }
 
 /// What the transport is doing.
@@ -50,9 +39,12 @@ pub enum Transport {
 /// An open take and the transport over it.
 pub struct TakePlayer {
     take: Take,
-    timelines: Vec<TapeTimeline>,
-    /// The take's frames: ticks that hold at least one record, in order.
-    frames: Vec<u32>,
+    /// Every intact record, in playing order.
+    entries: Vec<Entry>,
+    /// Frame k is `entries[ends[k - 1]..ends[k]]`.
+    ends: Vec<u32>,
+    /// Each tape's entries, by their index in `entries`.
+    tape_entries: Vec<Vec<u32>>,
     /// Each frame's time: its newest record's host time stamp.
     frame_ns: Vec<u64>,
     /// The frame shown, once one is.
@@ -67,37 +59,62 @@ pub struct TakePlayer {
 }
 
 impl TakePlayer {
-    /// Reads every tape's record ticks (checking each record) and builds the timeline.
+    /// Reads every tape's records (checking each) and builds the timeline.
     pub fn new(mut take: Take) -> Self {
         let mut damage = Vec::new();
-        let mut timelines = Vec::new();
-        let mut frame_ns: std::collections::BTreeMap<u32, u64> = Default::default();
-        for tape in &mut take.tapes {
-            let mut ticks = Vec::with_capacity(tape.len() as usize);
+        // (tick, host time, tape, record) of every intact record
+        let mut all: Vec<(u32, u64, u8, u32)> = Vec::new();
+        for (tape_index, tape) in take.tapes.iter_mut().enumerate() {
+            let mut last_tick = None;
             for index in 0..tape.len() {
                 match tape.read(index) {
-                    Ok(record) if ticks.last().is_some_and(|(t, _)| record.tick < *t) => damage
-                        .push(RsdError::Record {
+                    Ok(record) if last_tick.is_some_and(|t| record.tick < t) => {
+                        damage.push(RsdError::Record {
                             path: tape.path().to_path_buf(),
                             index,
                             offset: 0,
                             reason: "its tick goes back in time".into(),
-                        }),
+                        })
+                    }
                     Ok(record) => {
-                        ticks.push((record.tick, index));
-                        let ns = frame_ns.entry(record.tick).or_default();
-                        *ns = (*ns).max(record.host_ns);
+                        last_tick = Some(record.tick);
+                        all.push((record.tick, record.host_ns, tape_index as u8, index as u32));
                     }
                     Err(e) => damage.push(e),
                 }
             }
-            timelines.push(TapeTimeline { ticks });
         }
-        let (frames, frame_ns) = frame_ns.into_iter().unzip();
+        all.sort_unstable();
+        let mut entries = Vec::with_capacity(all.len());
+        let mut ends = Vec::new();
+        let mut frame_ns = Vec::new();
+        let mut tape_entries = vec![Vec::new(); take.tapes.len()];
+        let mut in_frame = vec![false; take.tapes.len()];
+        let mut current: Option<u32> = None;
+        for (tick, host_ns, tape, record) in all {
+            // a new frame at a new tick, or where a tape comes a second time in one
+            if current != Some(tick) || in_frame[tape as usize] {
+                if current.is_some() {
+                    ends.push(entries.len() as u32);
+                }
+                frame_ns.push(0);
+                in_frame.fill(false);
+                current = Some(tick);
+            }
+            in_frame[tape as usize] = true;
+            let ns = frame_ns.last_mut().expect("pushed above");
+            *ns = (*ns).max(host_ns);
+            tape_entries[tape as usize].push(entries.len() as u32);
+            entries.push(Entry { tape, record });
+        }
+        if current.is_some() {
+            ends.push(entries.len() as u32);
+        }
         TakePlayer {
             take,
-            timelines,
-            frames,
+            entries,
+            ends,
+            tape_entries,
             frame_ns,
             position: None,
             transport: Transport::Stopped,
@@ -113,11 +130,11 @@ impl TakePlayer {
 
     /// Frames in the take.
     pub fn len(&self) -> usize {
-        self.frames.len()
+        self.ends.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.frames.is_empty()
+        self.ends.is_empty()
     }
 
     /// The frame shown.
@@ -148,7 +165,7 @@ impl TakePlayer {
 
     /// Whether a frame follows the one shown.
     pub fn has_next(&self) -> bool {
-        self.position.map_or(0, |p| p + 1) < self.frames.len()
+        self.position.map_or(0, |p| p + 1) < self.len()
     }
 
     pub fn play(&mut self, speed: f64) {
@@ -164,7 +181,7 @@ impl TakePlayer {
     /// The events that show the next frame, in order (nothing at the end).
     pub fn next_frame(&mut self) -> Vec<ReaderEvent> {
         let next = self.position.map_or(0, |p| p + 1);
-        if next >= self.frames.len() {
+        if next >= self.len() {
             return Vec::new();
         }
         self.show(next, false)
@@ -173,10 +190,10 @@ impl TakePlayer {
     /// The events that land on `frame` (clamped to the take): each tape's latest record
     /// at or before it.
     pub fn seek(&mut self, frame: usize) -> Vec<ReaderEvent> {
-        if self.frames.is_empty() {
+        if self.is_empty() {
             return Vec::new();
         }
-        self.show(frame.min(self.frames.len() - 1), true)
+        self.show(frame.min(self.len() - 1), true)
     }
 
     pub fn step_forward(&mut self) -> Vec<ReaderEvent> {
@@ -220,23 +237,30 @@ impl TakePlayer {
     }
 
     fn show(&mut self, frame: usize, landing: bool) -> Vec<ReaderEvent> {
-        let tick = self.frames[frame];
-        let mut events = Vec::new();
-        for (tape, timeline) in self.take.tapes.iter_mut().zip(&self.timelines) {
-            let records: Vec<u64> = if landing {
-                timeline.latest(tick).into_iter().collect()
-            } else {
-                timeline.at(tick).iter().map(|(_, r)| *r).collect()
-            };
-            for index in records {
-                // checked when the take was opened; a file changed since is skipped
-                if let Ok(record) = tape.read(index) {
-                    events.push(ReaderEvent::Frame(received(
-                        tape.header().part,
-                        &record,
-                        self.clock_base,
-                    )));
-                }
+        let start = if frame == 0 { 0 } else { self.ends[frame - 1] };
+        let end = self.ends[frame];
+        let entries: Vec<Entry> = if landing {
+            self.tape_entries
+                .iter()
+                .filter_map(|positions| {
+                    let before = positions.partition_point(|&p| p < end);
+                    let at = *positions.get(before.checked_sub(1)?)?;
+                    Some(self.entries[at as usize])
+                })
+                .collect()
+        } else {
+            self.entries[start as usize..end as usize].to_vec()
+        };
+        let mut events = Vec::with_capacity(entries.len());
+        for entry in entries {
+            let tape = &mut self.take.tapes[entry.tape as usize];
+            // checked when the take was opened; a file changed since is skipped
+            if let Ok(record) = tape.read(u64::from(entry.record)) {
+                events.push(ReaderEvent::Frame(received(
+                    tape.header().part,
+                    &record,
+                    self.clock_base,
+                )));
             }
         }
         self.position = Some(frame);
