@@ -191,6 +191,11 @@ impl<W: Write> GpoWriter<W> {
         self.file.into_inner()
     }
 
+    /// The output, for taking what was written (a line for a datagram).
+    pub fn get_mut(&mut self) -> &mut W {
+        self.file.get_mut()
+    }
+
     pub fn flush(&mut self) -> io::Result<()> {
         self.file.flush()
     }

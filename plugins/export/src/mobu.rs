@@ -200,6 +200,11 @@ impl<W: Write> MobuWriter<W> {
     pub fn into_inner(self) -> W {
         self.file.into_inner()
     }
+
+    /// The output, for taking what was written (a line for a datagram).
+    pub fn get_mut(&mut self) -> &mut W {
+        self.file.get_mut()
+    }
 }
 
 #[cfg(test)]

@@ -274,6 +274,11 @@ impl<W: std::io::Write> TextFile<W> {
     pub fn into_inner(self) -> W {
         self.out
     }
+
+    /// The output, for taking what was written (a line for a datagram).
+    pub fn get_mut(&mut self) -> &mut W {
+        &mut self.out
+    }
 }
 
 #[cfg(test)]

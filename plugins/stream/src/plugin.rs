@@ -1,0 +1,112 @@
+//! [`StreamPlugin`]: each solved pose, as one line of Global Position and Orientation or
+//! MotionBuilder text (the same writers as the files), published to the output server.
+
+use crate::server::OutputServer;
+use bevy_app::{App, Plugin, PreUpdate, Update};
+use bevy_ecs::prelude::*;
+use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter};
+use shapewrap::{BodyModel, BodyPart, BodyPose, SuitSystems, TapeReadings};
+use std::time::Instant;
+
+/// The line format the server sends (the manual offers these two).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StreamFormat {
+    Gpo,
+    Mobu,
+}
+
+enum LineWriter {
+    Gpo(GpoWriter<Vec<u8>>),
+    Mobu(MobuWriter<Vec<u8>>),
+}
+
+/// The output server and the writer of its lines.
+#[derive(Resource)]
+pub struct OutputStream {
+    pub server: OutputServer,
+    writer: LineWriter,
+    /// The data clock's start: time stamps count from the first sample.
+    started: Option<Instant>,
+    last_sequence: u64,
+}
+
+impl OutputStream {
+    /// Lines for a suit of `parts`, solved by `model`.
+    pub fn new(
+        server: OutputServer,
+        format: StreamFormat,
+        parts: &[BodyPart],
+        model: &BodyModel,
+        delimiter: Delimiter,
+    ) -> Self {
+        let writer = match format {
+            StreamFormat::Gpo => {
+                LineWriter::Gpo(GpoWriter::new(Vec::new(), GpoLayout::new(parts), delimiter))
+            }
+            StreamFormat::Mobu => LineWriter::Mobu(MobuWriter::new(
+                Vec::new(),
+                MobuLayout::new(parts),
+                model,
+                delimiter,
+            )),
+        };
+        OutputStream {
+            server,
+            writer,
+            started: None,
+            last_sequence: 0,
+        }
+    }
+
+    /// Publishes the pose as of `arrival` (the data clock).
+    pub fn publish(&mut self, pose: &BodyPose, arrival: Instant) {
+        let started = *self.started.get_or_insert(arrival);
+        let time_ms = arrival.duration_since(started).as_secs_f64() * 1000.0;
+        let line = match &mut self.writer {
+            LineWriter::Gpo(w) => w.write_pose(pose, time_ms).map(|_| w.get_mut()),
+            LineWriter::Mobu(w) => w.write_pose(pose, time_ms).map(|_| w.get_mut()),
+        };
+        // writing into a Vec cannot fail
+        if let Ok(line) = line {
+            self.server.publish(std::mem::take(line));
+        }
+    }
+}
+
+/// What the stream tells the operator (refused requests and the like).
+#[derive(Message, Clone, Debug, PartialEq)]
+pub struct StreamNotice(pub String);
+
+pub struct StreamPlugin;
+
+impl Plugin for StreamPlugin {
+    fn build(&self, app: &mut App) {
+        app.add_message::<StreamNotice>()
+            .add_systems(PreUpdate, publish_pose.after(SuitSystems::Solve))
+            .add_systems(Update, server_notices);
+    }
+}
+
+fn publish_pose(
+    stream: Option<ResMut<OutputStream>>,
+    pose: Res<BodyPose>,
+    readings: Res<TapeReadings>,
+) {
+    let Some(mut stream) = stream else {
+        return;
+    };
+    if pose.sequence == 0 || pose.sequence == stream.last_sequence {
+        return;
+    }
+    stream.last_sequence = pose.sequence;
+    let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
+    stream.publish(&pose, arrival);
+}
+
+fn server_notices(stream: Option<Res<OutputStream>>, mut notices: MessageWriter<StreamNotice>) {
+    if let Some(stream) = stream {
+        for line in stream.server.log().try_iter() {
+            notices.write(StreamNotice(line));
+        }
+    }
+}
