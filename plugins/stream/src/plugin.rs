@@ -17,7 +17,7 @@ pub enum StreamFormat {
 
 enum LineWriter {
     Gpo(GpoWriter<Vec<u8>>),
-    Mobu(MobuWriter<Vec<u8>>),
+    Mobu(Box<MobuWriter<Vec<u8>>>),
 }
 
 /// The output server and the writer of its lines.
@@ -43,12 +43,12 @@ impl OutputStream {
             StreamFormat::Gpo => {
                 LineWriter::Gpo(GpoWriter::new(Vec::new(), GpoLayout::new(parts), delimiter))
             }
-            StreamFormat::Mobu => LineWriter::Mobu(MobuWriter::new(
+            StreamFormat::Mobu => LineWriter::Mobu(Box::new(MobuWriter::new(
                 Vec::new(),
                 MobuLayout::new(parts),
                 model,
                 delimiter,
-            )),
+            ))),
         };
         OutputStream {
             server,
