@@ -16,6 +16,10 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use stream::{
+    OutputServer, OutputStream, ServerConfig, ServerCounters, StreamFormat, StreamNotice,
+    StreamPlugin,
+};
 use takes::remote::RemoteTrigger;
 use takes::trigger::{TriggerLine, TriggerSettings, TriggeredTakes};
 use takes::{
@@ -54,6 +58,56 @@ pub struct LiveOptions {
     pub takes_dir: PathBuf,
     /// Serial-port triggered recording, armed once homing is captured.
     pub trigger: Option<TriggerOptions>,
+    /// The output server.
+    pub stream: Option<StreamOptions>,
+}
+
+/// The output server's settings and the lines it sends.
+#[derive(Clone, Debug)]
+pub struct StreamOptions {
+    pub server: ServerConfig,
+    pub format: StreamFormat,
+    pub delimiter: export::Delimiter,
+}
+
+impl StreamOptions {
+    /// Starts the server, for lines of a suit of `parts` solved by `model`, at
+    /// `rate_hz` samples a second.
+    pub fn start(
+        &self,
+        model: &BodyModel,
+        parts: &[BodyPart],
+        rate_hz: f64,
+    ) -> Result<OutputStream> {
+        let server = OutputServer::start(self.server.clone())
+            .with_context(|| format!("cannot start the output server on {}", self.server.bind))?;
+        println!(
+            "output server on {} ({}, {}){}",
+            server.address(),
+            match self.format {
+                StreamFormat::Gpo => "Global Position and Orientation",
+                StreamFormat::Mobu => "MotionBuilder",
+            },
+            if self.server.per_sample {
+                "a request per sample"
+            } else {
+                "continuous"
+            },
+            if self.server.allow_forwarding {
+                "; requests may name other hosts"
+            } else {
+                ""
+            }
+        );
+        Ok(OutputStream::new(
+            server,
+            self.format,
+            parts,
+            model,
+            self.delimiter,
+            rate_hz,
+        ))
+    }
 }
 
 /// Serial-port triggered recording: where triggers come from, the Triggered Output
@@ -179,6 +233,11 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             running: Vec::new(),
         })
         .add_systems(Last, export_closed_takes.after(TakeSystems::Finish));
+    }
+    app.add_message::<StreamNotice>();
+    if let Some(stream) = &options.stream {
+        app.insert_resource(stream.start(&model, &parts, options.poll_hz)?)
+            .add_plugins(StreamPlugin);
     }
     app.insert_resource(model)
         .insert_resource(recording)
@@ -324,8 +383,12 @@ fn start_recording(
 fn print_notices(
     mut notices: MessageReader<SuitNotice>,
     mut take_notices: MessageReader<TakeNotice>,
+    mut stream_notices: MessageReader<StreamNotice>,
 ) {
     for notice in notices.read() {
+        println!("{}", notice.0);
+    }
+    for notice in stream_notices.read() {
         println!("{}", notice.0);
     }
     for notice in take_notices.read() {
@@ -339,6 +402,7 @@ fn print_status(
     statuses: Res<TapeStatuses>,
     pose: Res<BodyPose>,
     model: Res<BodyModel>,
+    stream: Option<Res<OutputStream>>,
     mut next: Local<Option<Instant>>,
 ) {
     let now = Instant::now();
@@ -347,15 +411,32 @@ fn print_status(
         return;
     }
     *due += Duration::from_secs(1);
-    println!(
-        "{}",
-        status_line(
-            options.started.elapsed(),
-            &statuses,
-            &pose,
-            model.is_homed()
-        )
+    let mut line = status_line(
+        options.started.elapsed(),
+        &statuses,
+        &pose,
+        model.is_homed(),
     );
+    if let Some(stream) = stream {
+        line += &stream_status(&stream.server);
+    }
+    println!("{line}");
+}
+
+/// The output server's part of the status line.
+pub fn stream_status(server: &OutputServer) -> String {
+    let c = server.counters();
+    let get = ServerCounters::get;
+    let refused = get(&c.malformed)
+        + get(&c.refused_forwarding)
+        + get(&c.rate_limited)
+        + get(&c.refused_full);
+    format!(
+        "  | stream {} clients, {} sent, {} requests refused",
+        server.clients(),
+        get(&c.datagrams),
+        refused
+    )
 }
 
 /// The status line: what a performer or operator glances at.

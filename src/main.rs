@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use shapestudio::app::{self, LiveOptions, Source, TriggerOptions};
+use shapestudio::app::{self, LiveOptions, Source, StreamOptions, TriggerOptions};
 use shapestudio::offline::{
     export_simulated, export_take, stop_flag, AutoExport, JointFiles, JointFormat, SimExport,
     TakeExport,
@@ -12,6 +12,7 @@ use shapewrap::sim::{Motion, SimConfig, SimSuit, SimTriggerLine};
 use shapewrap::{BodyPart, Subject};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use stream::{ServerConfig, StreamFormat};
 use takes::trigger::{StopRule, TriggerSettings};
 
 #[derive(Parser)]
@@ -37,6 +38,10 @@ enum Command {
     Check(CheckArgs),
     /// Play a take through the pipeline, with the VCR transport typed on standard input.
     Play(PlayArgs),
+    /// Capture live (or play a take) and serve each sample over UDP (the output server).
+    Serve(ServeArgs),
+    /// Ask an output server for data and print or save the lines that arrive.
+    Listen(ListenArgs),
     /// Capture live with serial-port triggered raw recording (and joint data after each take).
     Trigger(TriggerArgs),
     /// List this machine's serial ports.
@@ -150,6 +155,62 @@ struct TriggerArgs {
     export: Vec<JointFormat>,
     #[command(flatten)]
     live: LiveArgs,
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    /// The address and port the server binds (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1:7000")]
+    bind: std::net::SocketAddr,
+    /// The lines sent: gpo (Global Position and Orientation) or mobu (MotionBuilder).
+    #[arg(long, default_value = "gpo", value_parser = parse_stream_format)]
+    format: StreamFormat,
+    /// Each request is answered with the latest sample (otherwise one request starts a
+    /// stream, renewed by sending it again within --client-timeout).
+    #[arg(long)]
+    per_sample: bool,
+    /// Let a request name another host than the one it came from (legacy setups).
+    #[arg(long)]
+    allow_forwarding: bool,
+    /// Continuous clients at most.
+    #[arg(long, default_value_t = 256)]
+    max_clients: usize,
+    /// A continuous client is dropped unless it renews its request within this.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    client_timeout: f64,
+    /// Requests per second from one address, at most (on average; bursts of a fifth).
+    #[arg(long, default_value_t = 1000.0)]
+    max_request_rate: f64,
+    /// Serve this take (played once, in real time) instead of live capture.
+    #[arg(long, value_name = "TAKE")]
+    play: Option<PathBuf>,
+    #[command(flatten)]
+    live: LiveArgs,
+}
+
+#[derive(Args)]
+struct ListenArgs {
+    /// The output server.
+    #[arg(long, default_value = "127.0.0.1:7000")]
+    server: std::net::SocketAddr,
+    /// Where to listen (the request names this address); port 0 picks one.
+    #[arg(long, default_value = "127.0.0.1:0")]
+    listen: std::net::SocketAddrV4,
+    /// Ask for each sample (the server runs with --per-sample), this many a second.
+    #[arg(long, value_name = "HZ")]
+    per_sample: Option<f64>,
+    /// Stop after this many lines.
+    #[arg(long)]
+    count: Option<u64>,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    seconds: Option<f64>,
+    /// Save the lines to this file instead of printing them.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Continuous mode: send the request again this often, to stay a client.
+    #[arg(long, value_name = "SECONDS", default_value_t = 2.0)]
+    renew: f64,
 }
 
 #[derive(Args)]
@@ -273,6 +334,14 @@ fn parse_part(text: &str) -> Result<BodyPart, String> {
     })
 }
 
+fn parse_stream_format(text: &str) -> Result<StreamFormat, String> {
+    match text {
+        "gpo" => Ok(StreamFormat::Gpo),
+        "mobu" => Ok(StreamFormat::Mobu),
+        _ => Err(format!("`{text}` is not a stream format (gpo or mobu)")),
+    }
+}
+
 fn parse_format(text: &str) -> Result<JointFormat, String> {
     JointFormat::from_name(text)
         .ok_or_else(|| format!("`{text}` is not a format (gpo, bvh, c3d, mobu, pbt)"))
@@ -314,6 +383,8 @@ fn main() -> Result<()> {
         Some(Command::Simulate(args)) => simulate(args),
         Some(Command::Export(args)) => export(args),
         Some(Command::Check(args)) => check(args),
+        Some(Command::Serve(args)) => serve(args),
+        Some(Command::Listen(args)) => listen(args),
         Some(Command::Play(args)) => shapestudio::playback::run_player(args.take, !args.paused),
         Some(Command::Trigger(args)) => trigger(args),
         Some(Command::Ports) => ports(),
@@ -374,6 +445,89 @@ fn export(args: ExportArgs) -> Result<()> {
     for path in job.files.paths() {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
+    Ok(())
+}
+
+fn serve(args: ServeArgs) -> Result<()> {
+    if !(args.client_timeout > 0.0 && args.client_timeout.is_finite()) {
+        bail!("--client-timeout {} is not a time", args.client_timeout);
+    }
+    if !(args.max_request_rate > 0.0 && args.max_request_rate.is_finite()) {
+        bail!(
+            "--max-request-rate {} lets no request in",
+            args.max_request_rate
+        );
+    }
+    let stream = StreamOptions {
+        server: ServerConfig {
+            bind: args.bind,
+            per_sample: args.per_sample,
+            allow_forwarding: args.allow_forwarding,
+            max_clients: args.max_clients,
+            client_timeout: Duration::from_secs_f64(args.client_timeout),
+            requests_per_second: args.max_request_rate,
+            request_burst: (args.max_request_rate / 5.0).max(10.0),
+        },
+        format: args.format,
+        delimiter: args.live.files.files().delimiter,
+    };
+    if let Some(take) = args.play {
+        return shapestudio::playback::serve_take(take, &stream);
+    }
+    let mut options = live_options(args.live)?;
+    options.stream = Some(stream);
+    app::run_headless(options)
+}
+
+fn listen(args: ListenArgs) -> Result<()> {
+    use std::io::Write;
+    let socket = std::net::UdpSocket::bind(args.listen)
+        .with_context(|| format!("cannot listen on {}", args.listen))?;
+    let std::net::SocketAddr::V4(own) = socket.local_addr()? else {
+        bail!("the output server speaks IPv4 only");
+    };
+    socket.set_read_timeout(Some(Duration::from_millis(50)))?;
+    let request = stream::encode_request(own);
+    let mut out: Box<dyn Write> = match &args.out {
+        Some(path) => Box::new(std::io::BufWriter::new(
+            std::fs::File::create(path)
+                .with_context(|| format!("cannot create {}", path.display()))?,
+        )),
+        None => Box::new(std::io::stdout().lock()),
+    };
+    eprintln!("asking {} for data at {own}", args.server);
+    let every = match args.per_sample {
+        Some(hz) if hz > 0.0 && hz.is_finite() => Duration::from_secs_f64(1.0 / hz),
+        Some(hz) => bail!("--per-sample {hz} is not a rate"),
+        None => Duration::from_secs_f64(args.renew.max(0.05)),
+    };
+    let started = Instant::now();
+    let mut next_request = started;
+    let mut lines = 0u64;
+    let mut buffer = vec![0u8; 65_536];
+    let interrupted = app::interrupted_flag();
+    loop {
+        if args.count.is_some_and(|n| lines >= n)
+            || args
+                .seconds
+                .is_some_and(|s| started.elapsed().as_secs_f64() >= s)
+            || interrupted.load(std::sync::atomic::Ordering::Relaxed)
+        {
+            break;
+        }
+        if Instant::now() >= next_request {
+            socket
+                .send_to(&request, args.server)
+                .with_context(|| format!("cannot reach {}", args.server))?;
+            next_request += every;
+        }
+        if let Ok((len, _)) = socket.recv_from(&mut buffer) {
+            out.write_all(&buffer[..len])?;
+            lines += 1;
+        }
+    }
+    out.flush()?;
+    eprintln!("{lines} lines");
     Ok(())
 }
 
@@ -481,6 +635,7 @@ fn live_options(args: LiveArgs) -> Result<LiveOptions> {
         remote_trigger: args.remote_trigger,
         takes_dir: args.takes_dir,
         trigger: None,
+        stream: None,
     };
     Ok(options)
 }

@@ -2,6 +2,7 @@
 //! transport typed on standard input (one command a line) and a status line of where it
 //! is and what the pose is.
 
+use crate::app::StreamOptions;
 use anyhow::{bail, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
@@ -10,6 +11,7 @@ use shapewrap::{BodyPose, Joint, ShapeWrapPlugin};
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+use stream::{OutputStream, StreamPlugin};
 use takes::{TakeCommand, TakeNotice, Takes, TakesPlugin, Transport};
 
 /// What the player understands on standard input.
@@ -50,7 +52,21 @@ struct PlayState {
     next_status: Instant,
 }
 
+/// `shapestudio serve --play TAKE`: the take played once from the start, its samples
+/// served; the transport still works on standard input.
+pub fn serve_take(take: PathBuf, stream: &StreamOptions) -> Result<()> {
+    let opened = takes::Take::open(&take)?;
+    let model = shapewrap::BodyModel::new(opened.meta.subject.clone(), opened.meta.interval);
+    let output = stream.start(&model, &opened.parts(), opened.meta.rate_hz)?;
+    drop(opened);
+    play(take, true, Some(output))
+}
+
 pub fn run_player(take: PathBuf, start_playing: bool) -> Result<()> {
+    play(take, start_playing, None)
+}
+
+fn play(take: PathBuf, start_playing: bool, output: Option<OutputStream>) -> Result<()> {
     let (tx, typed) = crossbeam_channel::unbounded();
     std::thread::spawn(move || {
         for line in std::io::stdin().lock().lines().map_while(Result::ok) {
@@ -69,6 +85,9 @@ pub fn run_player(take: PathBuf, start_playing: bool) -> Result<()> {
             next_status: Instant::now(),
         })
         .add_systems(Update, (read_commands, say_notices, say_where));
+    if let Some(output) = output {
+        app.insert_resource(output).add_plugins(StreamPlugin);
+    }
     app.world_mut()
         .write_message(TakeCommand::Open(take.clone()));
     if start_playing {

@@ -17,7 +17,7 @@ pub use c3d::{C3dError, C3dWriter};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};
 pub use pbt::{PbtLayout, PbtWriter};
-pub use record::{ExportPlugin, JointRecording};
+pub use record::{ExportPlugin, JointRecording, SampleClock};
 pub use text::Delimiter;
 
 use shapewrap::BodyPose;

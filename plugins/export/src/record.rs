@@ -15,14 +15,43 @@ use std::time::{Duration, Instant};
 pub struct JointRecording {
     writers: Vec<(Box<dyn PoseWriter + Send + Sync>, PathBuf)>,
     period: Duration,
-    recording: Option<Recording>,
+    /// While recording: when samples are due.
+    recording: Option<SampleClock>,
     samples: u64,
     problem: Option<String>,
 }
 
-struct Recording {
-    /// When the next sample is due, on the data clock; set by the first pose.
+/// One sample per period on the data clock (frame arrival times), whatever the update
+/// rate: the grid starts at the first pose; a sample late on the grid (frames jitter
+/// around it) is made up at the next update; after a gap of more than a period (no
+/// data) the grid starts again.
+#[derive(Clone, Debug)]
+pub struct SampleClock {
+    period: Duration,
     next: Option<Instant>,
+}
+
+impl SampleClock {
+    pub fn new(rate_hz: f64) -> Self {
+        Self::with_period(Duration::from_secs_f64(1.0 / rate_hz.max(1.0)))
+    }
+
+    pub fn with_period(period: Duration) -> Self {
+        SampleClock { period, next: None }
+    }
+
+    /// Whether a sample is due at `now` (moving the grid on if so).
+    pub fn due(&mut self, now: Instant) -> bool {
+        let next = self.next.get_or_insert(now);
+        if now < *next {
+            return false;
+        }
+        *next += self.period;
+        if *next + self.period < now {
+            *next = now + self.period;
+        }
+        true
+    }
 }
 
 impl JointRecording {
@@ -43,7 +72,7 @@ impl JointRecording {
     }
 
     pub fn start(&mut self) {
-        self.recording = Some(Recording { next: None });
+        self.recording = Some(SampleClock::with_period(self.period));
     }
 
     pub fn is_recording(&self) -> bool {
@@ -74,21 +103,13 @@ impl JointRecording {
     }
 
     fn record(&mut self, pose: &BodyPose, now: Instant) {
-        let Some(recording) = &mut self.recording else {
+        let Some(clock) = &mut self.recording else {
             return;
         };
-        let next = recording.next.get_or_insert(now);
-        if now < *next {
+        if !clock.due(now) {
             return;
         }
-        // one sample per period, on the period's grid, whatever the update rate; a
-        // sample that came late (frames jitter around the grid) is made up at the next
-        // update, but after a gap of more than a period (no data) the grid starts again
         let time_ms = self.samples as f64 * self.period.as_secs_f64() * 1000.0;
-        *next += self.period;
-        if *next + self.period < now {
-            *next = now + self.period;
-        }
         for (writer, path) in &mut self.writers {
             if let Err(e) = writer.write_pose(pose, time_ms) {
                 self.problem = Some(format!("stopped recording: {}: {e}", path.display()));

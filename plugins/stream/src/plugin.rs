@@ -4,7 +4,7 @@
 use crate::server::OutputServer;
 use bevy_app::{App, Plugin, PreUpdate, Update};
 use bevy_ecs::prelude::*;
-use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter};
+use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, SampleClock};
 use shapewrap::{BodyModel, BodyPart, BodyPose, SuitSystems, TapeReadings};
 use std::time::Instant;
 
@@ -25,19 +25,22 @@ enum LineWriter {
 pub struct OutputStream {
     pub server: OutputServer,
     writer: LineWriter,
+    /// One sample per poll period, as the joint-data files.
+    clock: SampleClock,
     /// The data clock's start: time stamps count from the first sample.
     started: Option<Instant>,
     last_sequence: u64,
 }
 
 impl OutputStream {
-    /// Lines for a suit of `parts`, solved by `model`.
+    /// Lines for a suit of `parts`, solved by `model`, at `rate_hz` samples a second.
     pub fn new(
         server: OutputServer,
         format: StreamFormat,
         parts: &[BodyPart],
         model: &BodyModel,
         delimiter: Delimiter,
+        rate_hz: f64,
     ) -> Self {
         let writer = match format {
             StreamFormat::Gpo => {
@@ -53,6 +56,7 @@ impl OutputStream {
         OutputStream {
             server,
             writer,
+            clock: SampleClock::new(rate_hz),
             started: None,
             last_sequence: 0,
         }
@@ -100,7 +104,9 @@ fn publish_pose(
     }
     stream.last_sequence = pose.sequence;
     let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
-    stream.publish(&pose, arrival);
+    if stream.clock.due(arrival) {
+        stream.publish(&pose, arrival);
+    }
 }
 
 fn server_notices(stream: Option<Res<OutputStream>>, mut notices: MessageWriter<StreamNotice>) {

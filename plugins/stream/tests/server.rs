@@ -242,6 +242,7 @@ fn lines_equal_the_writers(format: StreamFormat) {
             &parts,
             &model,
             Delimiter::Comma,
+            100.0,
         ));
     let (socket, own) = client("127.0.0.1");
     socket.send_to(&encode_request(own), address).unwrap();
@@ -258,6 +259,8 @@ fn lines_equal_the_writers(format: StreamFormat) {
         let mut pose = performer.truth(Motion::Walk, k as f32 / 100.0);
         pose.sequence = k;
         app.insert_resource(pose.clone());
+        // one sample a period: the test's poses are a period apart
+        std::thread::sleep(Duration::from_millis(10));
         app.update();
         let line = String::from_utf8(receive(&socket).expect("a line a sample")).unwrap();
         let time_ms: f64 = line.trim_end().rsplit(',').next().unwrap().parse().unwrap();

@@ -1,0 +1,90 @@
+//! `shapestudio serve` and `shapestudio listen` as a user runs them.
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn shapestudio() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+}
+
+fn free_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Starts `serve` with `extra`, waits until it serves, and returns it.
+fn serve(port: u16, extra: &[&str]) -> std::process::Child {
+    let mut child = shapestudio()
+        .args(["serve", "--headless", "--seconds", "20", "--bind"])
+        .arg(format!("127.0.0.1:{port}"))
+        .args(extra)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        // serving once the suit is homed
+        if line.unwrap().contains("homing captured") {
+            break;
+        }
+        assert!(started.elapsed() < Duration::from_secs(30), "never homed");
+    }
+    std::thread::spawn(move || lines.for_each(drop));
+    child
+}
+
+fn listen(port: u16, extra: &[&str]) -> Vec<Vec<f64>> {
+    let out = std::env::temp_dir().join(format!("listen-{port}.txt"));
+    let status = shapestudio()
+        .args(["listen", "--server"])
+        .arg(format!("127.0.0.1:{port}"))
+        .args(["--seconds", "15", "--out"])
+        .arg(&out)
+        .args(extra)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let _ = std::fs::remove_file(out);
+    text.lines()
+        .map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn listen_receives_the_served_lines() {
+    let port = free_port();
+    let mut server = serve(port, &[]);
+    let lines = listen(port, &["--count", "100"]);
+    assert_eq!(lines.len(), 100);
+    for line in &lines {
+        assert_eq!(line.len(), 223, "the full suit's GPO columns");
+    }
+    // at the poll rate: the time stamps 10 ms apart
+    let times: Vec<f64> = lines.iter().map(|l| *l.last().unwrap()).collect();
+    let steps = times
+        .windows(2)
+        .filter(|w| (w[1] - w[0] - 10.0).abs() < 6.0)
+        .count();
+    assert!(steps > 80, "{times:?}");
+    server.kill().unwrap();
+    server.wait().unwrap();
+}
+
+#[test]
+fn per_sample_mode_and_motionbuilder_lines() {
+    let port = free_port();
+    let mut server = serve(port, &["--per-sample", "--format", "mobu"]);
+    let lines = listen(port, &["--per-sample", "50", "--count", "20"]);
+    assert_eq!(lines.len(), 20);
+    for line in &lines {
+        assert_eq!(line.len(), 256, "the MotionBuilder columns");
+    }
+    server.kill().unwrap();
+    server.wait().unwrap();
+}
