@@ -18,7 +18,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 use stream::{
     OutputServer, OutputStream, ServerConfig, ServerCounters, StreamFormat, StreamNotice,
-    StreamPlugin,
+    StreamPlugin, VmcOutput,
 };
 use takes::remote::RemoteTrigger;
 use takes::trigger::{TriggerLine, TriggerSettings, TriggeredTakes};
@@ -68,6 +68,8 @@ pub struct StreamOptions {
     pub server: ServerConfig,
     pub format: StreamFormat,
     pub delimiter: export::Delimiter,
+    /// VMC bundles to this receiver, this many times a second.
+    pub vmc: Option<(std::net::SocketAddr, f64)>,
 }
 
 impl StreamOptions {
@@ -107,6 +109,33 @@ impl StreamOptions {
             self.delimiter,
             rate_hz,
         ))
+    }
+
+    /// The VMC sender, if asked for.
+    pub fn start_vmc(&self, model: &BodyModel) -> Result<Option<VmcOutput>> {
+        let Some((target, rate)) = self.vmc else {
+            return Ok(None);
+        };
+        let vmc = VmcOutput::new(target, rate, model)
+            .with_context(|| format!("cannot send VMC to {target}"))?;
+        println!("VMC to {target}, {rate} Hz");
+        Ok(Some(vmc))
+    }
+
+    /// The output server (and VMC) into `app`.
+    pub fn add_to(
+        &self,
+        app: &mut App,
+        model: &BodyModel,
+        parts: &[BodyPart],
+        rate_hz: f64,
+    ) -> Result<()> {
+        app.insert_resource(self.start(model, parts, rate_hz)?);
+        if let Some(vmc) = self.start_vmc(model)? {
+            app.insert_resource(vmc);
+        }
+        app.add_plugins(StreamPlugin);
+        Ok(())
     }
 }
 
@@ -236,8 +265,7 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     }
     app.add_message::<StreamNotice>();
     if let Some(stream) = &options.stream {
-        app.insert_resource(stream.start(&model, &parts, options.poll_hz)?)
-            .add_plugins(StreamPlugin);
+        stream.add_to(&mut app, &model, &parts, options.poll_hz)?;
     }
     app.insert_resource(model)
         .insert_resource(recording)

@@ -181,6 +181,12 @@ struct ServeArgs {
     /// Requests per second from one address, at most (on average; bursts of a fifth).
     #[arg(long, default_value_t = 1000.0)]
     max_request_rate: f64,
+    /// Also send VMC (OSC over UDP) to this receiver (default 127.0.0.1:39539).
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:39539")]
+    vmc: Option<std::net::SocketAddr>,
+    /// VMC bundles per second.
+    #[arg(long, value_name = "HZ", default_value_t = 60.0)]
+    vmc_rate: f64,
     /// Serve this take (played once, in real time) instead of live capture.
     #[arg(long, value_name = "TAKE")]
     play: Option<PathBuf>,
@@ -470,7 +476,11 @@ fn serve(args: ServeArgs) -> Result<()> {
         },
         format: args.format,
         delimiter: args.live.files.files().delimiter,
+        vmc: args.vmc.map(|target| (target, args.vmc_rate)),
     };
+    if !(args.vmc_rate > 0.0 && args.vmc_rate <= 1000.0) {
+        bail!("--vmc-rate {} is not a rate (0 to 1000 Hz)", args.vmc_rate);
+    }
     if let Some(take) = args.play {
         return shapestudio::playback::serve_take(take, &stream);
     }

@@ -11,7 +11,6 @@ use shapewrap::{BodyPose, Joint, ShapeWrapPlugin};
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use stream::{OutputStream, StreamPlugin};
 use takes::{TakeCommand, TakeNotice, Takes, TakesPlugin, Transport};
 
 /// What the player understands on standard input.
@@ -57,16 +56,22 @@ struct PlayState {
 pub fn serve_take(take: PathBuf, stream: &StreamOptions) -> Result<()> {
     let opened = takes::Take::open(&take)?;
     let model = shapewrap::BodyModel::new(opened.meta.subject.clone(), opened.meta.interval);
-    let output = stream.start(&model, &opened.parts(), opened.meta.rate_hz)?;
+    let (parts, rate_hz) = (opened.parts(), opened.meta.rate_hz);
     drop(opened);
-    play(take, true, Some(output))
+    play(take, true, |app| {
+        stream.add_to(app, &model, &parts, rate_hz)
+    })
 }
 
 pub fn run_player(take: PathBuf, start_playing: bool) -> Result<()> {
-    play(take, start_playing, None)
+    play(take, start_playing, |_| Ok(()))
 }
 
-fn play(take: PathBuf, start_playing: bool, output: Option<OutputStream>) -> Result<()> {
+fn play(
+    take: PathBuf,
+    start_playing: bool,
+    outputs: impl FnOnce(&mut App) -> Result<()>,
+) -> Result<()> {
     let (tx, typed) = crossbeam_channel::unbounded();
     std::thread::spawn(move || {
         for line in std::io::stdin().lock().lines().map_while(Result::ok) {
@@ -85,9 +90,7 @@ fn play(take: PathBuf, start_playing: bool, output: Option<OutputStream>) -> Res
             next_status: Instant::now(),
         })
         .add_systems(Update, (read_commands, say_notices, say_where));
-    if let Some(output) = output {
-        app.insert_resource(output).add_plugins(StreamPlugin);
-    }
+    outputs(&mut app)?;
     app.world_mut()
         .write_message(TakeCommand::Open(take.clone()));
     if start_playing {

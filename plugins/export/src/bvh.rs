@@ -168,7 +168,7 @@ impl BvhSkeleton {
 
 /// The T-pose: the homing pose with the arms (and hands and fingers) turned from
 /// forward to straight out at the sides.
-fn t_pose(model: &BodyModel) -> [Quat; JOINT_COUNT] {
+pub fn t_pose(model: &BodyModel) -> [Quat; JOINT_COUNT] {
     use shapewrap::skeleton::{Digit, Side};
     let mut rest = *model.homing_rotations();
     for (side, out) in [(Side::Left, FRAC_PI_2), (Side::Right, -FRAC_PI_2)] {

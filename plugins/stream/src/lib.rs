@@ -1,11 +1,12 @@
 //! Network output: ShapeRecorder's output server ([`server`]) with its 6-byte requests
-//! ([`request`]), made safe to expose, and [`StreamPlugin`] publishing each solved pose
-//! to it as a line of Global Position and Orientation or MotionBuilder text.
+//! ([`request`]), made safe to expose; VMC ([`vmc`], OSC over UDP) for today's tools;
+//! and [`StreamPlugin`] sending each sample to both.
 
 pub mod plugin;
 pub mod request;
 pub mod server;
+pub mod vmc;
 
-pub use plugin::{OutputStream, StreamFormat, StreamNotice, StreamPlugin};
+pub use plugin::{OutputStream, StreamFormat, StreamNotice, StreamPlugin, VmcOutput};
 pub use request::{decode_request, encode_request};
 pub use server::{OutputServer, ServerConfig, ServerCounters};

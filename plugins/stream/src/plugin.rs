@@ -2,10 +2,12 @@
 //! MotionBuilder text (the same writers as the files), published to the output server.
 
 use crate::server::OutputServer;
+use crate::vmc::VmcSkeleton;
 use bevy_app::{App, Plugin, PreUpdate, Update};
 use bevy_ecs::prelude::*;
 use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, SampleClock};
 use shapewrap::{BodyModel, BodyPart, BodyPose, SuitSystems, TapeReadings};
+use std::net::{SocketAddr, UdpSocket};
 use std::time::Instant;
 
 /// The line format the server sends (the manual offers these two).
@@ -77,6 +79,58 @@ impl OutputStream {
     }
 }
 
+/// VMC output: the pose as OSC bundles to one receiver, at its own rate.
+#[derive(Resource)]
+pub struct VmcOutput {
+    socket: UdpSocket,
+    target: SocketAddr,
+    skeleton: VmcSkeleton,
+    clock: SampleClock,
+    started: Option<Instant>,
+    last_sequence: u64,
+    pub bundles_sent: u64,
+    pub send_errors: u64,
+}
+
+impl VmcOutput {
+    /// Bundles to `target` at `rate_hz`, for poses solved by `model`.
+    pub fn new(target: SocketAddr, rate_hz: f64, model: &BodyModel) -> std::io::Result<Self> {
+        let bind: SocketAddr = if target.is_ipv4() {
+            ([0, 0, 0, 0], 0).into()
+        } else {
+            (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+        };
+        let socket = UdpSocket::bind(bind)?;
+        // a send never holds up the schedule; a full buffer is a dropped bundle
+        socket.set_nonblocking(true)?;
+        Ok(VmcOutput {
+            socket,
+            target,
+            skeleton: VmcSkeleton::new(model),
+            clock: SampleClock::new(rate_hz),
+            started: None,
+            last_sequence: 0,
+            bundles_sent: 0,
+            send_errors: 0,
+        })
+    }
+
+    pub fn target(&self) -> SocketAddr {
+        self.target
+    }
+
+    fn send(&mut self, pose: &BodyPose, at: Instant) {
+        let started = *self.started.get_or_insert(at);
+        let time_s = at.duration_since(started).as_secs_f32();
+        for bundle in self.skeleton.bundles(pose, time_s) {
+            match self.socket.send_to(&bundle, self.target) {
+                Ok(_) => self.bundles_sent += 1,
+                Err(_) => self.send_errors += 1,
+            }
+        }
+    }
+}
+
 /// What the stream tells the operator (refused requests and the like).
 #[derive(Message, Clone, Debug, PartialEq)]
 pub struct StreamNotice(pub String);
@@ -86,7 +140,10 @@ pub struct StreamPlugin;
 impl Plugin for StreamPlugin {
     fn build(&self, app: &mut App) {
         app.add_message::<StreamNotice>()
-            .add_systems(PreUpdate, publish_pose.after(SuitSystems::Solve))
+            .add_systems(
+                PreUpdate,
+                (publish_pose, send_vmc).after(SuitSystems::Solve),
+            )
             .add_systems(Update, server_notices);
     }
 }
@@ -106,6 +163,20 @@ fn publish_pose(
     let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
     if stream.clock.due(arrival) {
         stream.publish(&pose, arrival);
+    }
+}
+
+fn send_vmc(vmc: Option<ResMut<VmcOutput>>, pose: Res<BodyPose>, readings: Res<TapeReadings>) {
+    let Some(mut vmc) = vmc else {
+        return;
+    };
+    if pose.sequence == 0 || pose.sequence == vmc.last_sequence {
+        return;
+    }
+    vmc.last_sequence = pose.sequence;
+    let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
+    if vmc.clock.due(arrival) {
+        vmc.send(&pose, arrival);
     }
 }
 
