@@ -267,12 +267,14 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     if let Some(stream) = &options.stream {
         stream.add_to(&mut app, &model, &parts, options.poll_hz)?;
     }
+    let reader = SuitReader::start(ports, reader_config);
+    app.set_runner(run_on_frames);
     app.insert_resource(model)
         .insert_resource(recording)
         .insert_resource(Takes::new(options.poll_hz))
         .insert_resource(TakeToRecord(options.take.clone()))
         .add_plugins((ShapeWrapPlugin, TakesPlugin, ExportPlugin))
-        .insert_resource(SuitInput(SuitReader::start(ports, reader_config)))
+        .insert_resource(SuitInput(reader))
         .insert_resource(CalibrationDir(calibration_dir))
         .insert_resource(RunOptions {
             started: Instant::now(),
@@ -292,6 +294,39 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             ),
         );
     Ok(app)
+}
+
+/// Longest wait between updates when no frame comes.
+const IDLE_WAIT: Duration = Duration::from_millis(5);
+
+/// Runs the app, updating as soon as a tape's frame arrives (or every [`IDLE_WAIT`]
+/// without one), so that a frame reaches the solve, the files and the network within a
+/// fraction of a millisecond rather than after a fixed sleep.
+fn run_on_frames(mut app: App) -> AppExit {
+    while app.plugins_state() == bevy::app::PluginsState::Adding {
+        bevy::tasks::tick_global_task_pools_on_main_thread();
+    }
+    app.finish();
+    app.cleanup();
+    update_on_frames(&mut app)
+}
+
+/// The loop of [`run_on_frames`], on an app that is ready to update, until it exits.
+pub fn update_on_frames(app: &mut App) -> AppExit {
+    let frames = app.world().resource::<SuitInput>().0.events().clone();
+    loop {
+        let mut select = crossbeam_channel::Select::new();
+        select.recv(&frames);
+        let ready = select.ready_timeout(IDLE_WAIT).is_ok();
+        if ready && frames.is_empty() {
+            // ready with nothing in it: the readers are gone
+            std::thread::sleep(IDLE_WAIT);
+        }
+        app.update();
+        if let Some(exit) = app.should_exit() {
+            return exit;
+        }
+    }
 }
 
 /// Builds and runs the headless live app until it stops.

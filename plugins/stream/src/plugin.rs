@@ -64,6 +64,12 @@ impl OutputStream {
         }
     }
 
+    /// When the data clock's time stamps start (the first sample's arrival), once a
+    /// sample was sent: a line's time stamp plus this is when its newest frame was read.
+    pub fn clock_start(&self) -> Option<Instant> {
+        self.started
+    }
+
     /// Publishes the pose as of `arrival` (the data clock).
     pub fn publish(&mut self, pose: &BodyPose, arrival: Instant) {
         let started = *self.started.get_or_insert(arrival);

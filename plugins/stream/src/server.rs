@@ -9,7 +9,9 @@
 //! `client_timeout` is dropped; there is a cap on continuous clients and a rate limit on
 //! requests from each source address. Malformed requests are counted and dropped.
 //!
-//! Two threads: one takes requests, one sends each published sample to the clients.
+//! One thread takes requests; [`SENDERS`] threads send each published sample, each to
+//! its share of the clients, so that the last of hundreds of clients does not wait for
+//! all the others' datagrams.
 
 use crate::request::decode_request;
 use crossbeam_channel::{Receiver, Sender};
@@ -26,6 +28,8 @@ pub const DEFAULT_PORT: u16 = 7_000;
 /// Source addresses the rate limiter keeps track of; more, and it starts over (a flood
 /// of forged sources cannot grow it without bound).
 const MAX_TRACKED_SOURCES: usize = 4_096;
+/// Threads sending samples, each to its share of the clients.
+pub const SENDERS: usize = 4;
 /// Refusals logged per second, at most (the counters count them all).
 const LOG_PER_SECOND: u32 = 5;
 
@@ -94,7 +98,8 @@ struct Shared {
 /// The running server.
 pub struct OutputServer {
     shared: Arc<Shared>,
-    samples: Sender<Arc<[u8]>>,
+    /// One queue per sender thread.
+    samples: Vec<Sender<Arc<[u8]>>>,
     log: Receiver<String>,
     address: SocketAddr,
     threads: Vec<JoinHandle<()>>,
@@ -105,8 +110,6 @@ impl OutputServer {
         let socket = UdpSocket::bind(config.bind)?;
         socket.set_read_timeout(Some(Duration::from_millis(50)))?;
         let address = socket.local_addr()?;
-        let sender_socket = socket.try_clone()?;
-        let (samples, queue) = crossbeam_channel::bounded::<Arc<[u8]>>(64);
         let (log_tx, log) = crossbeam_channel::bounded(256);
         let shared = Arc::new(Shared {
             config,
@@ -115,24 +118,32 @@ impl OutputServer {
             counters: ServerCounters::default(),
             stop: AtomicBool::new(false),
         });
+        let mut threads = Vec::new();
+        let mut samples = Vec::new();
+        for share in 0..SENDERS {
+            let (tx, queue) = crossbeam_channel::bounded::<Arc<[u8]>>(64);
+            let sender_socket = socket.try_clone()?;
+            let shared = shared.clone();
+            threads.push(
+                std::thread::Builder::new()
+                    .name(format!("output server sender {share}"))
+                    .spawn(move || send_samples(&sender_socket, &shared, &queue, share))?,
+            );
+            samples.push(tx);
+        }
         let requests = {
             let shared = shared.clone();
             std::thread::Builder::new()
                 .name("output server requests".into())
                 .spawn(move || take_requests(&socket, &shared, &log_tx))?
         };
-        let sender = {
-            let shared = shared.clone();
-            std::thread::Builder::new()
-                .name("output server sender".into())
-                .spawn(move || send_samples(&sender_socket, &shared, &queue))?
-        };
+        threads.push(requests);
         Ok(OutputServer {
             shared,
             samples,
             log,
             address,
-            threads: vec![requests, sender],
+            threads,
         })
     }
 
@@ -158,11 +169,13 @@ impl OutputServer {
     pub fn publish(&self, line: Vec<u8>) {
         let line: Arc<[u8]> = line.into();
         *self.shared.latest.lock().expect("not poisoned") = Some(line.clone());
-        if self.samples.try_send(line).is_err() {
-            self.shared
-                .counters
-                .samples_dropped
-                .fetch_add(1, Ordering::Relaxed);
+        for queue in &self.samples {
+            if queue.try_send(line.clone()).is_err() {
+                self.shared
+                    .counters
+                    .samples_dropped
+                    .fetch_add(1, Ordering::Relaxed);
+            }
         }
     }
 
@@ -290,7 +303,13 @@ fn take_requests(socket: &UdpSocket, shared: &Shared, log: &Sender<String>) {
     }
 }
 
-fn send_samples(socket: &UdpSocket, shared: &Shared, queue: &Receiver<Arc<[u8]>>) {
+/// Which sender thread serves a client.
+fn share_of(client: &SocketAddrV4) -> usize {
+    let spread = u32::from(*client.ip()).wrapping_mul(2_654_435_761) ^ u32::from(client.port());
+    spread as usize % SENDERS
+}
+
+fn send_samples(socket: &UdpSocket, shared: &Shared, queue: &Receiver<Arc<[u8]>>, share: usize) {
     let counters = &shared.counters;
     let mut targets = Vec::new();
     while !shared.stop.load(Ordering::Relaxed) {
@@ -306,11 +325,14 @@ fn send_samples(socket: &UdpSocket, shared: &Shared, queue: &Receiver<Arc<[u8]>>
             let mut clients = shared.clients.lock().expect("not poisoned");
             let timeout = shared.config.client_timeout;
             let before = clients.len();
-            clients.retain(|_, renewed| now.duration_since(*renewed) < timeout);
+            // each thread expires its own share
+            clients.retain(|client, renewed| {
+                share_of(client) != share || now.duration_since(*renewed) < timeout
+            });
             counters
                 .expired
                 .fetch_add((before - clients.len()) as u64, Ordering::Relaxed);
-            targets.extend(clients.keys().copied());
+            targets.extend(clients.keys().filter(|c| share_of(c) == share).copied());
         }
         for target in &targets {
             send(socket, &line, *target, counters);
