@@ -533,17 +533,25 @@ pub fn status_line(
     if problems > 0 {
         line += &format!("  problems {problems}");
     }
-    for joint in [
+    line + &joints_glance(pose)
+}
+
+/// A few joints' positions (mm, rounded), for status lines.
+pub fn joints_glance(pose: &BodyPose) -> String {
+    [
         Joint::Hips,
         Joint::LeftWrist,
         Joint::RightWrist,
         Joint::Head,
         Joint::LeftAnkle,
-    ] {
-        let p = pose.position(joint);
-        line += &format!("  | {joint} {:.0} {:.0} {:.0}", p.x, p.y, p.z);
-    }
-    line
+    ]
+    .iter()
+    .map(|joint| {
+        // rounded, and without the minus of a value that rounds to zero
+        let p = pose.position(*joint).round() + glam::Vec3::ZERO;
+        format!("  | {joint} {} {} {}", p.x, p.y, p.z)
+    })
+    .collect()
 }
 
 /// Set by Ctrl-C (or SIGTERM): the app stops at the end of the update, so that the

@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
 use crossbeam_channel::Receiver;
-use shapewrap::{BodyPose, Joint, ShapeWrapPlugin};
+use shapewrap::{BodyPose, ShapeWrapPlugin};
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -168,7 +168,7 @@ fn say_where(takes: Res<Takes>, pose: Res<BodyPose>, mut state: ResMut<PlayState
     }
     state.last_said = Some((frame, playing));
     state.next_status = now + Duration::from_millis(250);
-    let mut line = format!(
+    let line = format!(
         "frame {frame}/{}  {:7.2} s  {}",
         player.len(),
         player.frame_time(frame).as_secs_f64(),
@@ -177,14 +177,5 @@ fn say_where(takes: Res<Takes>, pose: Res<BodyPose>, mut state: ResMut<PlayState
             Transport::Playing { speed } => format!("playing {speed}×"),
         }
     );
-    for joint in [
-        Joint::Hips,
-        Joint::LeftWrist,
-        Joint::RightWrist,
-        Joint::Head,
-    ] {
-        let p = pose.position(joint);
-        line += &format!("  | {joint} {:.0} {:.0} {:.0}", p.x, p.y, p.z);
-    }
-    println!("{line}");
+    println!("{line}{}", crate::app::joints_glance(&pose));
 }

@@ -4,21 +4,8 @@ use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn shapestudio() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
-}
-
-fn run(args: &[&str]) -> (bool, String, String) {
-    let out = shapestudio()
-        .args(args)
-        .output()
-        .expect("running shapestudio");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::{run, shapestudio};
 
 /// The status lines' rate column.
 fn rates(stdout: &str) -> Vec<f32> {

@@ -1,12 +1,11 @@
 //! `shapestudio serve` and `shapestudio listen` as a user runs them.
 
 use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-fn shapestudio() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
-}
+mod common;
+use common::shapestudio;
 
 fn free_port() -> u16 {
     std::net::UdpSocket::bind("127.0.0.1:0")

@@ -1,35 +1,24 @@
 //! Raw takes as a user makes and uses them: `live --take`, `export TAKE`, `check TAKE`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 use takes::{RsdReader, Take};
 
-fn shapestudio() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
-}
+mod common;
+use common::{run, scratch, shapestudio, text};
 
-fn run(args: &[&str]) -> (bool, String, String) {
-    let out = shapestudio()
-        .args(args)
-        .output()
-        .expect("running shapestudio");
-    (
-        out.status.success(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("shapestudio-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn text(path: &Path) -> String {
-    path.to_str().unwrap().to_string()
+/// A take of `seconds` of the simulated suit.
+fn record_take(take: &Path, seconds: &str) {
+    let (ok, _, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        seconds,
+        "--take",
+        &text(take),
+    ]);
+    assert!(ok, "{stderr}");
 }
 
 #[test]
@@ -205,15 +194,7 @@ fn a_take_killed_mid_recording_keeps_every_frame_written() {
 fn check_names_the_damaged_record() {
     let dir = scratch("check");
     let take = dir.join("short");
-    let (ok, _, stderr) = run(&[
-        "live",
-        "--headless",
-        "--seconds",
-        "2",
-        "--take",
-        &text(&take),
-    ]);
-    assert!(ok, "{stderr}");
+    record_take(&take, "2");
     let head = take.join("head.rsd");
     let record_len = RsdReader::open(&head).unwrap().header().record_len();
     let mut bytes = std::fs::read(&head).unwrap();
@@ -241,15 +222,7 @@ fn play_takes_the_vcr_transport_on_standard_input() {
     use std::io::Write;
     let dir = scratch("play");
     let take = dir.join("short");
-    let (ok, _, stderr) = run(&[
-        "live",
-        "--headless",
-        "--seconds",
-        "2",
-        "--take",
-        &text(&take),
-    ]);
-    assert!(ok, "{stderr}");
+    record_take(&take, "2");
     let mut child = shapestudio()
         .args(["play", &text(&take), "--paused"])
         .stdin(Stdio::piped())

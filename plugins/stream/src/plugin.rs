@@ -154,6 +154,21 @@ impl Plugin for StreamPlugin {
     }
 }
 
+/// When a new pose is due on an output's sample clock: its data-clock time.
+fn due_sample(
+    last_sequence: &mut u64,
+    clock: &mut SampleClock,
+    pose: &BodyPose,
+    readings: &TapeReadings,
+) -> Option<Instant> {
+    if pose.sequence == 0 || pose.sequence == *last_sequence {
+        return None;
+    }
+    *last_sequence = pose.sequence;
+    let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
+    clock.due(arrival).then_some(arrival)
+}
+
 fn publish_pose(
     stream: Option<ResMut<OutputStream>>,
     pose: Res<BodyPose>,
@@ -162,12 +177,13 @@ fn publish_pose(
     let Some(mut stream) = stream else {
         return;
     };
-    if pose.sequence == 0 || pose.sequence == stream.last_sequence {
-        return;
-    }
-    stream.last_sequence = pose.sequence;
-    let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
-    if stream.clock.due(arrival) {
+    let stream = &mut *stream;
+    if let Some(arrival) = due_sample(
+        &mut stream.last_sequence,
+        &mut stream.clock,
+        &pose,
+        &readings,
+    ) {
         stream.publish(&pose, arrival);
     }
 }
@@ -176,12 +192,8 @@ fn send_vmc(vmc: Option<ResMut<VmcOutput>>, pose: Res<BodyPose>, readings: Res<T
     let Some(mut vmc) = vmc else {
         return;
     };
-    if pose.sequence == 0 || pose.sequence == vmc.last_sequence {
-        return;
-    }
-    vmc.last_sequence = pose.sequence;
-    let arrival = readings.newest_arrival().unwrap_or_else(Instant::now);
-    if vmc.clock.due(arrival) {
+    let vmc = &mut *vmc;
+    if let Some(arrival) = due_sample(&mut vmc.last_sequence, &mut vmc.clock, &pose, &readings) {
         vmc.send(&pose, arrival);
     }
 }

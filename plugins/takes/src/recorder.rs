@@ -28,8 +28,7 @@ pub struct RawRecorder {
 }
 
 impl RawRecorder {
-    /// Creates the take folder and records, as frame 0, each tape's latest frame: the
-    /// state the live solve is in as the take starts.
+    /// Creates the take folder and records, as frame 0, each tape's latest frame.
     pub fn start(
         dir: &Path,
         rate_hz: f64,
@@ -73,7 +72,7 @@ impl RawRecorder {
         };
         let present: Vec<_> = calibrations.0.iter().flatten().collect();
         create_take(dir, &meta, &present)?;
-        let mut recorder = RawRecorder {
+        let recorder = RawRecorder {
             dir: dir.to_path_buf(),
             reference,
             started_unix_ns: meta.started_unix_ns,
@@ -84,10 +83,15 @@ impl RawRecorder {
             frames: 0,
             last_sync: now,
         };
+        recorder.primed(readings)
+    }
+
+    /// Each tape's latest frame recorded first: the state the live solve is in.
+    fn primed(mut self, readings: &TapeReadings) -> Result<Self, TakeError> {
         for frame in readings.latest.iter().flatten() {
-            recorder.append(frame)?;
+            self.append(frame)?;
         }
-        Ok(recorder)
+        Ok(self)
     }
 
     /// Reopens a take to add to it (triggered recording's "append"): its tapes' files
@@ -111,7 +115,7 @@ impl RawRecorder {
             drop(tape);
             writers[part.index()] = Some(RsdWriter::append_to(&rsd_path(dir, part))?);
         }
-        let mut recorder = RawRecorder {
+        RawRecorder {
             dir: dir.to_path_buf(),
             reference,
             started_unix_ns: take.meta.started_unix_ns,
@@ -121,11 +125,8 @@ impl RawRecorder {
             failed: Default::default(),
             frames: 0,
             last_sync: now,
-        };
-        for frame in readings.latest.iter().flatten() {
-            recorder.append(frame)?;
         }
-        Ok(recorder)
+        .primed(readings)
     }
 
     pub fn dir(&self) -> &Path {

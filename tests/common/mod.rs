@@ -1,0 +1,34 @@
+//! What the command-line tests share: running `shapestudio` as a user does.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+pub fn shapestudio() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+}
+
+/// Runs to the end: success, stdout, stderr.
+pub fn run(args: &[&str]) -> (bool, String, String) {
+    let out = shapestudio()
+        .args(args)
+        .output()
+        .expect("running shapestudio");
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A fresh, empty folder for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("shapestudio-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn text(path: &Path) -> String {
+    path.to_str().unwrap().to_string()
+}
