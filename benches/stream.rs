@@ -117,7 +117,7 @@ fn main() {
                             }
                         }
                         if !any {
-                            std::thread::sleep(Duration::from_millis(1));
+                            std::thread::sleep(Duration::from_millis(5));
                         }
                     }
                 })
