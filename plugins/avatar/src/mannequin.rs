@@ -1,0 +1,305 @@
+//! The default mannequin: a skinned glTF humanoid whose joints are the ShapeWrap
+//! skeleton's, one node per joint with its name, made by this program (not drawn by
+//! hand) so that it always matches the skeleton.
+//!
+//! glTF's frame: right-handed, X to the character's left, Y up, Z forward, metres. The
+//! bind pose is the T-pose (arms out to the sides, palms down), with every joint's
+//! rotation the identity; a bone's translation is its T-pose offset from its parent.
+//! Each bone is an eight-sided tube from its joint to each child joint, skinned to the
+//! joint; near the joint its vertices share their weight with the parent bone, so that
+//! elbows and knees bend smoothly.
+
+use export::bvh::t_pose;
+use glam::{Mat4, Vec3};
+use serde_json::json;
+use shapewrap::body::forward_kinematics;
+use shapewrap::skeleton::JOINT_COUNT;
+use shapewrap::{BodyModel, Joint};
+
+/// Sides of each bone's tube.
+const SIDES: usize = 8;
+
+/// A point from our frame (mm: X forward, Y up, Z right) to glTF's (m).
+pub fn gltf_point(p: Vec3) -> Vec3 {
+    Vec3::new(-p.z, p.y, p.x) / 1000.0
+}
+
+/// Each joint's T-pose position in glTF's frame.
+pub fn bind_positions(model: &BodyModel) -> [Vec3; JOINT_COUNT] {
+    let mut positions = [Vec3::ZERO; JOINT_COUNT];
+    forward_kinematics(
+        model.subject(),
+        model.offsets(),
+        &t_pose(model),
+        &mut positions,
+    );
+    positions.map(gltf_point)
+}
+
+/// How thick a bone's tube is (m).
+fn radius(joint: Joint) -> f32 {
+    use Joint::*;
+    let name = joint.name();
+    match joint {
+        Hips | Spine | Thoracic => 0.11,
+        Neck => 0.05,
+        Head => 0.09,
+        LeftCollar | RightCollar => 0.05,
+        LeftShoulder | RightShoulder | LeftHip | RightHip => 0.06,
+        LeftElbow | RightElbow | LeftKnee | RightKnee => 0.045,
+        LeftWrist | RightWrist | LeftKnuckle | RightKnuckle => 0.025,
+        LeftAnkle | RightAnkle | LeftFootKnuckle | RightFootKnuckle => 0.04,
+        _ if name.contains("Thumb")
+            || name.contains("Mcp")
+            || name.contains("Pip")
+            || name.contains("Dip") =>
+        {
+            0.009
+        }
+        _ => 0.02,
+    }
+}
+
+/// The mesh: positions, normals, joints (4 per vertex), weights (4 per vertex), indices.
+#[derive(Default)]
+pub struct SkinnedMesh {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub joints: Vec<[u16; 4]>,
+    pub weights: Vec<[f32; 4]>,
+    pub indices: Vec<u32>,
+}
+
+impl SkinnedMesh {
+    /// A tube from `from` to `to`, skinned to `joint` (and near `from`, half to `parent`).
+    fn tube(&mut self, from: Vec3, to: Vec3, r: f32, joint: usize, parent: Option<usize>) {
+        let axis = (to - from).normalize_or_zero();
+        if axis == Vec3::ZERO {
+            return;
+        }
+        let side = axis.any_orthonormal_vector();
+        let up = axis.cross(side);
+        let base = self.positions.len() as u32;
+        // three rings: at the joint (shared with the parent), a little along, at the child
+        for (ring, t) in [0.0f32, 0.15, 1.0].into_iter().enumerate() {
+            let centre = from + (to - from) * t;
+            for k in 0..SIDES {
+                let angle = k as f32 / SIDES as f32 * std::f32::consts::TAU;
+                let normal = side * angle.cos() + up * angle.sin();
+                self.positions.push(centre + normal * r);
+                self.normals.push(normal);
+                let (joints, weights) = match (ring, parent) {
+                    (0, Some(p)) => ([joint as u16, p as u16, 0, 0], [0.5, 0.5, 0.0, 0.0]),
+                    _ => ([joint as u16, 0, 0, 0], [1.0, 0.0, 0.0, 0.0]),
+                };
+                self.joints.push(joints);
+                self.weights.push(weights);
+            }
+        }
+        for ring in 0..2u32 {
+            for k in 0..SIDES as u32 {
+                let a = base + ring * SIDES as u32 + k;
+                let b = base + ring * SIDES as u32 + (k + 1) % SIDES as u32;
+                let (c, d) = (a + SIDES as u32, b + SIDES as u32);
+                // counter-clockwise seen from outside
+                self.indices.extend([a, b, d, a, d, c]);
+            }
+        }
+        // caps
+        for (ring, normal) in [(0u32, -axis), (2, axis)] {
+            let centre = self.positions.len() as u32;
+            let at = if ring == 0 { from } else { to };
+            self.positions.push(at);
+            self.normals.push(normal);
+            let first = base + ring * SIDES as u32;
+            self.joints.push(self.joints[first as usize]);
+            self.weights.push(self.weights[first as usize]);
+            for k in 0..SIDES as u32 {
+                let (a, b) = (first + k, first + (k + 1) % SIDES as u32);
+                if ring == 0 {
+                    self.indices.extend([centre, b, a]);
+                } else {
+                    self.indices.extend([centre, a, b]);
+                }
+            }
+        }
+    }
+}
+
+/// The mannequin's mesh in its bind pose.
+pub fn mesh(model: &BodyModel) -> SkinnedMesh {
+    let positions = bind_positions(model);
+    let mut mesh = SkinnedMesh::default();
+    for child in Joint::ALL {
+        let Some(joint) = child.parent() else {
+            continue;
+        };
+        let parent = joint.parent().map(Joint::index);
+        mesh.tube(
+            positions[joint.index()],
+            positions[child.index()],
+            tube_radius(joint, *child),
+            joint.index(),
+            parent,
+        );
+    }
+    mesh
+}
+
+/// A tube's radius: its joint's, except where the trunk or the hand branches into
+/// limbs and digits, which take the limb's or digit's.
+fn tube_radius(joint: Joint, child: Joint) -> f32 {
+    use Joint::*;
+    match (joint, child) {
+        (Hips, LeftHip | RightHip) | (Thoracic, LeftCollar | RightCollar) => radius(child),
+        (LeftWrist, c) | (RightWrist, c) if !matches!(c, LeftKnuckle | RightKnuckle) => radius(c),
+        _ => radius(joint),
+    }
+}
+
+/// The mannequin as a binary glTF (`.glb`).
+pub fn glb(model: &BodyModel) -> Vec<u8> {
+    let positions = bind_positions(model);
+    let mesh = mesh(model);
+    // the binary buffer: each attribute, then the inverse bind matrices, then indices
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let mut put = |bytes: Vec<u8>, target: Option<u32>| {
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+        let view = json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
+        let view = match target {
+            Some(t) => {
+                let mut v = view;
+                v["target"] = json!(t);
+                v
+            }
+            None => view,
+        };
+        bin.extend(bytes);
+        views.push(view);
+        views.len() - 1
+    };
+    let floats = |values: &mut dyn Iterator<Item = f32>| -> Vec<u8> {
+        values.flat_map(f32::to_le_bytes).collect()
+    };
+    const ARRAY_BUFFER: u32 = 34962;
+    const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+    let position_view = put(
+        floats(&mut mesh.positions.iter().flat_map(|p| p.to_array())),
+        Some(ARRAY_BUFFER),
+    );
+    let normal_view = put(
+        floats(&mut mesh.normals.iter().flat_map(|n| n.to_array())),
+        Some(ARRAY_BUFFER),
+    );
+    let joints_view = put(
+        mesh.joints
+            .iter()
+            .flatten()
+            .flat_map(|j| j.to_le_bytes())
+            .collect(),
+        Some(ARRAY_BUFFER),
+    );
+    let weights_view = put(
+        floats(&mut mesh.weights.iter().flatten().copied()),
+        Some(ARRAY_BUFFER),
+    );
+    let inverse_binds: Vec<Mat4> = positions
+        .iter()
+        .map(|p| Mat4::from_translation(-*p))
+        .collect();
+    let bind_view = put(
+        floats(&mut inverse_binds.iter().flat_map(|m| m.to_cols_array())),
+        None,
+    );
+    let index_view = put(
+        mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
+        Some(ELEMENT_ARRAY_BUFFER),
+    );
+    let (min, max) = mesh.positions.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let vertices = mesh.positions.len();
+    const FLOAT: u32 = 5126;
+    const UNSIGNED_SHORT: u32 = 5123;
+    const UNSIGNED_INT: u32 = 5125;
+    let accessors = json!([
+        {"bufferView": position_view, "componentType": FLOAT, "count": vertices, "type": "VEC3",
+         "min": min.to_array(), "max": max.to_array()},
+        {"bufferView": normal_view, "componentType": FLOAT, "count": vertices, "type": "VEC3"},
+        {"bufferView": joints_view, "componentType": UNSIGNED_SHORT, "count": vertices, "type": "VEC4"},
+        {"bufferView": weights_view, "componentType": FLOAT, "count": vertices, "type": "VEC4"},
+        {"bufferView": bind_view, "componentType": FLOAT, "count": JOINT_COUNT, "type": "MAT4"},
+        {"bufferView": index_view, "componentType": UNSIGNED_INT, "count": mesh.indices.len(), "type": "SCALAR"},
+    ]);
+    // nodes 0..68 are the joints, in Joint::ALL order; then the mesh's node
+    let mut nodes: Vec<serde_json::Value> = Joint::ALL
+        .iter()
+        .map(|joint| {
+            let from = joint.parent().map_or(Vec3::ZERO, |p| positions[p.index()]);
+            let children: Vec<usize> = Joint::ALL
+                .iter()
+                .filter(|c| c.parent() == Some(*joint))
+                .map(|c| c.index())
+                .collect();
+            let mut node = json!({
+                "name": joint.name(),
+                "translation": (positions[joint.index()] - from).to_array(),
+            });
+            if !children.is_empty() {
+                node["children"] = json!(children);
+            }
+            node
+        })
+        .collect();
+    nodes.push(json!({"name": "Mannequin", "mesh": 0, "skin": 0}));
+    let document = json!({
+        "asset": {"version": "2.0", "generator": "shapestudio make-mannequin"},
+        "scene": 0,
+        "scenes": [{"name": "Mannequin", "nodes": [Joint::Hips.index(), JOINT_COUNT]}],
+        "nodes": nodes,
+        "meshes": [{"name": "Mannequin", "primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1, "JOINTS_0": 2, "WEIGHTS_0": 3},
+            "indices": 5,
+            "material": 0,
+        }]}],
+        "materials": [{"name": "Clay", "pbrMetallicRoughness": {
+            "baseColorFactor": [0.72, 0.66, 0.58, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.8,
+        }}],
+        "skins": [{"name": "ShapeWrap", "joints": (0..JOINT_COUNT).collect::<Vec<_>>(),
+                   "skeleton": Joint::Hips.index(), "inverseBindMatrices": 4}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    container(
+        &serde_json::to_vec(&document).expect("the document serialises"),
+        bin,
+    )
+}
+
+/// The GLB container: a header, the JSON chunk and the binary chunk, each padded to 4.
+fn container(json: &[u8], mut bin: Vec<u8>) -> Vec<u8> {
+    let mut json = json.to_vec();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
