@@ -1,16 +1,19 @@
-//! The default mannequin: a skinned glTF humanoid whose joints are the ShapeWrap
-//! skeleton's, one node per joint with its name, made by this program (not drawn by
-//! hand) so that it always matches the skeleton.
+//! The characters this program makes: the default mannequin, a skinned glTF humanoid
+//! whose joints are the ShapeWrap skeleton's, one node per joint with its name; and, for
+//! the retargeting tests, the same body with Mixamo or Unity humanoid (VRM) bone names,
+//! in an A-pose and at another size. Made by a program, not drawn by hand, so that they
+//! always match the skeleton.
 //!
-//! glTF's frame: right-handed, X to the character's left, Y up, Z forward, metres. The
-//! bind pose is the T-pose (arms out to the sides, palms down), with every joint's
-//! rotation the identity; a bone's translation is its T-pose offset from its parent.
+//! glTF's frame: right-handed, X to the character's left, Y up, Z forward, metres. A
+//! bone's translation is its T-pose offset from its parent; the mannequin's bind pose is
+//! the T-pose (arms out to the sides, palms down), with every joint's rotation the
+//! identity; an A-pose character has its upper arms turned down at the shoulders.
 //! Each bone is an eight-sided tube from its joint to each child joint, skinned to the
 //! joint; near the joint its vertices share their weight with the parent bone, so that
 //! elbows and knees bend smoothly.
 
 use export::bvh::t_pose;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Quat, Vec3};
 use serde_json::json;
 use shapewrap::body::forward_kinematics;
 use shapewrap::skeleton::JOINT_COUNT;
@@ -126,9 +129,8 @@ impl SkinnedMesh {
     }
 }
 
-/// The mannequin's mesh in its bind pose.
-pub fn mesh(model: &BodyModel) -> SkinnedMesh {
-    let positions = bind_positions(model);
+/// A character's mesh around its joints' bind positions.
+pub fn mesh(positions: &[Vec3; JOINT_COUNT], scale: f32) -> SkinnedMesh {
     let mut mesh = SkinnedMesh::default();
     for child in Joint::ALL {
         let Some(joint) = child.parent() else {
@@ -138,7 +140,7 @@ pub fn mesh(model: &BodyModel) -> SkinnedMesh {
         mesh.tube(
             positions[joint.index()],
             positions[child.index()],
-            tube_radius(joint, *child),
+            tube_radius(joint, *child) * scale,
             joint.index(),
             parent,
         );
@@ -157,10 +159,101 @@ fn tube_radius(joint: Joint, child: Joint) -> f32 {
     }
 }
 
-/// The mannequin as a binary glTF (`.glb`).
-pub fn glb(model: &BodyModel) -> Vec<u8> {
-    let positions = bind_positions(model);
-    let mesh = mesh(model);
+/// What differs between the characters: bone names, rest pose and size.
+pub struct Character {
+    pub name: &'static str,
+    /// Each joint's node name.
+    pub bone_name: fn(Joint) -> String,
+    /// Each joint's rest rotation, local to its parent.
+    pub rest: [Quat; JOINT_COUNT],
+    /// Size, times the default subject's.
+    pub scale: f32,
+}
+
+/// Rest rotations with the upper arms turned down by `degrees` from the T-pose.
+fn a_pose(degrees: f32) -> [Quat; JOINT_COUNT] {
+    let mut rest = [Quat::IDENTITY; JOINT_COUNT];
+    // the left arm points to +X: down is a turn about +Z by minus the angle
+    rest[Joint::LeftShoulder.index()] = Quat::from_rotation_z(-degrees.to_radians());
+    rest[Joint::RightShoulder.index()] = Quat::from_rotation_z(degrees.to_radians());
+    rest
+}
+
+impl Character {
+    /// The default mannequin: our joint names, the T-pose.
+    pub fn mannequin() -> Self {
+        Character {
+            name: "Mannequin",
+            bone_name: |joint| joint.name().to_string(),
+            rest: [Quat::IDENTITY; JOINT_COUNT],
+            scale: 1.0,
+        }
+    }
+
+    /// A test character named as Mixamo names its rigs, in an A-pose, smaller.
+    pub fn mixamo_test() -> Self {
+        Character {
+            name: "MixamoTest",
+            bone_name: |joint| match crate::retarget::mixamo_name(joint) {
+                Some(name) => format!("mixamorig:{name}"),
+                None => format!("extra:{}", joint.name()),
+            },
+            rest: a_pose(45.0),
+            scale: 0.92,
+        }
+    }
+
+    /// A test character with Unity humanoid (VRM) bone names, in an A-pose, taller.
+    pub fn vrm_test() -> Self {
+        Character {
+            name: "VrmTest",
+            bone_name: |joint| match shapewrap::skeleton::humanoid_name(joint) {
+                Some(name) => name.to_string(),
+                None => format!("extra_{}", joint.name()),
+            },
+            rest: a_pose(30.0),
+            scale: 1.06,
+        }
+    }
+
+    /// Each joint's bind transform in the world: rotation and position.
+    pub fn bind(&self, model: &BodyModel) -> ([Quat; JOINT_COUNT], [Vec3; JOINT_COUNT]) {
+        let t_pose = bind_positions(model);
+        let mut rotations = [Quat::IDENTITY; JOINT_COUNT];
+        let mut positions = [Vec3::ZERO; JOINT_COUNT];
+        for joint in Joint::ALL {
+            let i = joint.index();
+            match joint.parent() {
+                None => {
+                    rotations[i] = self.rest[i];
+                    positions[i] = t_pose[i] * self.scale;
+                }
+                Some(parent) => {
+                    let p = parent.index();
+                    rotations[i] = rotations[p] * self.rest[i];
+                    positions[i] = positions[p] + rotations[p] * self.translation(&t_pose, *joint);
+                }
+            }
+        }
+        (rotations, positions)
+    }
+
+    /// A joint's translation from its parent: its T-pose offset, scaled.
+    fn translation(&self, t_pose: &[Vec3; JOINT_COUNT], joint: Joint) -> Vec3 {
+        let from = joint.parent().map_or(Vec3::ZERO, |p| t_pose[p.index()]);
+        (t_pose[joint.index()] - from) * self.scale
+    }
+
+    /// The character as a binary glTF (`.glb`).
+    pub fn glb(&self, model: &BodyModel) -> Vec<u8> {
+        glb(self, model)
+    }
+}
+
+fn glb(character: &Character, model: &BodyModel) -> Vec<u8> {
+    let t_pose = bind_positions(model);
+    let (bind_rotations, positions) = character.bind(model);
+    let mesh = mesh(&positions, character.scale);
     // the binary buffer: each attribute, then the inverse bind matrices, then indices
     let mut bin: Vec<u8> = Vec::new();
     let mut views = Vec::new();
@@ -208,7 +301,8 @@ pub fn glb(model: &BodyModel) -> Vec<u8> {
     );
     let inverse_binds: Vec<Mat4> = positions
         .iter()
-        .map(|p| Mat4::from_translation(-*p))
+        .zip(&bind_rotations)
+        .map(|(p, r)| Mat4::from_rotation_translation(*r, *p).inverse())
         .collect();
     let bind_view = put(
         floats(&mut inverse_binds.iter().flat_map(|m| m.to_cols_array())),
@@ -239,29 +333,32 @@ pub fn glb(model: &BodyModel) -> Vec<u8> {
     let mut nodes: Vec<serde_json::Value> = Joint::ALL
         .iter()
         .map(|joint| {
-            let from = joint.parent().map_or(Vec3::ZERO, |p| positions[p.index()]);
             let children: Vec<usize> = Joint::ALL
                 .iter()
                 .filter(|c| c.parent() == Some(*joint))
                 .map(|c| c.index())
                 .collect();
             let mut node = json!({
-                "name": joint.name(),
-                "translation": (positions[joint.index()] - from).to_array(),
+                "name": (character.bone_name)(*joint),
+                "translation": character.translation(&t_pose, *joint).to_array(),
             });
+            let rest = character.rest[joint.index()];
+            if rest != Quat::IDENTITY {
+                node["rotation"] = json!(rest.to_array());
+            }
             if !children.is_empty() {
                 node["children"] = json!(children);
             }
             node
         })
         .collect();
-    nodes.push(json!({"name": "Mannequin", "mesh": 0, "skin": 0}));
+    nodes.push(json!({"name": character.name, "mesh": 0, "skin": 0}));
     let document = json!({
         "asset": {"version": "2.0", "generator": "shapestudio make-mannequin"},
         "scene": 0,
-        "scenes": [{"name": "Mannequin", "nodes": [Joint::Hips.index(), JOINT_COUNT]}],
+        "scenes": [{"name": character.name, "nodes": [Joint::Hips.index(), JOINT_COUNT]}],
         "nodes": nodes,
-        "meshes": [{"name": "Mannequin", "primitives": [{
+        "meshes": [{"name": character.name, "primitives": [{
             "attributes": {"POSITION": 0, "NORMAL": 1, "JOINTS_0": 2, "WEIGHTS_0": 3},
             "indices": 5,
             "material": 0,

@@ -14,7 +14,8 @@ fn asset() -> Vec<u8> {
 
 #[test]
 fn the_committed_mannequin_is_what_the_program_makes() {
-    let made = avatar::mannequin::glb(&BodyModel::new(Subject::default(), 5));
+    let made =
+        avatar::mannequin::Character::mannequin().glb(&BodyModel::new(Subject::default(), 5));
     assert!(
         made == asset(),
         "run `cargo run -p shapestudio-avatar --bin make-mannequin`"
@@ -23,7 +24,9 @@ fn the_committed_mannequin_is_what_the_program_makes() {
 
 #[test]
 fn gltf_reads_the_shapewrap_skeleton_and_a_whole_skin() {
-    let (document, buffers, _) = gltf::import_slice(asset()).expect("a valid glTF");
+    let gltf = gltf::Gltf::from_slice(&asset()).expect("a valid glTF");
+    let buffers = [gltf.blob.clone().expect("the binary chunk")];
+    let document = gltf.document;
     let nodes: Vec<gltf::Node> = document.nodes().collect();
     let skin = document.skins().next().expect("a skin");
     let joints: Vec<gltf::Node> = skin.joints().collect();
@@ -56,7 +59,7 @@ fn gltf_reads_the_shapewrap_skeleton_and_a_whole_skin() {
         }
         m
     };
-    let reader = skin.reader(|b| Some(&buffers[b.index()]));
+    let reader = skin.reader(|b| Some(&buffers[b.index()][..]));
     let inverse: Vec<[[f32; 4]; 4]> = reader.read_inverse_bind_matrices().unwrap().collect();
     for (node, inverse) in joints.iter().zip(&inverse) {
         let product = world(node) * Mat4::from_cols_array_2d(inverse);
@@ -85,7 +88,7 @@ fn gltf_reads_the_shapewrap_skeleton_and_a_whole_skin() {
     // the mesh: skinned whole, indices in range, a person's height
     let mesh = document.meshes().next().unwrap();
     let primitive = mesh.primitives().next().unwrap();
-    let reader = primitive.reader(|b| Some(&buffers[b.index()]));
+    let reader = primitive.reader(|b| Some(&buffers[b.index()][..]));
     let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
     let weights: Vec<[f32; 4]> = reader.read_weights(0).unwrap().into_f32().collect();
     let skin_joints: Vec<[u16; 4]> = reader.read_joints(0).unwrap().into_u16().collect();
@@ -96,7 +99,9 @@ fn gltf_reads_the_shapewrap_skeleton_and_a_whole_skin() {
         assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6);
         assert!(j.iter().all(|j| (*j as usize) < Joint::ALL.len()));
     }
-    assert!(indices.len().is_multiple_of(3) && indices.iter().all(|i| (*i as usize) < positions.len()));
+    assert!(
+        indices.len().is_multiple_of(3) && indices.iter().all(|i| (*i as usize) < positions.len())
+    );
     let (low, high) = positions.iter().fold((f32::MAX, f32::MIN), |(lo, hi), p| {
         (lo.min(p[1]), hi.max(p[1]))
     });

@@ -176,6 +176,74 @@ joints! {
 /// How many joints the skeleton has.
 pub const JOINT_COUNT: usize = Joint::ALL.len();
 
+/// Our joints (each the start of its bone) and the Unity `HumanBodyBones` they drive
+/// (the names VRM and Unity humanoids use). The arm tape's single finger and the end
+/// joints have none.
+/// The Unity humanoid bone a joint drives, if any.
+pub fn humanoid_name(joint: Joint) -> Option<&'static str> {
+    HUMANOID_BONES
+        .iter()
+        .find(|(j, _)| *j == joint)
+        .map(|(_, name)| *name)
+}
+
+pub const HUMANOID_BONES: &[(Joint, &str)] = {
+    use Joint::*;
+    &[
+        (Hips, "Hips"),
+        (Spine, "Spine"),
+        (Thoracic, "Chest"),
+        (Neck, "Neck"),
+        (Head, "Head"),
+        (LeftCollar, "LeftShoulder"),
+        (LeftShoulder, "LeftUpperArm"),
+        (LeftElbow, "LeftLowerArm"),
+        (LeftWrist, "LeftHand"),
+        (RightCollar, "RightShoulder"),
+        (RightShoulder, "RightUpperArm"),
+        (RightElbow, "RightLowerArm"),
+        (RightWrist, "RightHand"),
+        (LeftHip, "LeftUpperLeg"),
+        (LeftKnee, "LeftLowerLeg"),
+        (LeftAnkle, "LeftFoot"),
+        (LeftFootKnuckle, "LeftToes"),
+        (RightHip, "RightUpperLeg"),
+        (RightKnee, "RightLowerLeg"),
+        (RightAnkle, "RightFoot"),
+        (RightFootKnuckle, "RightToes"),
+        (LeftThumbCmc, "LeftThumbProximal"),
+        (LeftThumbMcp, "LeftThumbIntermediate"),
+        (LeftThumbIp, "LeftThumbDistal"),
+        (LeftIndexMcp, "LeftIndexProximal"),
+        (LeftIndexPip, "LeftIndexIntermediate"),
+        (LeftIndexDip, "LeftIndexDistal"),
+        (LeftMiddleMcp, "LeftMiddleProximal"),
+        (LeftMiddlePip, "LeftMiddleIntermediate"),
+        (LeftMiddleDip, "LeftMiddleDistal"),
+        (LeftRingMcp, "LeftRingProximal"),
+        (LeftRingPip, "LeftRingIntermediate"),
+        (LeftRingDip, "LeftRingDistal"),
+        (LeftSmallMcp, "LeftLittleProximal"),
+        (LeftSmallPip, "LeftLittleIntermediate"),
+        (LeftSmallDip, "LeftLittleDistal"),
+        (RightThumbCmc, "RightThumbProximal"),
+        (RightThumbMcp, "RightThumbIntermediate"),
+        (RightThumbIp, "RightThumbDistal"),
+        (RightIndexMcp, "RightIndexProximal"),
+        (RightIndexPip, "RightIndexIntermediate"),
+        (RightIndexDip, "RightIndexDistal"),
+        (RightMiddleMcp, "RightMiddleProximal"),
+        (RightMiddlePip, "RightMiddleIntermediate"),
+        (RightMiddleDip, "RightMiddleDistal"),
+        (RightRingMcp, "RightRingProximal"),
+        (RightRingPip, "RightRingIntermediate"),
+        (RightRingDip, "RightRingDistal"),
+        (RightSmallMcp, "RightLittleProximal"),
+        (RightSmallPip, "RightLittleIntermediate"),
+        (RightSmallDip, "RightLittleDistal"),
+    ]
+};
+
 /// The five digits of a hand, thumb first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Digit {

@@ -14,70 +14,15 @@ use glam::{Quat, Vec3};
 use rosc::{encoder, OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use shapewrap::body::forward_kinematics;
 use shapewrap::skeleton::JOINT_COUNT;
-use shapewrap::{BodyModel, BodyPose, Joint};
+use shapewrap::{BodyModel, BodyPose};
 
 /// VMC's usual receiving port.
 pub const DEFAULT_PORT: u16 = 39_539;
 /// The largest datagram sent: an Ethernet frame's payload.
 pub const MAX_BUNDLE: usize = 1_500;
 
-/// Our joints (each the start of its bone) and the Unity humanoid bones they drive.
-pub const BONES: &[(Joint, &str)] = {
-    use Joint::*;
-    &[
-        (Hips, "Hips"),
-        (Spine, "Spine"),
-        (Thoracic, "Chest"),
-        (Neck, "Neck"),
-        (Head, "Head"),
-        (LeftCollar, "LeftShoulder"),
-        (LeftShoulder, "LeftUpperArm"),
-        (LeftElbow, "LeftLowerArm"),
-        (LeftWrist, "LeftHand"),
-        (RightCollar, "RightShoulder"),
-        (RightShoulder, "RightUpperArm"),
-        (RightElbow, "RightLowerArm"),
-        (RightWrist, "RightHand"),
-        (LeftHip, "LeftUpperLeg"),
-        (LeftKnee, "LeftLowerLeg"),
-        (LeftAnkle, "LeftFoot"),
-        (LeftFootKnuckle, "LeftToes"),
-        (RightHip, "RightUpperLeg"),
-        (RightKnee, "RightLowerLeg"),
-        (RightAnkle, "RightFoot"),
-        (RightFootKnuckle, "RightToes"),
-        (LeftThumbCmc, "LeftThumbProximal"),
-        (LeftThumbMcp, "LeftThumbIntermediate"),
-        (LeftThumbIp, "LeftThumbDistal"),
-        (LeftIndexMcp, "LeftIndexProximal"),
-        (LeftIndexPip, "LeftIndexIntermediate"),
-        (LeftIndexDip, "LeftIndexDistal"),
-        (LeftMiddleMcp, "LeftMiddleProximal"),
-        (LeftMiddlePip, "LeftMiddleIntermediate"),
-        (LeftMiddleDip, "LeftMiddleDistal"),
-        (LeftRingMcp, "LeftRingProximal"),
-        (LeftRingPip, "LeftRingIntermediate"),
-        (LeftRingDip, "LeftRingDistal"),
-        (LeftSmallMcp, "LeftLittleProximal"),
-        (LeftSmallPip, "LeftLittleIntermediate"),
-        (LeftSmallDip, "LeftLittleDistal"),
-        (RightThumbCmc, "RightThumbProximal"),
-        (RightThumbMcp, "RightThumbIntermediate"),
-        (RightThumbIp, "RightThumbDistal"),
-        (RightIndexMcp, "RightIndexProximal"),
-        (RightIndexPip, "RightIndexIntermediate"),
-        (RightIndexDip, "RightIndexDistal"),
-        (RightMiddleMcp, "RightMiddleProximal"),
-        (RightMiddlePip, "RightMiddleIntermediate"),
-        (RightMiddleDip, "RightMiddleDistal"),
-        (RightRingMcp, "RightRingProximal"),
-        (RightRingPip, "RightRingIntermediate"),
-        (RightRingDip, "RightRingDistal"),
-        (RightSmallMcp, "RightLittleProximal"),
-        (RightSmallPip, "RightLittleIntermediate"),
-        (RightSmallDip, "RightLittleDistal"),
-    ]
-};
+/// The bones sent: our joints and the Unity humanoid bones they drive.
+pub use shapewrap::skeleton::HUMANOID_BONES as BONES;
 
 /// A point from our frame (mm) to Unity's (m).
 pub fn unity_point(p: Vec3) -> Vec3 {

@@ -8,7 +8,7 @@ fn main() -> std::io::Result<()> {
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/mannequin.glb").into()
     });
     let model = BodyModel::new(Subject::default(), 5);
-    let glb = avatar::mannequin::glb(&model);
+    let glb = avatar::mannequin::Character::mannequin().glb(&model);
     std::fs::write(&path, &glb)?;
     println!("{path}: {} bytes", glb.len());
     Ok(())
