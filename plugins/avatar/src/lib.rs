@@ -1,6 +1,10 @@
 //! The avatar. So far: the default mannequin ([`mannequin`]), a skinned glTF whose
 //! joints are the ShapeWrap skeleton's, made by `make-mannequin`; and retargeting the
-//! pose onto any glTF humanoid ([`retarget`]).
+//! pose onto any glTF humanoid ([`retarget`]); [`AvatarPlugin`] drives characters'
+//! bones from the pose each frame (mirror mode included).
 
 pub mod mannequin;
+pub mod plugin;
 pub mod retarget;
+
+pub use plugin::{Avatar, AvatarBones, AvatarPlugin};
