@@ -63,7 +63,7 @@ pub struct LiveOptions {
 }
 
 /// The output server's settings and the lines it sends.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct StreamOptions {
     pub server: ServerConfig,
     pub format: StreamFormat,

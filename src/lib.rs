@@ -4,3 +4,4 @@
 pub mod app;
 pub mod offline;
 pub mod playback;
+pub mod settings;

@@ -1,0 +1,227 @@
+//! ShapeRecorder's Output Settings: every option of the manual's dialog, kept in a TOML
+//! file and applied live. The output server is started, restarted or stopped as its
+//! options change; the joint-data formats and delimiter apply to every recording made
+//! after the change; the triggered-output properties to the next triggered session.
+
+use crate::app::StreamOptions;
+use crate::offline::{AutoExport, JointFiles, JointFormat};
+use anyhow::{Context, Result};
+use bevy::prelude::*;
+use serde::{Deserialize, Serialize};
+use shapewrap::{BodyModel, BodyPart};
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use stream::{OutputStream, ServerConfig, StreamFormat};
+
+#[derive(Resource, Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct OutputSettings {
+    /// "Implement output server".
+    pub output_server: bool,
+    /// The server's IP address and port.
+    pub server_address: SocketAddr,
+    /// "Client must request each sample".
+    pub request_per_sample: bool,
+    /// The joint-data formats: Global Position and Orientation, C3D, BVH (with toes),
+    /// MotionBuilder. The output server sends MotionBuilder lines when that box is
+    /// checked and GPO otherwise, as the manual allows those two.
+    pub global_position_and_orientation: bool,
+    pub c3d: bool,
+    pub bvh: bool,
+    pub bvh_toes: bool,
+    pub motionbuilder: bool,
+    /// "Comma delimited".
+    pub comma_delimited: bool,
+    /// "Serial Port Triggered" and its Triggered Output Properties.
+    pub serial_port_triggered: bool,
+    pub trigger: TriggeredOutput,
+}
+
+/// The Triggered Output Properties.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TriggeredOutput {
+    pub port: Option<PathBuf>,
+    /// "Stop collecting data after N samples".
+    pub stop_after_samples: Option<u64>,
+    /// "Stop collecting data after time limit" (seconds).
+    pub stop_after_seconds: Option<f64>,
+    /// "Stop collecting data after 2nd high to low transition on RX line".
+    pub stop_on_second_transition: bool,
+    /// "Append data to current file".
+    pub append: bool,
+    /// The base file name.
+    pub base: PathBuf,
+    /// Save Cartesian (Global Position and Orientation) data after each file closes.
+    pub save_cartesian: bool,
+    /// Save joint data (the checked BVH / C3D formats) after each file closes.
+    pub save_joint_data: bool,
+}
+
+impl Default for TriggeredOutput {
+    fn default() -> Self {
+        TriggeredOutput {
+            port: None,
+            stop_after_samples: None,
+            stop_after_seconds: None,
+            stop_on_second_transition: true,
+            append: false,
+            base: PathBuf::from("takes/take"),
+            save_cartesian: false,
+            save_joint_data: false,
+        }
+    }
+}
+
+impl Default for OutputSettings {
+    fn default() -> Self {
+        OutputSettings {
+            output_server: false,
+            server_address: SocketAddr::from(([127, 0, 0, 1], stream::server::DEFAULT_PORT)),
+            request_per_sample: false,
+            global_position_and_orientation: true,
+            c3d: false,
+            bvh: true,
+            bvh_toes: false,
+            motionbuilder: false,
+            comma_delimited: false,
+            serial_port_triggered: false,
+            trigger: TriggeredOutput::default(),
+        }
+    }
+}
+
+impl OutputSettings {
+    /// The settings file: `$XDG_CONFIG_HOME/shapestudio/output-settings.toml`, or under
+    /// `~/.config`.
+    pub fn default_path() -> PathBuf {
+        let config = std::env::var_os("XDG_CONFIG_HOME")
+            .map(PathBuf::from)
+            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
+            .unwrap_or_else(|| PathBuf::from("."));
+        config.join("shapestudio").join("output-settings.toml")
+    }
+
+    /// The saved settings, or the defaults if there is no file yet.
+    pub fn load(path: &Path) -> Result<Self> {
+        match std::fs::read_to_string(path) {
+            Ok(text) => toml::from_str(&text).with_context(|| format!("{}", path.display())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Self::default()),
+            Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
+        }
+    }
+
+    /// Saves through a temporary file, so that a crash never leaves half a file.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        let text = toml::to_string(self).expect("settings always serialise");
+        let temporary = path.with_extension("toml.new");
+        std::fs::write(&temporary, text)
+            .and_then(|_| std::fs::rename(&temporary, path))
+            .with_context(|| format!("cannot save {}", path.display()))
+    }
+
+    pub fn delimiter(&self) -> export::Delimiter {
+        if self.comma_delimited {
+            export::Delimiter::Comma
+        } else {
+            export::Delimiter::Space
+        }
+    }
+
+    /// The output server's options, when it is on.
+    pub fn stream(&self) -> Option<StreamOptions> {
+        self.output_server.then(|| StreamOptions {
+            server: ServerConfig {
+                bind: self.server_address,
+                per_sample: self.request_per_sample,
+                ..ServerConfig::default()
+            },
+            format: if self.motionbuilder {
+                StreamFormat::Mobu
+            } else {
+                StreamFormat::Gpo
+            },
+            delimiter: self.delimiter(),
+            vmc: None,
+        })
+    }
+
+    /// The joint-data files of a recording named `base` (`base.txt`, `base.bvh`, …).
+    pub fn joint_files(&self, base: &Path) -> JointFiles {
+        let with = |on: bool, suffix: &str| on.then(|| base.with_extension(suffix));
+        JointFiles {
+            gpo: with(self.global_position_and_orientation, "txt"),
+            c3d: with(self.c3d, "c3d"),
+            bvh: with(self.bvh, "bvh"),
+            mobu: with(self.motionbuilder, "mobu.txt"),
+            pbt: None,
+            toes: self.bvh_toes,
+            delimiter: self.delimiter(),
+        }
+    }
+
+    /// What is written after each triggered file closes.
+    pub fn after_trigger(&self) -> AutoExport {
+        let mut formats = Vec::new();
+        if self.trigger.save_cartesian {
+            formats.push(JointFormat::Gpo);
+        }
+        if self.trigger.save_joint_data {
+            formats.extend(self.bvh.then_some(JointFormat::Bvh));
+            formats.extend(self.c3d.then_some(JointFormat::C3d));
+        }
+        AutoExport {
+            formats,
+            toes: self.bvh_toes,
+            delimiter: self.delimiter(),
+        }
+    }
+}
+
+/// Applies the settings as they change: the output server is (re)started or stopped.
+pub struct OutputSettingsPlugin;
+
+/// The suit the stream's lines are for.
+#[derive(Resource, Clone)]
+pub struct StreamedSuit {
+    pub parts: Vec<BodyPart>,
+    pub rate_hz: f64,
+}
+
+impl Plugin for OutputSettingsPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<OutputSettings>()
+            .init_resource::<Applied>()
+            .add_systems(
+                PreUpdate,
+                apply_output_settings.before(shapewrap::SuitSystems::Receive),
+            );
+    }
+}
+
+/// The stream options last applied.
+#[derive(Resource, Default)]
+struct Applied(Option<Option<StreamOptions>>);
+
+fn apply_output_settings(world: &mut World) {
+    let wanted = world.resource::<OutputSettings>().stream();
+    if world.resource::<Applied>().0.as_ref() == Some(&wanted) {
+        return;
+    }
+    let Some(suit) = world.get_resource::<StreamedSuit>().cloned() else {
+        return;
+    };
+    // the old server goes first (its threads joined), so the new one can bind its address
+    drop(world.remove_resource::<OutputStream>());
+    if let Some(options) = &wanted {
+        match options.start(world.resource::<BodyModel>(), &suit.parts, suit.rate_hz) {
+            Ok(stream) => world.insert_resource(stream),
+            Err(e) => eprintln!("{e:#}"),
+        }
+    }
+    world.resource_mut::<Applied>().0 = Some(wanted);
+}

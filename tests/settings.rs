@@ -1,0 +1,117 @@
+//! The Output Settings: toggling an option changes what the stream sends, at once, and
+//! the settings survive a restart through their file.
+
+use bevy::prelude::*;
+use shapestudio::settings::{OutputSettings, OutputSettingsPlugin, StreamedSuit};
+use shapewrap::sim::{Motion, SimPerformer};
+use shapewrap::{BodyModel, BodyPart, BodyPose, ShapeWrapPlugin, Subject};
+use std::net::{SocketAddr, UdpSocket};
+use std::time::Duration;
+use stream::{encode_request, OutputStream, StreamPlugin};
+
+fn free_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn studio(settings: OutputSettings) -> App {
+    let mut app = App::new();
+    app.add_plugins((ShapeWrapPlugin, StreamPlugin, OutputSettingsPlugin))
+        .insert_resource(BodyModel::new(Subject::default(), 5))
+        .insert_resource(StreamedSuit {
+            parts: BodyPart::ALL.to_vec(),
+            rate_hz: 100.0,
+        })
+        .insert_resource(settings);
+    app.update();
+    app
+}
+
+/// Asks the server for data from a fresh client, sends one pose through the app, and
+/// returns the line that client gets.
+fn one_line(app: &mut App, server: SocketAddr, k: u64) -> Option<String> {
+    let client = UdpSocket::bind("127.0.0.1:0").unwrap();
+    client
+        .set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    let SocketAddr::V4(own) = client.local_addr().unwrap() else {
+        unreachable!()
+    };
+    client.send_to(&encode_request(own), server).unwrap();
+    std::thread::sleep(Duration::from_millis(50));
+    let mut pose: BodyPose =
+        SimPerformer::new(Subject::default(), 1).truth(Motion::Walk, k as f32 / 10.0);
+    pose.sequence = k;
+    app.insert_resource(pose);
+    app.update();
+    let mut buffer = vec![0u8; 65_536];
+    let (len, _) = client.recv_from(&mut buffer).ok()?;
+    Some(String::from_utf8_lossy(&buffer[..len]).into_owned())
+}
+
+#[test]
+fn toggling_options_changes_the_stream_and_they_survive_a_restart() {
+    let server: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
+    let mut app = studio(OutputSettings {
+        output_server: true,
+        server_address: server,
+        ..OutputSettings::default()
+    });
+    let line = one_line(&mut app, server, 1).expect("a line");
+    assert_eq!(line.split(' ').count(), 223, "GPO, spaces");
+
+    // "Comma delimited", applied live
+    app.world_mut()
+        .resource_mut::<OutputSettings>()
+        .comma_delimited = true;
+    app.update();
+    let line = one_line(&mut app, server, 2).expect("a line");
+    assert_eq!(line.split(',').count(), 223, "GPO, commas: {line}");
+
+    // "MotionBuilder": the server sends its lines instead
+    app.world_mut()
+        .resource_mut::<OutputSettings>()
+        .motionbuilder = true;
+    app.update();
+    let line = one_line(&mut app, server, 3).expect("a line");
+    assert_eq!(line.split(',').count(), 256, "MotionBuilder");
+
+    // the server off: nothing
+    app.world_mut()
+        .resource_mut::<OutputSettings>()
+        .output_server = false;
+    app.update();
+    assert!(app.world().get_resource::<OutputStream>().is_none());
+    assert!(one_line(&mut app, server, 4).is_none());
+
+    // saved, and read back by the next session
+    let dir = std::env::temp_dir().join(format!("settings-{}", std::process::id()));
+    let path = dir.join("output-settings.toml");
+    let mut settings = app.world().resource::<OutputSettings>().clone();
+    settings.output_server = true;
+    settings.trigger.append = true;
+    settings.save(&path).unwrap();
+    drop(app);
+    let restored = OutputSettings::load(&path).unwrap();
+    assert_eq!(restored, settings);
+    let mut app = studio(restored);
+    let line = one_line(&mut app, server, 5).expect("a line");
+    assert_eq!(
+        line.split(',').count(),
+        256,
+        "commas and MotionBuilder after the restart"
+    );
+
+    // no file yet: the defaults; a damaged file: an error naming it
+    assert_eq!(
+        OutputSettings::load(&dir.join("none.toml")).unwrap(),
+        OutputSettings::default()
+    );
+    std::fs::write(&path, "output_server = maybe").unwrap();
+    let error = format!("{:#}", OutputSettings::load(&path).unwrap_err());
+    assert!(error.contains("output-settings.toml"), "{error}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
