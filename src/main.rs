@@ -42,6 +42,8 @@ enum Command {
     Serve(ServeArgs),
     /// Ask an output server for data and print or save the lines that arrive.
     Listen(ListenArgs),
+    /// Show or change the Output Settings (the file the studio keeps them in).
+    Settings(SettingsArgs),
     /// Capture live with serial-port triggered raw recording (and joint data after each take).
     Trigger(TriggerArgs),
     /// List this machine's serial ports.
@@ -192,6 +194,17 @@ struct ServeArgs {
     play: Option<PathBuf>,
     #[command(flatten)]
     live: LiveArgs,
+}
+
+#[derive(Args)]
+struct SettingsArgs {
+    /// The settings file (default: $XDG_CONFIG_HOME/shapestudio/output-settings.toml).
+    #[arg(long, value_name = "FILE")]
+    file: Option<PathBuf>,
+    /// Options to change, as KEY=VALUE (e.g. comma_delimited=true,
+    /// server_address=127.0.0.1:7000, trigger.append=true); none: show them.
+    #[arg(value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 #[derive(Args)]
@@ -391,6 +404,7 @@ fn main() -> Result<()> {
         Some(Command::Check(args)) => check(args),
         Some(Command::Serve(args)) => serve(args),
         Some(Command::Listen(args)) => listen(args),
+        Some(Command::Settings(args)) => settings(args),
         Some(Command::Play(args)) => shapestudio::playback::run_player(args.take, !args.paused),
         Some(Command::Trigger(args)) => trigger(args),
         Some(Command::Ports) => ports(),
@@ -538,6 +552,24 @@ fn listen(args: ListenArgs) -> Result<()> {
     }
     out.flush()?;
     eprintln!("{lines} lines");
+    Ok(())
+}
+
+fn settings(args: SettingsArgs) -> Result<()> {
+    use shapestudio::settings::OutputSettings;
+    let path = args.file.unwrap_or_else(OutputSettings::default_path);
+    let mut settings = OutputSettings::load(&path)?;
+    for assignment in &args.set {
+        settings = settings.with(assignment)?;
+    }
+    if !args.set.is_empty() {
+        settings.save(&path)?;
+    }
+    println!("# {}", path.display());
+    print!(
+        "{}",
+        toml::to_string(&settings).expect("settings always serialise")
+    );
     Ok(())
 }
 

@@ -5,7 +5,7 @@
 
 use crate::app::StreamOptions;
 use crate::offline::{AutoExport, JointFiles, JointFormat};
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use bevy::prelude::*;
 use serde::{Deserialize, Serialize};
 use shapewrap::{BodyModel, BodyPart};
@@ -122,6 +122,53 @@ impl OutputSettings {
         std::fs::write(&temporary, text)
             .and_then(|_| std::fs::rename(&temporary, path))
             .with_context(|| format!("cannot save {}", path.display()))
+    }
+
+    /// The settings with one option changed: `KEY=VALUE`, where KEY is a field (or
+    /// `trigger.FIELD`) and VALUE is read as TOML (true, 7000, "text"), or as text.
+    pub fn with(&self, assignment: &str) -> Result<Self> {
+        let (key, value) = assignment
+            .split_once('=')
+            .with_context(|| format!("`{assignment}` is not KEY=VALUE"))?;
+        let mut table = toml::Table::try_from(self).expect("settings always serialise");
+        let value = value.trim();
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|t| t.get("v").cloned())
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        let (section, field) = match key.trim().split_once('.') {
+            Some((section, field)) => (Some(section), field),
+            None => (None, key.trim()),
+        };
+        let target = match section {
+            None => &mut table,
+            Some(section) => table
+                .get_mut(section)
+                .and_then(toml::Value::as_table_mut)
+                .with_context(|| format!("no settings section `{section}`"))?,
+        };
+        // optional options unset are absent from the table: any field of the struct is known
+        let known = toml::Table::try_from(Self::every_field()).expect("serialises");
+        let known = match section {
+            None => known,
+            Some(section) => known[section].as_table().cloned().unwrap_or_default(),
+        };
+        if !known.contains_key(field) {
+            bail!("no setting `{}`", key.trim());
+        }
+        target.insert(field.to_string(), value);
+        toml::Value::Table(table)
+            .try_into()
+            .with_context(|| format!("`{assignment}` does not fit the setting"))
+    }
+
+    /// Settings with every optional field present, to name them all.
+    fn every_field() -> Self {
+        let mut all = Self::default();
+        all.trigger.port = Some(PathBuf::new());
+        all.trigger.stop_after_samples = Some(0);
+        all.trigger.stop_after_seconds = Some(0.0);
+        all
     }
 
     pub fn delimiter(&self) -> export::Delimiter {

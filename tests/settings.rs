@@ -115,3 +115,50 @@ fn toggling_options_changes_the_stream_and_they_survive_a_restart() {
     assert!(error.contains("output-settings.toml"), "{error}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_settings_command_shows_and_changes_the_file() {
+    let dir = std::env::temp_dir().join(format!("settings-cli-{}", std::process::id()));
+    let file = dir.join("output-settings.toml");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+            .arg("settings")
+            .arg("--file")
+            .arg(&file)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "comma_delimited=true",
+        "output_server=true",
+        "trigger.stop_after_samples=500",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let saved = OutputSettings::load(&file).unwrap();
+    assert!(saved.comma_delimited && saved.output_server);
+    assert_eq!(saved.trigger.stop_after_samples, Some(500));
+    let shown = String::from_utf8_lossy(&run(&[]).stdout).into_owned();
+    assert!(shown.contains("comma_delimited = true"), "{shown}");
+    for (bad, says) in [
+        ("nonsense=1", "no setting `nonsense`"),
+        ("bvh=7", "does not fit"),
+    ] {
+        let out = run(&[bad]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(says),
+            "{bad}: {stderr}"
+        );
+    }
+    assert_eq!(
+        OutputSettings::load(&file).unwrap(),
+        saved,
+        "a refused change saves nothing"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
