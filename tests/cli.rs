@@ -5,7 +5,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{run, shapestudio};
+use common::{run, shapestudio, spawn_until};
 
 /// The status lines' rate column.
 fn rates(stdout: &str) -> Vec<f32> {
@@ -200,20 +200,11 @@ fn live_records_joint_data_from_homing_on() {
 #[test]
 fn ctrl_c_completes_the_joint_data_files() {
     let bvh = std::env::temp_dir().join(format!("interrupted-{}.bvh", std::process::id()));
-    let mut child = shapestudio()
-        .args(["live", "--headless", "--bvh", bvh.to_str().unwrap()])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-    // wait until it records, then a second more
-    for line in lines.by_ref() {
-        if line.unwrap().contains("recording joint data") {
-            break;
-        }
-        assert!(started.elapsed() < Duration::from_secs(30));
-    }
+    // once it records, a second more
+    let (mut child, lines) = spawn_until(
+        &["live", "--headless", "--bvh", bvh.to_str().unwrap()],
+        "recording joint data",
+    );
     std::thread::sleep(Duration::from_secs(1));
     let sent = Command::new("kill")
         .args(["-INT", &child.id().to_string()])

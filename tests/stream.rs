@@ -1,11 +1,8 @@
 //! `shapestudio serve` and `shapestudio listen` as a user runs them.
 
-use std::io::{BufRead, BufReader};
-use std::process::Stdio;
-use std::time::{Duration, Instant};
 
 mod common;
-use common::shapestudio;
+use common::{shapestudio, spawn_until};
 
 fn free_port() -> u16 {
     std::net::UdpSocket::bind("127.0.0.1:0")
@@ -17,22 +14,11 @@ fn free_port() -> u16 {
 
 /// Starts `serve` with `extra`, waits until it serves, and returns it.
 fn serve(port: u16, extra: &[&str]) -> std::process::Child {
-    let mut child = shapestudio()
-        .args(["serve", "--headless", "--seconds", "20", "--bind"])
-        .arg(format!("127.0.0.1:{port}"))
-        .args(extra)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
-    for line in lines.by_ref() {
-        // serving once the suit is homed
-        if line.unwrap().contains("homing captured") {
-            break;
-        }
-        assert!(started.elapsed() < Duration::from_secs(30), "never homed");
-    }
+    let bind = format!("127.0.0.1:{port}");
+    let mut args = vec!["serve", "--headless", "--seconds", "20", "--bind", &bind];
+    args.extend(extra);
+    // serving once the suit is homed
+    let (child, lines) = spawn_until(&args, "homing captured");
     std::thread::spawn(move || lines.for_each(drop));
     child
 }

@@ -1,8 +1,10 @@
 //! What the command-line tests share: running `shapestudio` as a user does.
 #![allow(dead_code)]
 
+use std::io::{BufRead, BufReader, Lines};
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Child, ChildStdout, Command, Stdio};
+use std::time::{Duration, Instant};
 
 pub fn shapestudio() -> Command {
     Command::new(env!("CARGO_BIN_EXE_shapestudio"))
@@ -31,4 +33,26 @@ pub fn scratch(name: &str) -> PathBuf {
 
 pub fn text(path: &Path) -> String {
     path.to_str().unwrap().to_string()
+}
+
+/// Starts `shapestudio` with `args` and reads its output until a line contains
+/// `marker` (at most 30 s); returns it running, and the rest of its output.
+pub fn spawn_until(args: &[&str], marker: &str) -> (Child, Lines<BufReader<ChildStdout>>) {
+    let mut child = shapestudio()
+        .args(args)
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("running shapestudio");
+    let started = Instant::now();
+    let mut lines = BufReader::new(child.stdout.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        if line.unwrap().contains(marker) {
+            break;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "never saw `{marker}`"
+        );
+    }
+    (child, lines)
 }
