@@ -1,6 +1,5 @@
 //! `shapestudio serve` and `shapestudio listen` as a user runs them.
 
-
 mod common;
 use common::{shapestudio, spawn_until};
 

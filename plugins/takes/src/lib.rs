@@ -10,11 +10,10 @@ pub mod remote;
 pub mod rsd;
 pub mod take;
 pub mod trigger;
+mod triggers;
 
 pub use player::{TakePlayer, Transport};
-pub use plugin::{
-    RemoteTakes, SerialTrigger, TakeClosed, TakeCommand, TakeNotice, TakeSystems, Takes,
-    TakesPlugin,
-};
+pub use plugin::{TakeClosed, TakeCommand, TakeNotice, TakeSystems, Takes, TakesPlugin};
 pub use rsd::{RsdError, RsdHeader, RsdReader, RsdRecord, RsdWriter};
 pub use take::{Take, TakeError, TakeMeta};
+pub use triggers::{RemoteTakes, SerialTrigger};

@@ -5,9 +5,8 @@
 
 use crate::player::{TakePlayer, Transport, FAST_FORWARD};
 use crate::recorder::RawRecorder;
-use crate::remote::{take_folder_name, RemoteCapture, RemoteTrigger};
 use crate::take::Take;
-use crate::trigger::{TriggerAction, TriggerEvent, TriggerLine, TriggeredTakes};
+use crate::triggers;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
 use shapewrap::{
@@ -94,75 +93,22 @@ impl Plugin for TakesPlugin {
             .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Receive))
             .add_systems(
                 PreUpdate,
-                (remote_trigger, serial_trigger, take_commands, feed_take)
+                (
+                    triggers::remote_trigger,
+                    triggers::serial_trigger,
+                    take_commands,
+                    feed_take,
+                )
                     .chain()
                     .in_set(TakeSystems::Feed),
             )
             .add_systems(
                 PreUpdate,
-                (trigger_frames, record_raw)
+                (triggers::trigger_frames, record_raw)
                     .chain()
                     .in_set(TakeSystems::Record),
             )
             .add_systems(Last, finish_on_exit.in_set(TakeSystems::Finish));
-    }
-}
-
-/// Takes started and stopped by an optical system's `CaptureStart` / `CaptureStop`
-/// packets, recorded into `dir/<Name>`.
-#[derive(Resource)]
-pub struct RemoteTakes {
-    pub trigger: RemoteTrigger,
-    pub dir: PathBuf,
-    /// A start waiting out its packet's delay.
-    pending: Option<(Instant, PathBuf)>,
-}
-
-impl RemoteTakes {
-    pub fn new(trigger: RemoteTrigger, dir: PathBuf) -> Self {
-        RemoteTakes {
-            trigger,
-            dir,
-            pending: None,
-        }
-    }
-}
-
-fn remote_trigger(
-    remote: Option<ResMut<RemoteTakes>>,
-    takes: Res<Takes>,
-    mut commands: MessageWriter<TakeCommand>,
-    mut notices: MessageWriter<TakeNotice>,
-) {
-    let Some(mut remote) = remote else {
-        return;
-    };
-    let now = Instant::now();
-    let events: Vec<RemoteCapture> = remote.trigger.events().try_iter().collect();
-    for event in events {
-        match event {
-            RemoteCapture::Start { name, delay, .. } => match take_folder_name(&name) {
-                Some(folder) => remote.pending = Some((now + delay, remote.dir.join(folder))),
-                None => {
-                    notices.write(TakeNotice(format!(
-                        "remote CaptureStart refused: `{name}` is not a take name"
-                    )));
-                }
-            },
-            RemoteCapture::Stop { .. } => {
-                remote.pending = None;
-                if takes.is_recording() {
-                    commands.write(TakeCommand::Stop);
-                }
-            }
-        }
-    }
-    if remote.pending.as_ref().is_some_and(|(at, _)| now >= *at) {
-        let (_, dir) = remote.pending.take().expect("checked above");
-        if takes.is_recording() {
-            commands.write(TakeCommand::Stop);
-        }
-        commands.write(TakeCommand::StartRecording(dir));
     }
 }
 
@@ -346,77 +292,6 @@ fn finished(recorder: RawRecorder) -> String {
         text += &format!("; {problem}");
     }
     text
-}
-
-/// Triggered recording: the trigger port's breaks and the state machine. Triggers count
-/// only while `armed` (a session arms it once homing is captured).
-#[derive(Resource)]
-pub struct SerialTrigger {
-    pub line: Option<TriggerLine>,
-    pub machine: TriggeredTakes,
-    pub armed: bool,
-}
-
-fn trigger_command(action: TriggerAction, commands: &mut MessageWriter<TakeCommand>) {
-    commands.write(match action {
-        TriggerAction::Start(dir) if dir.join(crate::take::META_FILE).exists() => {
-            TakeCommand::AppendTo(dir)
-        }
-        TriggerAction::Start(dir) => TakeCommand::StartRecording(dir),
-        TriggerAction::Stop => TakeCommand::Stop,
-    });
-}
-
-fn serial_trigger(
-    trigger: Option<ResMut<SerialTrigger>>,
-    mut commands: MessageWriter<TakeCommand>,
-    mut notices: MessageWriter<TakeNotice>,
-) {
-    let Some(mut trigger) = trigger else {
-        return;
-    };
-    let trigger = &mut *trigger;
-    let Some(line) = &trigger.line else {
-        return;
-    };
-    let now = Instant::now();
-    for event in line.events().try_iter() {
-        match event {
-            TriggerEvent::Pulse if !trigger.armed => {
-                notices.write(TakeNotice("trigger ignored: not armed yet (homing)".into()));
-            }
-            TriggerEvent::Pulse => {
-                if let Some(action) = trigger.machine.pulse(now) {
-                    trigger_command(action, &mut commands);
-                }
-            }
-            TriggerEvent::Connected(path) => {
-                notices.write(TakeNotice(format!("trigger port {} open", path.display())));
-            }
-            TriggerEvent::Disconnected(problem) => {
-                notices.write(TakeNotice(problem));
-            }
-        }
-    }
-}
-
-/// The tapes' trigger bits and the stop rules, over the frames just taken in.
-fn trigger_frames(
-    trigger: Option<ResMut<SerialTrigger>>,
-    takes: Res<Takes>,
-    readings: Res<TapeReadings>,
-    mut commands: MessageWriter<TakeCommand>,
-) {
-    let Some(mut trigger) = trigger.filter(|t| t.armed) else {
-        return;
-    };
-    if trigger.machine.is_recording() && !takes.is_recording() {
-        // stopped by the user, or it could not start
-        trigger.machine.stopped();
-    }
-    for action in trigger.machine.frames(&readings.received, Instant::now()) {
-        trigger_command(action, &mut commands);
-    }
 }
 
 fn feed_take(mut takes: ResMut<Takes>, mut fed: ResMut<FedEvents>) {
