@@ -1,23 +1,8 @@
 //! What the writers' Euler angles are made from, written for speed: an hour-long export
 //! takes about 60 million of them.
 
-use glam::{Mat3, Quat, Vec3, Vec4};
+use glam::Vec4;
 use std::f32::consts::{FRAC_PI_2, PI};
-
-/// The rotation matrix of `q` times `|q|²`, without normalising: angles taken from
-/// ratios of its entries (as atan2 takes them) are those of the unit quaternion, and the
-/// square root and division of a normalise are left out.
-#[inline]
-pub fn scaled_matrix(q: Quat) -> Mat3 {
-    let (w, x, y, z) = (q.w, q.x, q.y, q.z);
-    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
-    let (xy, xz, yz, wx, wy, wz) = (x * y, x * z, y * z, w * x, w * y, w * z);
-    Mat3::from_cols(
-        Vec3::new(ww + xx - yy - zz, 2.0 * (xy + wz), 2.0 * (xz - wy)),
-        Vec3::new(2.0 * (xy - wz), ww - xx + yy - zz, 2.0 * (yz + wx)),
-        Vec3::new(2.0 * (xz + wy), 2.0 * (yz - wx), ww - xx - yy + zz),
-    )
-}
 
 /// atan(a)/a as a polynomial in a², for a in [0, 1]: a least-squares fit on Chebyshev
 /// nodes reweighted towards minimax. Evaluated in f32 its error is at most 1.4e-7 rad
@@ -33,13 +18,8 @@ const ATAN: [f32; 8] = [
     -0.004_054_565,
 ];
 
-/// The angle of the point (x, y) from the +x axis, in (−π, π], as `f32::atan2`.
-#[inline]
-pub fn atan2(y: f32, x: f32) -> f32 {
-    atan2_4(Vec4::splat(y), Vec4::splat(x)).x
-}
-
-/// Four [`atan2`]s at once, lane by lane: a writer's three Euler angles take one call.
+/// `f32::atan2` four times at once, lane by lane: the angle of each point (x, y) from
+/// the +x axis, in (−π, π]. The writers' Euler angles take four joints a call.
 /// A zero x with a minus sign counts as +0 (no rotation matrix tells the two apart).
 #[inline]
 pub fn atan2_4(y: Vec4, x: Vec4) -> Vec4 {
@@ -64,17 +44,8 @@ pub fn atan2_4(y: Vec4, x: Vec4) -> Vec4 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_scaled_matrix_is_the_rotation_times_the_squared_norm() {
-        for (q, scale) in [
-            (Quat::from_euler(glam::EulerRot::ZXY, 0.3, -1.2, 2.5), 1.0),
-            (Quat::from_rotation_y(-2.0), 0.8),
-            (Quat::from_xyzw(0.1, -0.7, 0.2, 0.6).normalize(), 1.3),
-        ] {
-            let scaled = scaled_matrix(q * scale);
-            let exact = Mat3::from_quat(q) * (scale * scale);
-            assert!(scaled.abs_diff_eq(exact, 1e-6), "{scaled} {exact}");
-        }
+    fn atan2(y: f32, x: f32) -> f32 {
+        atan2_4(Vec4::splat(y), Vec4::splat(x)).x
     }
 
     #[test]

@@ -10,7 +10,7 @@
 //! `toes` the foot knuckle is the foot's End Site; with them it is a joint and the toe tip
 //! its End Site. Joint names are letters only (see the README).
 
-use crate::angles::{atan2, atan2_4, scaled_matrix};
+use crate::angles::atan2_4;
 use crate::text::{Delimiter, TextLine, CM, DEGREES};
 use glam::{Quat, Vec3, Vec4};
 use shapewrap::body::forward_kinematics;
@@ -183,21 +183,43 @@ pub fn t_pose(model: &BodyModel) -> [Quat; JOINT_COUNT] {
 
 /// `Rz(z) · Rx(x) · Ry(y)` → `[z, x, y]` in degrees (BVH's channel order).
 pub fn zxy_degrees(q: Quat) -> [f32; 3] {
-    let m = scaled_matrix(q);
+    zxy_degrees_4([q, Quat::IDENTITY, Quat::IDENTITY, Quat::IDENTITY])[0]
+}
+
+/// [`zxy_degrees`] of four rotations at once, one per lane: the matrix entries, the
+/// square root and the three atan2s of four joints in the same instructions.
+pub fn zxy_degrees_4(q: [Quat; 4]) -> [[f32; 3]; 4] {
+    let lane = |f: fn(&Quat) -> f32| Vec4::new(f(&q[0]), f(&q[1]), f(&q[2]), f(&q[3]));
+    let (w, x, y, z) = (lane(|q| q.w), lane(|q| q.x), lane(|q| q.y), lane(|q| q.z));
+    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
+    // the entries of |q|² times the rotation matrix that the angles are taken from
+    let two = Vec4::splat(2.0);
+    let m21 = two * (y * z + w * x);
+    let m20 = two * (x * z - w * y);
+    let m22 = ww - xx - yy + zz;
+    let m01 = two * (x * y - w * z);
+    let m11 = ww - xx + yy - zz;
     // the third row of Rz·Rx·Ry is (−cos x sin y, sin x, cos x cos y); atan2 rather than
     // asin keeps full precision near ±90°
-    let sin_x = m.y_axis.z;
-    let cos_x = (m.x_axis.z * m.x_axis.z + m.z_axis.z * m.z_axis.z).sqrt();
-    let [x, mut z, mut y, _] = atan2_4(
-        Vec4::new(sin_x, -m.y_axis.x, -m.x_axis.z, 0.0),
-        Vec4::new(cos_x, m.y_axis.y, m.z_axis.z, 1.0),
-    )
-    .to_array();
-    if cos_x <= 1e-6 * q.length_squared() {
-        // gimbal: Y folded into Z
-        (z, y) = (atan2(m.x_axis.y, m.x_axis.x), 0.0);
+    let cos_x = (m20 * m20 + m22 * m22).sqrt();
+    let angle_x = atan2_4(m21, cos_x);
+    let mut angle_z = atan2_4(-m01, m11);
+    let mut angle_y = atan2_4(-m20, m22);
+    let gimbal = cos_x.cmple(Vec4::splat(1e-6) * (ww + xx + yy + zz));
+    if gimbal.any() {
+        // Y folded into Z
+        let m10 = two * (x * y + w * z);
+        let m00 = ww + xx - yy - zz;
+        angle_z = Vec4::select(gimbal, atan2_4(m10, m00), angle_z);
+        angle_y = Vec4::select(gimbal, Vec4::ZERO, angle_y);
     }
-    [z.to_degrees(), x.to_degrees(), y.to_degrees()]
+    let degrees = Vec4::splat(180.0 / std::f32::consts::PI);
+    let (z, x, y) = (
+        (angle_z * degrees).to_array(),
+        (angle_x * degrees).to_array(),
+        (angle_y * degrees).to_array(),
+    );
+    std::array::from_fn(|i| [z[i], x[i], y[i]])
 }
 
 /// The rotation of BVH channel values `[z, x, y]` in degrees.
@@ -257,15 +279,23 @@ impl<W: Write + Seek> BvhWriter<W> {
         }
         // all angles first, then all digits: the joints' angles are independent of each
         // other and overlap in the processor
-        for (angles, joint) in self.angles.iter_mut().zip(&self.skeleton.joints) {
-            let own = self.deltas[joint.joint.index()];
+        let joints = &self.skeleton.joints;
+        let deltas = &self.deltas;
+        let local = |i: usize| {
+            let Some(joint) = joints.get(i) else {
+                return Quat::IDENTITY;
+            };
+            let own = deltas[joint.joint.index()];
             let local = match joint.parent {
                 None => own,
-                Some(p) => self.deltas[self.skeleton.joints[p].joint.index()].inverse() * own,
+                Some(p) => deltas[joints[p].joint.index()].inverse() * own,
             };
             // turned into BVH's axes: the quarter turn about Y only permutes the vector part
-            let local = Quat::from_xyzw(-local.z, local.y, local.x, local.w);
-            *angles = zxy_degrees(local);
+            Quat::from_xyzw(-local.z, local.y, local.x, local.w)
+        };
+        for (chunk, angles) in self.angles.chunks_mut(4).enumerate() {
+            let four = zxy_degrees_4(std::array::from_fn(|k| local(4 * chunk + k)));
+            angles.copy_from_slice(&four[..angles.len()]);
         }
         self.line.clear();
         self.line
@@ -312,6 +342,22 @@ mod tests {
                 assert!((a - b).abs() < 0.01, "{angles:?} {back:?}");
             }
         }
+    }
+
+    #[test]
+    fn four_lanes_are_four_rotations() {
+        let quats = [
+            from_zxy_degrees([30.0, 90.0, 20.0]),
+            from_zxy_degrees([-120.0, 10.0, 45.0]),
+            from_zxy_degrees([5.0, -89.0, -170.0]),
+            Quat::from_xyzw(0.1, 0.2, -0.3, 0.9).normalize(),
+        ];
+        let four = zxy_degrees_4(quats);
+        for (lane, q) in four.iter().zip(quats) {
+            assert_eq!(*lane, zxy_degrees(q));
+        }
+        assert_eq!(four[0][2], 0.0, "the gimbal lane folds Y into Z");
+        assert!((four[1][0] + 120.0).abs() < 0.01 && (four[1][2] - 45.0).abs() < 0.01);
     }
 
     #[test]

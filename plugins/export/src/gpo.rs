@@ -9,7 +9,7 @@
 //! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
 //! homing) yaw and roll turn about the same axis; roll is then written 0.
 
-use crate::angles::{atan2, atan2_4, scaled_matrix};
+use crate::angles::atan2_4;
 use crate::text::{Delimiter, TextFile, DEGREES, MM};
 use glam::{Quat, Vec4};
 use shapewrap::skeleton::{Digit, Joint, Side};
@@ -121,21 +121,43 @@ impl GpoLayout {
 
 /// Roll, pitch and yaw (degrees) of a bone orientation: `R = Ry(yaw) · Rz(pitch) · Rx(roll)`.
 pub fn roll_pitch_yaw(rotation: Quat) -> [f32; 3] {
-    let m = scaled_matrix(rotation);
+    roll_pitch_yaw_4([rotation, Quat::IDENTITY, Quat::IDENTITY, Quat::IDENTITY])[0]
+}
+
+/// [`roll_pitch_yaw`] of four rotations at once, one per lane.
+pub fn roll_pitch_yaw_4(q: [Quat; 4]) -> [[f32; 3]; 4] {
+    let lane = |f: fn(&Quat) -> f32| Vec4::new(f(&q[0]), f(&q[1]), f(&q[2]), f(&q[3]));
+    let (w, x, y, z) = (lane(|q| q.w), lane(|q| q.x), lane(|q| q.y), lane(|q| q.z));
+    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
+    // the entries of |q|² times the rotation matrix that the angles are taken from
+    let two = Vec4::splat(2.0);
+    let m00 = ww + xx - yy - zz;
+    let m10 = two * (x * y + w * z);
+    let m20 = two * (x * z - w * y);
+    let m11 = ww - xx + yy - zz;
+    let m21 = two * (y * z - w * x);
     // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch); atan2 rather than asin
     // keeps full precision for bones near vertical (the spine and head); the second row
     // of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
-    let cos_pitch = (m.x_axis.x * m.x_axis.x + m.x_axis.z * m.x_axis.z).sqrt();
-    let [pitch, mut yaw, mut roll, _] = atan2_4(
-        Vec4::new(m.x_axis.y, -m.x_axis.z, -m.z_axis.y, 0.0),
-        Vec4::new(cos_pitch, m.x_axis.x, m.y_axis.y, 1.0),
-    )
-    .to_array();
-    if cos_pitch <= 1e-6 * rotation.length_squared() {
+    let cos_pitch = (m00 * m00 + m20 * m20).sqrt();
+    let pitch = atan2_4(m10, cos_pitch);
+    let mut yaw = atan2_4(-m20, m00);
+    let mut roll = atan2_4(-m21, m11);
+    let vertical = cos_pitch.cmple(Vec4::splat(1e-6) * (ww + xx + yy + zz));
+    if vertical.any() {
         // straight up or down: R · Z = (sin yaw, 0, cos yaw) with roll taken as 0
-        (yaw, roll) = (atan2(m.z_axis.x, m.z_axis.z), 0.0);
+        let m02 = two * (x * z + w * y);
+        let m22 = ww - xx - yy + zz;
+        yaw = Vec4::select(vertical, atan2_4(m02, m22), yaw);
+        roll = Vec4::select(vertical, Vec4::ZERO, roll);
     }
-    [roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()]
+    let degrees = Vec4::splat(180.0 / std::f32::consts::PI);
+    let (roll, pitch, yaw) = (
+        (roll * degrees).to_array(),
+        (pitch * degrees).to_array(),
+        (yaw * degrees).to_array(),
+    );
+    std::array::from_fn(|i| [roll[i], pitch[i], yaw[i]])
 }
 
 /// The rotation of roll, pitch and yaw in degrees (the inverse of [`roll_pitch_yaw`]).
@@ -151,13 +173,25 @@ pub struct GpoWriter<W: Write> {
     file: TextFile<W>,
     /// Each item's three values for the line being written.
     values: Vec<[f32; 3]>,
+    /// The angle items: their place in the line and their joint.
+    angle_items: Vec<(usize, Joint)>,
 }
 
 impl<W: Write> GpoWriter<W> {
     /// A writer with this layout; wrap files in a `BufWriter`.
     pub fn new(out: W, layout: GpoLayout, delimiter: Delimiter) -> Self {
+        let angle_items = layout
+            .items
+            .iter()
+            .enumerate()
+            .filter_map(|(i, item)| match item {
+                GpoItem::Angles(joint) => Some((i, *joint)),
+                GpoItem::Position(_) => None,
+            })
+            .collect();
         GpoWriter {
             values: vec![[0.0; 3]; layout.items.len()],
+            angle_items,
             layout,
             file: TextFile::new(out, delimiter),
         }
@@ -172,10 +206,19 @@ impl<W: Write> GpoWriter<W> {
         // all angles first, then all digits: the bones' angles are independent of each
         // other and overlap in the processor
         for (values, item) in self.values.iter_mut().zip(&self.layout.items) {
-            *values = match *item {
-                GpoItem::Position(joint) => pose.position(joint).to_array(),
-                GpoItem::Angles(joint) => roll_pitch_yaw(pose.rotation(joint)),
-            };
+            if let GpoItem::Position(joint) = *item {
+                *values = pose.position(joint).to_array();
+            }
+        }
+        for chunk in self.angle_items.chunks(4) {
+            let rotations = std::array::from_fn(|k| {
+                chunk
+                    .get(k)
+                    .map_or(Quat::IDENTITY, |(_, j)| pose.rotation(*j))
+            });
+            for ((at, _), angles) in chunk.iter().zip(roll_pitch_yaw_4(rotations)) {
+                self.values[*at] = angles;
+            }
         }
         let line = self.file.line();
         for (values, item) in self.values.iter().zip(&self.layout.items) {
@@ -298,6 +341,25 @@ mod tests {
                 assert!((a - b).abs() < 0.01, "{angles:?} → {back:?}");
             }
         }
+    }
+
+    #[test]
+    fn four_lanes_are_four_rotations() {
+        let quats = [
+            from_roll_pitch_yaw([10.0, 90.0, 30.0]),
+            from_roll_pitch_yaw([-40.0, 20.0, 135.0]),
+            from_roll_pitch_yaw([170.0, -60.0, -10.0]),
+            Quat::from_xyzw(-0.2, 0.5, 0.1, 0.8).normalize(),
+        ];
+        let four = roll_pitch_yaw_4(quats);
+        for (lane, q) in four.iter().zip(quats) {
+            assert_eq!(*lane, roll_pitch_yaw(q));
+        }
+        assert_eq!(four[0][0], 0.0, "straight up: roll taken as 0");
+        let [roll, pitch, yaw] = four[1];
+        assert!(
+            (roll + 40.0).abs() < 0.01 && (pitch - 20.0).abs() < 0.01 && (yaw - 135.0).abs() < 0.01
+        );
     }
 
     #[test]
