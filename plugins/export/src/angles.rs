@@ -1,8 +1,64 @@
 //! What the writers' Euler angles are made from, written for speed: an hour-long export
 //! takes about 60 million of them.
 
-use glam::Vec4;
+use glam::{Quat, Vec4};
 use std::f32::consts::{FRAC_PI_2, PI};
+
+/// Four rotations' matrices times |q|², entry by entry, one rotation per lane: what the
+/// writers' Euler angles are read from (ratios of entries, so no normalising is needed).
+pub struct ScaledMatrices {
+    w: Vec4,
+    x: Vec4,
+    y: Vec4,
+    z: Vec4,
+}
+
+impl ScaledMatrices {
+    pub fn new(q: [Quat; 4]) -> Self {
+        let lane = |f: fn(&Quat) -> f32| Vec4::new(f(&q[0]), f(&q[1]), f(&q[2]), f(&q[3]));
+        ScaledMatrices {
+            w: lane(|q| q.w),
+            x: lane(|q| q.x),
+            y: lane(|q| q.y),
+            z: lane(|q| q.z),
+        }
+    }
+
+    /// |q|².
+    pub fn norm(&self) -> Vec4 {
+        self.w * self.w + self.x * self.x + self.y * self.y + self.z * self.z
+    }
+
+    /// The entry at `row`, `column` (0 to 2).
+    pub fn entry(&self, row: usize, column: usize) -> Vec4 {
+        let (w, x, y, z) = (self.w, self.x, self.y, self.z);
+        let two = Vec4::splat(2.0);
+        match (row, column) {
+            (0, 0) => w * w + x * x - y * y - z * z,
+            (1, 1) => w * w - x * x + y * y - z * z,
+            (2, 2) => w * w - x * x - y * y + z * z,
+            (0, 1) => two * (x * y - w * z),
+            (1, 0) => two * (x * y + w * z),
+            (0, 2) => two * (x * z + w * y),
+            (2, 0) => two * (x * z - w * y),
+            (1, 2) => two * (y * z - w * x),
+            (2, 1) => two * (y * z + w * x),
+            _ => unreachable!("a 3 × 3 matrix"),
+        }
+    }
+}
+
+/// Three angles of four rotations (radians, one rotation per lane) as each rotation's
+/// three angles in degrees.
+pub fn degrees_by_rotation(a: Vec4, b: Vec4, c: Vec4) -> [[f32; 3]; 4] {
+    let degrees = Vec4::splat(180.0 / PI);
+    let (a, b, c) = (
+        (a * degrees).to_array(),
+        (b * degrees).to_array(),
+        (c * degrees).to_array(),
+    );
+    std::array::from_fn(|i| [a[i], b[i], c[i]])
+}
 
 /// atan(a)/a as a polynomial in a², for a in [0, 1]: a least-squares fit on Chebyshev
 /// nodes reweighted towards minimax. Evaluated in f32 its error is at most 1.4e-7 rad

@@ -10,7 +10,7 @@
 //! `toes` the foot knuckle is the foot's End Site; with them it is a joint and the toe tip
 //! its End Site. Joint names are letters only (see the README).
 
-use crate::angles::atan2_4;
+use crate::angles::{atan2_4, degrees_by_rotation, ScaledMatrices};
 use crate::text::{Delimiter, TextLine, CM, DEGREES};
 use glam::{Quat, Vec3, Vec4};
 use shapewrap::body::forward_kinematics;
@@ -189,37 +189,21 @@ pub fn zxy_degrees(q: Quat) -> [f32; 3] {
 /// [`zxy_degrees`] of four rotations at once, one per lane: the matrix entries, the
 /// square root and the three atan2s of four joints in the same instructions.
 pub fn zxy_degrees_4(q: [Quat; 4]) -> [[f32; 3]; 4] {
-    let lane = |f: fn(&Quat) -> f32| Vec4::new(f(&q[0]), f(&q[1]), f(&q[2]), f(&q[3]));
-    let (w, x, y, z) = (lane(|q| q.w), lane(|q| q.x), lane(|q| q.y), lane(|q| q.z));
-    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
-    // the entries of |q|² times the rotation matrix that the angles are taken from
-    let two = Vec4::splat(2.0);
-    let m21 = two * (y * z + w * x);
-    let m20 = two * (x * z - w * y);
-    let m22 = ww - xx - yy + zz;
-    let m01 = two * (x * y - w * z);
-    let m11 = ww - xx + yy - zz;
+    let m = ScaledMatrices::new(q);
+    let (m20, m22) = (m.entry(2, 0), m.entry(2, 2));
     // the third row of Rz·Rx·Ry is (−cos x sin y, sin x, cos x cos y); atan2 rather than
     // asin keeps full precision near ±90°
     let cos_x = (m20 * m20 + m22 * m22).sqrt();
-    let angle_x = atan2_4(m21, cos_x);
-    let mut angle_z = atan2_4(-m01, m11);
-    let mut angle_y = atan2_4(-m20, m22);
-    let gimbal = cos_x.cmple(Vec4::splat(1e-6) * (ww + xx + yy + zz));
+    let x = atan2_4(m.entry(2, 1), cos_x);
+    let mut z = atan2_4(-m.entry(0, 1), m.entry(1, 1));
+    let mut y = atan2_4(-m20, m22);
+    let gimbal = cos_x.cmple(Vec4::splat(1e-6) * m.norm());
     if gimbal.any() {
         // Y folded into Z
-        let m10 = two * (x * y + w * z);
-        let m00 = ww + xx - yy - zz;
-        angle_z = Vec4::select(gimbal, atan2_4(m10, m00), angle_z);
-        angle_y = Vec4::select(gimbal, Vec4::ZERO, angle_y);
+        z = Vec4::select(gimbal, atan2_4(m.entry(1, 0), m.entry(0, 0)), z);
+        y = Vec4::select(gimbal, Vec4::ZERO, y);
     }
-    let degrees = Vec4::splat(180.0 / std::f32::consts::PI);
-    let (z, x, y) = (
-        (angle_z * degrees).to_array(),
-        (angle_x * degrees).to_array(),
-        (angle_y * degrees).to_array(),
-    );
-    std::array::from_fn(|i| [z[i], x[i], y[i]])
+    degrees_by_rotation(z, x, y)
 }
 
 /// The rotation of BVH channel values `[z, x, y]` in degrees.

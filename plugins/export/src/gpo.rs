@@ -9,7 +9,7 @@
 //! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
 //! homing) yaw and roll turn about the same axis; roll is then written 0.
 
-use crate::angles::atan2_4;
+use crate::angles::{atan2_4, degrees_by_rotation, ScaledMatrices};
 use crate::text::{Delimiter, TextFile, DEGREES, MM};
 use glam::{Quat, Vec4};
 use shapewrap::skeleton::{Digit, Joint, Side};
@@ -126,38 +126,22 @@ pub fn roll_pitch_yaw(rotation: Quat) -> [f32; 3] {
 
 /// [`roll_pitch_yaw`] of four rotations at once, one per lane.
 pub fn roll_pitch_yaw_4(q: [Quat; 4]) -> [[f32; 3]; 4] {
-    let lane = |f: fn(&Quat) -> f32| Vec4::new(f(&q[0]), f(&q[1]), f(&q[2]), f(&q[3]));
-    let (w, x, y, z) = (lane(|q| q.w), lane(|q| q.x), lane(|q| q.y), lane(|q| q.z));
-    let (ww, xx, yy, zz) = (w * w, x * x, y * y, z * z);
-    // the entries of |q|² times the rotation matrix that the angles are taken from
-    let two = Vec4::splat(2.0);
-    let m00 = ww + xx - yy - zz;
-    let m10 = two * (x * y + w * z);
-    let m20 = two * (x * z - w * y);
-    let m11 = ww - xx + yy - zz;
-    let m21 = two * (y * z - w * x);
+    let m = ScaledMatrices::new(q);
+    let (m00, m20) = (m.entry(0, 0), m.entry(2, 0));
     // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch); atan2 rather than asin
     // keeps full precision for bones near vertical (the spine and head); the second row
     // of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
     let cos_pitch = (m00 * m00 + m20 * m20).sqrt();
-    let pitch = atan2_4(m10, cos_pitch);
+    let pitch = atan2_4(m.entry(1, 0), cos_pitch);
     let mut yaw = atan2_4(-m20, m00);
-    let mut roll = atan2_4(-m21, m11);
-    let vertical = cos_pitch.cmple(Vec4::splat(1e-6) * (ww + xx + yy + zz));
+    let mut roll = atan2_4(-m.entry(1, 2), m.entry(1, 1));
+    let vertical = cos_pitch.cmple(Vec4::splat(1e-6) * m.norm());
     if vertical.any() {
         // straight up or down: R · Z = (sin yaw, 0, cos yaw) with roll taken as 0
-        let m02 = two * (x * z + w * y);
-        let m22 = ww - xx - yy + zz;
-        yaw = Vec4::select(vertical, atan2_4(m02, m22), yaw);
+        yaw = Vec4::select(vertical, atan2_4(m.entry(0, 2), m.entry(2, 2)), yaw);
         roll = Vec4::select(vertical, Vec4::ZERO, roll);
     }
-    let degrees = Vec4::splat(180.0 / std::f32::consts::PI);
-    let (roll, pitch, yaw) = (
-        (roll * degrees).to_array(),
-        (pitch * degrees).to_array(),
-        (yaw * degrees).to_array(),
-    );
-    std::array::from_fn(|i| [roll[i], pitch[i], yaw[i]])
+    degrees_by_rotation(roll, pitch, yaw)
 }
 
 /// The rotation of roll, pitch and yaw in degrees (the inverse of [`roll_pitch_yaw`]).
