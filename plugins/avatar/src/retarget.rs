@@ -195,6 +195,8 @@ pub struct Rig {
     pub rest: Vec<(Vec3, Quat)>,
     /// The world transform above the skeleton's root (an armature node's, say).
     pub above: Mat4,
+    /// Every bone, each after its parent.
+    order: Vec<usize>,
 }
 
 impl Rig {
@@ -236,6 +238,16 @@ impl Rig {
             above = local(node) * above;
             at = parent_node(node.index());
         }
+        let depth = |mut bone: usize| {
+            let mut depth = 0;
+            while let Some(parent) = parents[bone] {
+                bone = parent;
+                depth += 1;
+            }
+            depth
+        };
+        let mut order: Vec<usize> = (0..joints.len()).collect();
+        order.sort_by_key(|&b| depth(b));
         Ok(Rig {
             names: joints
                 .iter()
@@ -244,7 +256,13 @@ impl Rig {
             parents,
             rest,
             above,
+            order,
         })
+    }
+
+    /// Every bone, each after its parent.
+    pub fn parents_first(&self) -> &[usize] {
+        &self.order
     }
 
     pub fn find(&self, name: &str) -> Option<usize> {
@@ -255,10 +273,7 @@ impl Rig {
     pub fn world(&self, local: &[Quat]) -> Vec<(Vec3, Quat)> {
         let (_, above_rotation, above_translation) = self.above.to_scale_rotation_translation();
         let mut world: Vec<Option<(Vec3, Quat)>> = vec![None; self.names.len()];
-        // parents come before children in any order of visiting by depth
-        let mut order: Vec<usize> = (0..self.names.len()).collect();
-        order.sort_by_key(|&b| self.depth(b));
-        for b in order {
+        for &b in &self.order {
             let (parent_position, parent_rotation) = match self.parents[b] {
                 Some(p) => world[p].expect("parents first"),
                 None => (above_translation, above_rotation),
@@ -267,15 +282,6 @@ impl Rig {
             world[b] = Some((position, parent_rotation * local[b]));
         }
         world.into_iter().map(|w| w.expect("every bone")).collect()
-    }
-
-    fn depth(&self, mut bone: usize) -> usize {
-        let mut depth = 0;
-        while let Some(parent) = self.parents[bone] {
-            bone = parent;
-            depth += 1;
-        }
-        depth
     }
 }
 
@@ -307,9 +313,7 @@ impl Retarget {
         // points to its first following child as in our T-pose
         let bones = rig.names.len();
         let mut corrected_rest = vec![Quat::IDENTITY; bones];
-        let mut order: Vec<usize> = (0..bones).collect();
-        order.sort_by_key(|&b| rig.depth(b));
-        for b in order {
+        for &b in rig.parents_first() {
             let carried = match rig.parents[b] {
                 Some(p) => corrected_rest[p] * rest_world[p].1.inverse(),
                 None => Quat::IDENTITY,
@@ -356,10 +360,8 @@ impl Retarget {
         let (_, above, _) = self.rig.above.to_scale_rotation_translation();
         let mut world = vec![Quat::IDENTITY; self.rig.names.len()];
         let mut local = vec![Quat::IDENTITY; self.rig.names.len()];
-        let mut order: Vec<usize> = (0..self.rig.names.len()).collect();
-        order.sort_by_key(|&b| self.rig.depth(b));
         let frame = frame();
-        for b in order {
+        for &b in self.rig.parents_first() {
             let parent_world = self.rig.parents[b].map_or(above, |p| world[p]);
             world[b] = match self.joints[b] {
                 Some(joint) => {
