@@ -1,10 +1,8 @@
 //! ShapeRecorder's Output Settings: every option of the manual's dialog, kept in a TOML
-//! file and applied live. The output server is started, restarted or stopped as its
-//! options change; the joint-data formats and delimiter apply to every recording made
-//! after the change; the triggered-output properties to the next triggered session.
+//! file. The output server is started, restarted or stopped as its options change; the
+//! formats and triggered-output properties are kept for the studio's recordings.
 
 use crate::app::StreamOptions;
-use crate::offline::{AutoExport, JointFiles, JointFormat};
 use anyhow::{bail, Context, Result};
 use bevy::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -195,37 +193,6 @@ impl OutputSettings {
             delimiter: self.delimiter(),
             vmc: None,
         })
-    }
-
-    /// The joint-data files of a recording named `base` (`base.txt`, `base.bvh`, …).
-    pub fn joint_files(&self, base: &Path) -> JointFiles {
-        let with = |on: bool, suffix: &str| on.then(|| base.with_extension(suffix));
-        JointFiles {
-            gpo: with(self.global_position_and_orientation, "txt"),
-            c3d: with(self.c3d, "c3d"),
-            bvh: with(self.bvh, "bvh"),
-            mobu: with(self.motionbuilder, "mobu.txt"),
-            pbt: None,
-            toes: self.bvh_toes,
-            delimiter: self.delimiter(),
-        }
-    }
-
-    /// What is written after each triggered file closes.
-    pub fn after_trigger(&self) -> AutoExport {
-        let mut formats = Vec::new();
-        if self.trigger.save_cartesian {
-            formats.push(JointFormat::Gpo);
-        }
-        if self.trigger.save_joint_data {
-            formats.extend(self.bvh.then_some(JointFormat::Bvh));
-            formats.extend(self.c3d.then_some(JointFormat::C3d));
-        }
-        AutoExport {
-            formats,
-            toes: self.bvh_toes,
-            delimiter: self.delimiter(),
-        }
     }
 }
 
