@@ -215,15 +215,11 @@ fn receive_frames(
     readings.received.clear();
     let now = Instant::now();
     let from_readers = input.iter().flat_map(|input| input.0.events().try_iter());
-    let events: Vec<ReaderEvent> = held
-        .0
-        .drain(..)
-        .chain(fed.0.drain(..))
-        .chain(from_readers)
-        .collect();
+    // last update's held-over events first; this update's may be held over again
+    let mut earlier = std::mem::take(&mut held.0);
     // once a tape has a frame this update, its later events wait, in order
     let mut waiting = [false; PARTS];
-    for event in events {
+    for event in earlier.drain(..).chain(fed.0.drain(..)).chain(from_readers) {
         let part = match &event {
             ReaderEvent::Connected { part, .. } | ReaderEvent::Disconnected { part, .. } => *part,
             ReaderEvent::Frame(frame) => frame.part,
@@ -271,6 +267,10 @@ fn receive_frames(
                 readings.received.push(frame);
             }
         }
+    }
+    if held.0.is_empty() {
+        // keep the allocation for the next time something is held over
+        held.0 = earlier;
     }
     for status in statuses.0.iter_mut().filter(|s| s.connected) {
         status.count_rate(now);
