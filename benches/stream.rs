@@ -76,6 +76,7 @@ fn main() {
             delimiter: export::Delimiter::Space,
             vmc: None,
         }),
+        output_settings: None,
     };
     let mut app = headless_app(options).expect("the live app");
     let server = app.world().resource::<OutputStream>().server.address();

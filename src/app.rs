@@ -2,6 +2,7 @@
 //! status line), and the calibration session that starts every capture.
 
 use crate::offline::{export_take, AutoExport, JointFiles, TakeExport};
+use crate::settings::{OutputSettings, OutputSettingsPlugin, StreamedSuit};
 use anyhow::{bail, Context, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
@@ -60,6 +61,9 @@ pub struct LiveOptions {
     pub trigger: Option<TriggerOptions>,
     /// The output server.
     pub stream: Option<StreamOptions>,
+    /// The studio's Output Settings instead of `stream`: the output server follows them
+    /// as they change.
+    pub output_settings: Option<OutputSettings>,
 }
 
 /// The output server's settings and the lines it sends.
@@ -159,7 +163,7 @@ const SIM_HOMING_HOLD: Duration = Duration::from_millis(300);
 
 /// Where a session is in its calibration.
 #[derive(Resource, Clone, Debug, PartialEq)]
-enum Session {
+pub(crate) enum Session {
     WaitingForTapes,
     CapturingFlat { captured: usize },
     HoldingHoming { since: Instant },
@@ -266,6 +270,13 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     app.add_message::<StreamNotice>();
     if let Some(stream) = &options.stream {
         stream.add_to(&mut app, &model, &parts, options.poll_hz)?;
+    } else if let Some(settings) = options.output_settings {
+        app.insert_resource(settings)
+            .insert_resource(StreamedSuit {
+                parts: parts.clone(),
+                rate_hz: options.poll_hz,
+            })
+            .add_plugins((StreamPlugin, OutputSettingsPlugin));
     }
     let reader = SuitReader::start(ports, reader_config);
     app.set_runner(run_on_frames);

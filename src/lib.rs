@@ -1,7 +1,8 @@
-//! The shapestudio app: plugin assembly for the headless and (later) windowed studio,
+//! The shapestudio app: plugin assembly for the headless capture and the studio window,
 //! and offline export.
 
 pub mod app;
 pub mod offline;
 pub mod playback;
 pub mod settings;
+pub mod studio;

@@ -7,6 +7,8 @@ use shapestudio::offline::{
     export_simulated, export_take, stop_flag, AutoExport, JointFiles, JointFormat, SimExport,
     TakeExport,
 };
+use shapestudio::studio::screenshots::ScreenshotScript;
+use shapestudio::studio::StudioOptions;
 use shapewrap::reader::{list_ports, PortConfig};
 use shapewrap::sim::{Motion, SimConfig, SimSuit, SimTriggerLine};
 use shapewrap::{BodyPart, Subject};
@@ -249,7 +251,7 @@ struct CheckArgs {
 
 #[derive(Args)]
 struct LiveArgs {
-    /// Run without a window (the only mode until the studio window lands).
+    /// Run without a window: the capture alone, with a status line each second.
     #[arg(long)]
     headless: bool,
     /// A tape's port, as PART=PATH (left-arm, right-arm, left-leg, right-leg, back, head,
@@ -290,6 +292,67 @@ struct LiveArgs {
     /// Record joint data to these files from homing on.
     #[command(flatten)]
     files: FileArgs,
+    /// The studio window (unless --headless).
+    #[command(flatten)]
+    window: WindowArgs,
+}
+
+#[derive(Args)]
+struct WindowArgs {
+    /// A glTF character (.glb or .gltf) to retarget the performer onto, shown beside the
+    /// mannequin.
+    #[arg(long, value_name = "FILE")]
+    avatar: Option<PathBuf>,
+    /// The character's bone map (TOML: bone name = ShapeWrap joint); default: guessed
+    /// from its bone names (our mannequin's, Mixamo's or VRM's).
+    #[arg(long, value_name = "FILE")]
+    bone_map: Option<PathBuf>,
+    /// Mirror mode: left and right swapped, as the performer sees themselves.
+    #[arg(long)]
+    mirror: bool,
+    /// The Output Settings file (default: $XDG_CONFIG_HOME/shapestudio/output-settings.toml).
+    #[arg(long, value_name = "FILE")]
+    settings: Option<PathBuf>,
+    /// Save screenshots (shot-1.png, shot-2.png, …) into DIR at the --screenshot-at
+    /// times, then close.
+    #[arg(long, value_name = "DIR")]
+    screenshot: Option<PathBuf>,
+    /// Seconds after homing at which the screenshots are taken.
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        value_delimiter = ',',
+        default_value = "2,4"
+    )]
+    screenshot_at: Vec<f64>,
+    /// The window's size, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = parse_size)]
+    window_size: (u32, u32),
+}
+
+impl Default for WindowArgs {
+    /// What the arguments' defaults give (for `shapestudio` with none).
+    fn default() -> Self {
+        WindowArgs {
+            avatar: None,
+            bone_map: None,
+            mirror: false,
+            settings: None,
+            screenshot: None,
+            screenshot_at: vec![2.0, 4.0],
+            window_size: (1280, 800),
+        }
+    }
+}
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once('x')
+        .ok_or_else(|| format!("`{text}` is not WIDTHxHEIGHT"))?;
+    match (w.parse::<u32>(), h.parse::<u32>()) {
+        (Ok(w), Ok(h)) if (64..=16384).contains(&w) && (64..=16384).contains(&h) => Ok((w, h)),
+        _ => Err(format!("`{text}` is not WIDTHxHEIGHT (64 to 16384 each)")),
+    }
 }
 
 #[derive(Args)]
@@ -384,7 +447,7 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         None => live(LiveArgs {
-            headless: true,
+            headless: false,
             ports: Vec::new(),
             calibration_dir: None,
             subject: None,
@@ -397,6 +460,7 @@ fn main() -> Result<()> {
             remote_trigger: None,
             takes_dir: PathBuf::from("takes"),
             files: FileArgs::default(),
+            window: WindowArgs::default(),
         }),
         Some(Command::Live(args)) => live(args),
         Some(Command::Simulate(args)) => simulate(args),
@@ -606,8 +670,37 @@ fn check(args: CheckArgs) -> Result<()> {
     Ok(())
 }
 
-fn live(args: LiveArgs) -> Result<()> {
-    app::run_headless(live_options(args)?)
+fn live(mut args: LiveArgs) -> Result<()> {
+    if args.headless {
+        return app::run_headless(live_options(args)?);
+    }
+    let window = std::mem::take(&mut args.window);
+    let screenshots = match window.screenshot {
+        Some(dir) => {
+            let mut at = Vec::new();
+            for seconds in window.screenshot_at {
+                if !(seconds.is_finite() && seconds >= 0.0) {
+                    bail!("--screenshot-at {seconds} is not a time");
+                }
+                at.push(Duration::from_secs_f64(seconds));
+            }
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            Some(ScreenshotScript::new(dir, at))
+        }
+        None => None,
+    };
+    shapestudio::studio::run_studio(StudioOptions {
+        live: live_options(args)?,
+        avatar: window.avatar,
+        bone_map: window.bone_map,
+        mirror: window.mirror,
+        settings_path: window
+            .settings
+            .unwrap_or_else(shapestudio::settings::OutputSettings::default_path),
+        screenshots,
+        window_size: window.window_size,
+    })
 }
 
 fn trigger(args: TriggerArgs) -> Result<()> {
@@ -645,9 +738,6 @@ fn trigger(args: TriggerArgs) -> Result<()> {
 }
 
 fn live_options(args: LiveArgs) -> Result<LiveOptions> {
-    if !args.headless {
-        eprintln!("the studio window is not built yet: running headless");
-    }
     let mut seen = std::collections::BTreeSet::new();
     for port in &args.ports {
         if !seen.insert(port.part) {
@@ -678,6 +768,7 @@ fn live_options(args: LiveArgs) -> Result<LiveOptions> {
         takes_dir: args.takes_dir,
         trigger: None,
         stream: None,
+        output_settings: None,
     };
     Ok(options)
 }

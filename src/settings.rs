@@ -1,198 +1,47 @@
-//! ShapeRecorder's Output Settings: every option of the manual's dialog, kept in a TOML
-//! file. The output server is started, restarted or stopped as its options change; the
-//! formats and triggered-output properties are kept for the studio's recordings.
+//! The Output Settings applied: the output server is started, restarted or stopped as
+//! its options change, and take exports write the formats they check. The settings
+//! themselves (and their file) are the console's.
 
 use crate::app::StreamOptions;
-use anyhow::{bail, Context, Result};
+use crate::offline::{AutoExport, JointFormat};
 use bevy::prelude::*;
-use serde::{Deserialize, Serialize};
+pub use console::settings::{OutputSettings, TriggeredOutput};
 use shapewrap::{BodyModel, BodyPart};
-use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
 use stream::{OutputStream, ServerConfig, StreamFormat};
 
-#[derive(Resource, Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct OutputSettings {
-    /// "Implement output server".
-    pub output_server: bool,
-    /// The server's IP address and port.
-    pub server_address: SocketAddr,
-    /// "Client must request each sample".
-    pub request_per_sample: bool,
-    /// The joint-data formats: Global Position and Orientation, C3D, BVH (with toes),
-    /// MotionBuilder. The output server sends MotionBuilder lines when that box is
-    /// checked and GPO otherwise, as the manual allows those two.
-    pub global_position_and_orientation: bool,
-    pub c3d: bool,
-    pub bvh: bool,
-    pub bvh_toes: bool,
-    pub motionbuilder: bool,
-    /// "Comma delimited".
-    pub comma_delimited: bool,
-    /// "Serial Port Triggered" and its Triggered Output Properties.
-    pub serial_port_triggered: bool,
-    pub trigger: TriggeredOutput,
-}
-
-/// The Triggered Output Properties.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct TriggeredOutput {
-    pub port: Option<PathBuf>,
-    /// "Stop collecting data after N samples".
-    pub stop_after_samples: Option<u64>,
-    /// "Stop collecting data after time limit" (seconds).
-    pub stop_after_seconds: Option<f64>,
-    /// "Stop collecting data after 2nd high to low transition on RX line".
-    pub stop_on_second_transition: bool,
-    /// "Append data to current file".
-    pub append: bool,
-    /// The base file name.
-    pub base: PathBuf,
-    /// Save Cartesian (Global Position and Orientation) data after each file closes.
-    pub save_cartesian: bool,
-    /// Save joint data (the checked BVH / C3D formats) after each file closes.
-    pub save_joint_data: bool,
-}
-
-impl Default for TriggeredOutput {
-    fn default() -> Self {
-        TriggeredOutput {
-            port: None,
-            stop_after_samples: None,
-            stop_after_seconds: None,
-            stop_on_second_transition: true,
-            append: false,
-            base: PathBuf::from("takes/take"),
-            save_cartesian: false,
-            save_joint_data: false,
-        }
-    }
-}
-
-impl Default for OutputSettings {
-    fn default() -> Self {
-        OutputSettings {
-            output_server: false,
-            server_address: SocketAddr::from(([127, 0, 0, 1], stream::server::DEFAULT_PORT)),
-            request_per_sample: false,
-            global_position_and_orientation: true,
-            c3d: false,
-            bvh: true,
-            bvh_toes: false,
-            motionbuilder: false,
-            comma_delimited: false,
-            serial_port_triggered: false,
-            trigger: TriggeredOutput::default(),
-        }
-    }
-}
-
-impl OutputSettings {
-    /// The settings file: `$XDG_CONFIG_HOME/shapestudio/output-settings.toml`, or under
-    /// `~/.config`.
-    pub fn default_path() -> PathBuf {
-        let config = std::env::var_os("XDG_CONFIG_HOME")
-            .map(PathBuf::from)
-            .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))
-            .unwrap_or_else(|| PathBuf::from("."));
-        config.join("shapestudio").join("output-settings.toml")
-    }
-
-    /// The saved settings, or the defaults if there is no file yet.
-    pub fn load(path: &Path) -> Result<Self> {
-        match std::fs::read_to_string(path) {
-            Ok(text) => toml::from_str(&text).with_context(|| format!("{}", path.display())),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Self::default()),
-            Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
-        }
-    }
-
-    /// Saves through a temporary file, so that a crash never leaves half a file.
-    pub fn save(&self, path: &Path) -> Result<()> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-        }
-        let text = toml::to_string(self).expect("settings always serialise");
-        let temporary = path.with_extension("toml.new");
-        std::fs::write(&temporary, text)
-            .and_then(|_| std::fs::rename(&temporary, path))
-            .with_context(|| format!("cannot save {}", path.display()))
-    }
-
-    /// The settings with one option changed: `KEY=VALUE`, where KEY is a field (or
-    /// `trigger.FIELD`) and VALUE is read as TOML (true, 7000, "text"), or as text.
-    pub fn with(&self, assignment: &str) -> Result<Self> {
-        let (key, value) = assignment
-            .split_once('=')
-            .with_context(|| format!("`{assignment}` is not KEY=VALUE"))?;
-        let mut table = toml::Table::try_from(self).expect("settings always serialise");
-        let value = value.trim();
-        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-            .ok()
-            .and_then(|t| t.get("v").cloned())
-            .unwrap_or_else(|| toml::Value::String(value.to_string()));
-        let (section, field) = match key.trim().split_once('.') {
-            Some((section, field)) => (Some(section), field),
-            None => (None, key.trim()),
-        };
-        let target = match section {
-            None => &mut table,
-            Some(section) => table
-                .get_mut(section)
-                .and_then(toml::Value::as_table_mut)
-                .with_context(|| format!("no settings section `{section}`"))?,
-        };
-        // optional options unset are absent from the table: any field of the struct is known
-        let known = toml::Table::try_from(Self::every_field()).expect("serialises");
-        let known = match section {
-            None => known,
-            Some(section) => known[section].as_table().cloned().unwrap_or_default(),
-        };
-        if !known.contains_key(field) {
-            bail!("no setting `{}`", key.trim());
-        }
-        target.insert(field.to_string(), value);
-        toml::Value::Table(table)
-            .try_into()
-            .with_context(|| format!("`{assignment}` does not fit the setting"))
-    }
-
-    /// Settings with every optional field present, to name them all.
-    fn every_field() -> Self {
-        let mut all = Self::default();
-        all.trigger.port = Some(PathBuf::new());
-        all.trigger.stop_after_samples = Some(0);
-        all.trigger.stop_after_seconds = Some(0.0);
-        all
-    }
-
-    pub fn delimiter(&self) -> export::Delimiter {
-        if self.comma_delimited {
-            export::Delimiter::Comma
+/// The output server's options, when it is on.
+pub fn stream_options(settings: &OutputSettings) -> Option<StreamOptions> {
+    settings.output_server.then(|| StreamOptions {
+        server: ServerConfig {
+            bind: settings.server_address,
+            per_sample: settings.request_per_sample,
+            ..ServerConfig::default()
+        },
+        format: if settings.motionbuilder {
+            StreamFormat::Mobu
         } else {
-            export::Delimiter::Space
-        }
-    }
+            StreamFormat::Gpo
+        },
+        delimiter: settings.delimiter(),
+        vmc: None,
+    })
+}
 
-    /// The output server's options, when it is on.
-    pub fn stream(&self) -> Option<StreamOptions> {
-        self.output_server.then(|| StreamOptions {
-            server: ServerConfig {
-                bind: self.server_address,
-                per_sample: self.request_per_sample,
-                ..ServerConfig::default()
-            },
-            format: if self.motionbuilder {
-                StreamFormat::Mobu
-            } else {
-                StreamFormat::Gpo
-            },
-            delimiter: self.delimiter(),
-            vmc: None,
-        })
+/// What exporting a take writes: the formats checked, with their toes and delimiter.
+pub fn take_export(settings: &OutputSettings) -> AutoExport {
+    let formats = [
+        (settings.global_position_and_orientation, JointFormat::Gpo),
+        (settings.c3d, JointFormat::C3d),
+        (settings.bvh, JointFormat::Bvh),
+        (settings.motionbuilder, JointFormat::Mobu),
+    ];
+    AutoExport {
+        formats: formats
+            .into_iter()
+            .filter_map(|(checked, format)| checked.then_some(format))
+            .collect(),
+        toes: settings.bvh_toes,
+        delimiter: settings.delimiter(),
     }
 }
 
@@ -222,7 +71,7 @@ impl Plugin for OutputSettingsPlugin {
 struct Applied(Option<Option<StreamOptions>>);
 
 fn apply_output_settings(world: &mut World) {
-    let wanted = world.resource::<OutputSettings>().stream();
+    let wanted = stream_options(world.resource::<OutputSettings>());
     if world.resource::<Applied>().0.as_ref() == Some(&wanted) {
         return;
     }

@@ -1,0 +1,264 @@
+//! The studio's panels: tapes and ports, calibration, the VCR transport with its
+//! timeline, the takes with their export buttons, and the inspected joint. Each shows
+//! plain data and returns what the user asked for; nothing here touches the ECS.
+
+use avatar::JointInspector;
+use egui::{Color32, Pos2, Sense, Stroke, Ui, Vec2};
+use shapewrap::{BodyPart, TapeStatuses};
+use std::path::PathBuf;
+use takes::TakeCommand;
+
+/// The tapes' status: connected, rate, frames, dropped, and why one is not delivering.
+pub fn tapes_panel(ui: &mut Ui, parts: &[BodyPart], statuses: &TapeStatuses) {
+    egui::Grid::new("tapes").striped(true).show(ui, |ui| {
+        for heading in ["tape", "serial", "", "Hz", "frames", "dropped"] {
+            ui.strong(heading);
+        }
+        ui.end_row();
+        for part in parts {
+            let status = statuses.get(*part);
+            ui.label(part.name());
+            ui.label(status.serial.map_or("–".to_string(), |s| s.to_string()));
+            let (colour, word) = if status.connected {
+                (Color32::LIGHT_GREEN, "connected")
+            } else {
+                (Color32::LIGHT_RED, "not connected")
+            };
+            ui.colored_label(colour, word)
+                .on_hover_text(status.problem.clone().unwrap_or_default());
+            ui.label(format!("{:.0}", status.rate_hz));
+            ui.label(status.frames.to_string());
+            ui.label(status.dropped.to_string());
+            ui.end_row();
+        }
+    });
+}
+
+/// Where the calibration is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CalibrationPhase {
+    WaitingForTapes,
+    CapturingFlat,
+    HoldingHoming,
+    /// Homing is captured when this reaches zero.
+    CountingDown {
+        seconds_left: u64,
+    },
+    Live,
+}
+
+/// What the calibration panel asks for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CalibrationAction {
+    /// The tapes lie flat: capture their flat offsets.
+    CaptureFlat,
+    /// Count down this many seconds, then capture homing.
+    HomeIn(u64),
+    ClearHoming,
+}
+
+pub fn calibration_panel(ui: &mut Ui, phase: &CalibrationPhase) -> Option<CalibrationAction> {
+    let mut action = None;
+    match phase {
+        CalibrationPhase::WaitingForTapes => ui.label("waiting for the tapes…"),
+        CalibrationPhase::CapturingFlat => ui.label("capturing flat offsets…"),
+        CalibrationPhase::HoldingHoming => ui.label("hold the homing pose…"),
+        CalibrationPhase::CountingDown { seconds_left } => ui.colored_label(
+            Color32::YELLOW,
+            format!("homing in {seconds_left}… stand arms forward, palms down"),
+        ),
+        CalibrationPhase::Live => ui.colored_label(Color32::LIGHT_GREEN, "homed: live"),
+    };
+    ui.horizontal(|ui| {
+        if ui.button("Capture flat offsets").clicked() {
+            action = Some(CalibrationAction::CaptureFlat);
+        }
+        if ui.button("Home in 5 s").clicked() {
+            action = Some(CalibrationAction::HomeIn(5));
+        }
+        if ui.button("Clear homing").clicked() {
+            action = Some(CalibrationAction::ClearHoming);
+        }
+    });
+    action
+}
+
+/// What the transport shows: the take being recorded or the one open for playback.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TransportView {
+    pub recording: Option<PathBuf>,
+    pub playing: Option<PlaybackView>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlaybackView {
+    pub take: PathBuf,
+    /// The frame shown, of `frames`.
+    pub position: Option<usize>,
+    pub frames: usize,
+    pub rate_hz: f64,
+    pub playing: bool,
+}
+
+/// ShapeRecorder's VCR transport (rewind, step back, record, step forward, play,
+/// fast-forward, stop) and a timeline to seek on. `new_take` is the folder a recording
+/// goes to.
+pub fn transport_panel(
+    ui: &mut Ui,
+    view: &TransportView,
+    new_take: &mut String,
+) -> Option<TakeCommand> {
+    let mut command = None;
+    let playing = view.playing.as_ref();
+    let can_move = view.recording.is_none() && playing.is_some();
+    ui.horizontal(|ui| {
+        let mut button = |ui: &mut Ui, enabled: bool, text: &str, hover: &str, c: TakeCommand| {
+            if ui
+                .add_enabled(enabled, egui::Button::new(text))
+                .on_hover_text(hover)
+                .clicked()
+            {
+                command = Some(c);
+            }
+        };
+        button(ui, can_move, "⏮", "Rewind", TakeCommand::Rewind);
+        button(ui, can_move, "⏴", "Step back", TakeCommand::StepBack);
+        let record = view.recording.is_none() && playing.is_none() && !new_take.trim().is_empty();
+        button(
+            ui,
+            record,
+            "⏺",
+            "Record",
+            TakeCommand::StartRecording(PathBuf::from(new_take.trim())),
+        );
+        button(ui, can_move, "⏵", "Step forward", TakeCommand::StepForward);
+        button(ui, can_move, "▶", "Play", TakeCommand::Play);
+        button(ui, can_move, "⏩", "Fast forward", TakeCommand::FastForward);
+        let stop = view.recording.is_some() || playing.is_some_and(|p| p.playing);
+        button(ui, stop, "⏹", "Stop", TakeCommand::Stop);
+    });
+    if let Some(recording) = &view.recording {
+        ui.colored_label(
+            Color32::LIGHT_RED,
+            format!("● recording {}", recording.display()),
+        );
+    } else if playing.is_none() {
+        ui.horizontal(|ui| {
+            ui.label("new take");
+            ui.text_edit_singleline(new_take);
+        });
+    }
+    if let Some(p) = playing {
+        ui.label(p.take.display().to_string());
+        let mut frame = p.position.unwrap_or(0);
+        let last = p.frames.saturating_sub(1);
+        let time = format!("{:.2} s", frame as f64 / p.rate_hz.max(1.0));
+        let slider = egui::Slider::new(&mut frame, 0..=last).text(time);
+        if ui.add_enabled(view.recording.is_none(), slider).changed() {
+            command = Some(TakeCommand::Seek(frame));
+        }
+        if ui.button("Close take").clicked() {
+            command = Some(TakeCommand::Close);
+        }
+    }
+    command
+}
+
+/// A take found in the takes folder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TakeEntry {
+    pub folder: PathBuf,
+    /// Joint-data files already in its folder.
+    pub exported: Vec<String>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum TakesAction {
+    Open(PathBuf),
+    /// Record joint data from the take, in the formats the Output Settings check.
+    Export(PathBuf),
+}
+
+/// The takes, each with Open (for playback) and Export (joint data).
+pub fn takes_panel(ui: &mut Ui, takes: &[TakeEntry], busy: &[PathBuf]) -> Option<TakesAction> {
+    let mut action = None;
+    if takes.is_empty() {
+        ui.label("no takes yet");
+    }
+    egui::Grid::new("takes").striped(true).show(ui, |ui| {
+        for take in takes {
+            let name = take
+                .folder
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy();
+            ui.label(name.as_ref());
+            if ui.button("Open").clicked() {
+                action = Some(TakesAction::Open(take.folder.clone()));
+            }
+            if busy.contains(&take.folder) {
+                ui.spinner();
+            } else if ui.button("Export").clicked() {
+                action = Some(TakesAction::Export(take.folder.clone()));
+            }
+            ui.label(take.exported.join(" "));
+            ui.end_row();
+        }
+    });
+    action
+}
+
+/// The inspected joint: position (mm) and orientation (degrees) in GPO units, and a plot
+/// of its position over the inspector's span.
+pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
+    let Some(joint) = inspector.joint() else {
+        ui.label("click a joint to inspect it");
+        return;
+    };
+    ui.strong(joint.name());
+    if let Some(now) = inspector.current() {
+        let [x, y, z] = now.position;
+        let [yaw, pitch, roll] = now.angles;
+        ui.monospace(format!("x {x:8.1}  y {y:8.1}  z {z:8.1} mm"));
+        ui.monospace(format!(
+            "yaw {yaw:7.1}  pitch {pitch:7.1}  roll {roll:7.1} °"
+        ));
+    }
+    let samples: Vec<(f32, [f32; 3])> = inspector
+        .history()
+        .map(|s| (s.time_s, s.position))
+        .collect();
+    plot(ui, &samples, inspector.span.as_secs_f32());
+}
+
+/// x, y and z against time, each in its own colour, scaled to fit.
+fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
+    let (response, painter) =
+        ui.allocate_painter(Vec2::new(ui.available_width(), 120.0), Sense::hover());
+    let rect = response.rect;
+    painter.rect_filled(rect, 2.0, Color32::from_gray(24));
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        return;
+    };
+    let (low, high) = samples
+        .iter()
+        .flat_map(|(_, p)| p.iter().copied())
+        .fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let height = (high - low).max(1.0);
+    let start = first.0.max(last.0 - span_s);
+    let at = |t: f32, v: f32| {
+        Pos2::new(
+            rect.left() + (t - start) / span_s * rect.width(),
+            rect.bottom() - (v - low) / height * rect.height(),
+        )
+    };
+    let colours = [
+        Color32::LIGHT_RED,
+        Color32::LIGHT_GREEN,
+        Color32::LIGHT_BLUE,
+    ];
+    for (axis, colour) in colours.iter().enumerate() {
+        let line: Vec<Pos2> = samples.iter().map(|(t, p)| at(*t, p[axis])).collect();
+        painter.add(egui::Shape::line(line, Stroke::new(1.5, *colour)));
+    }
+}

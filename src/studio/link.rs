@@ -1,0 +1,186 @@
+//! The link between the capture and the studio window. The capture (the headless live
+//! app: readers, solve, recording, output server) runs on a thread of its own at the
+//! suit's rate, so that a slow frame on screen never delays or drops a sample; the window
+//! shows the latest [`CaptureView`] it publishes and sends it [`StudioCommand`]s.
+
+use crate::app::Session;
+use crate::settings::OutputSettings;
+use bevy::prelude::*;
+use console::panels::{CalibrationPhase, PlaybackView, TransportView};
+use crossbeam_channel::{Receiver, Sender};
+use shapewrap::{BodyPart, BodyPose, SuitCommand, SuitInput, SuitNotice, TapeStatuses};
+use std::collections::VecDeque;
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use stream::{OutputStream, StreamNotice};
+use takes::{TakeCommand, TakeNotice, Takes};
+
+/// What the studio asks of the capture.
+#[derive(Clone, Debug)]
+pub enum StudioCommand {
+    /// The Output Settings changed: the output server follows them.
+    Settings(OutputSettings),
+    Take(TakeCommand),
+    Suit(SuitCommand),
+    /// Count down, then capture homing.
+    HomeIn(Duration),
+    Quit,
+}
+
+/// The capture's state as the studio shows it.
+#[derive(Clone, Debug)]
+pub struct CaptureView {
+    pub pose: BodyPose,
+    pub parts: Vec<BodyPart>,
+    pub statuses: TapeStatuses,
+    pub phase: CalibrationPhase,
+    pub transport: TransportView,
+    /// The latest notices, oldest first.
+    pub notices: VecDeque<String>,
+    /// The output server's clients and counters, while it runs.
+    pub stream: Option<String>,
+}
+
+impl Default for CaptureView {
+    fn default() -> Self {
+        CaptureView {
+            pose: BodyPose::default(),
+            parts: Vec::new(),
+            statuses: TapeStatuses::default(),
+            phase: CalibrationPhase::WaitingForTapes,
+            transport: TransportView::default(),
+            notices: VecDeque::new(),
+            stream: None,
+        }
+    }
+}
+
+/// Notices kept for the studio.
+const NOTICES: usize = 8;
+
+/// The capture's end of the link.
+#[derive(Resource, Clone)]
+pub struct CaptureLink {
+    pub view: Arc<Mutex<CaptureView>>,
+    pub commands: Receiver<StudioCommand>,
+}
+
+/// Added to the capture app: takes the studio's commands in before the update, and
+/// publishes the view after it.
+pub struct CaptureLinkPlugin(pub CaptureLink);
+
+impl Plugin for CaptureLinkPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(self.0.clone())
+            .add_systems(First, carry_out_studio_commands)
+            .add_systems(Last, publish_view);
+    }
+}
+
+fn carry_out_studio_commands(
+    link: Res<CaptureLink>,
+    settings: Option<ResMut<OutputSettings>>,
+    mut session: ResMut<Session>,
+    mut takes: MessageWriter<TakeCommand>,
+    mut suit: MessageWriter<SuitCommand>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    let mut settings = settings;
+    for command in link.commands.try_iter() {
+        match command {
+            StudioCommand::Settings(new) => {
+                if let Some(settings) = settings.as_mut() {
+                    **settings = new;
+                }
+            }
+            StudioCommand::Take(command) => {
+                takes.write(command);
+            }
+            StudioCommand::Suit(command) => {
+                suit.write(command);
+            }
+            StudioCommand::HomeIn(wait) => {
+                *session = Session::CountingDown {
+                    until: Instant::now() + wait,
+                    last_said: u64::MAX,
+                };
+            }
+            StudioCommand::Quit => {
+                exit.write(AppExit::Success);
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn publish_view(
+    link: Res<CaptureLink>,
+    pose: Res<BodyPose>,
+    input: Res<SuitInput>,
+    statuses: Res<TapeStatuses>,
+    session: Res<Session>,
+    takes: Res<Takes>,
+    stream: Option<Res<OutputStream>>,
+    mut suit_notices: MessageReader<SuitNotice>,
+    mut take_notices: MessageReader<TakeNotice>,
+    mut stream_notices: MessageReader<StreamNotice>,
+) {
+    let Ok(mut view) = link.view.lock() else {
+        return;
+    };
+    if view.pose.sequence != pose.sequence {
+        view.pose.clone_from(&pose);
+    }
+    if view.parts.is_empty() {
+        view.parts = input.0.ports().iter().map(|p| p.part).collect();
+    }
+    view.statuses.clone_from(&statuses);
+    view.phase = match &*session {
+        Session::WaitingForTapes => CalibrationPhase::WaitingForTapes,
+        Session::CapturingFlat { .. } => CalibrationPhase::CapturingFlat,
+        Session::HoldingHoming { .. } => CalibrationPhase::HoldingHoming,
+        Session::CountingDown { until, .. } => CalibrationPhase::CountingDown {
+            seconds_left: until.saturating_duration_since(Instant::now()).as_secs() + 1,
+        },
+        Session::Live => CalibrationPhase::Live,
+    };
+    view.transport = TransportView {
+        recording: takes.recorder.as_ref().map(|r| r.dir().to_path_buf()),
+        playing: takes.player.as_ref().map(|p| PlaybackView {
+            take: p.take().dir.clone(),
+            position: p.position(),
+            frames: p.len(),
+            rate_hz: p.take().meta.rate_hz,
+            playing: matches!(p.transport(), takes::player::Transport::Playing { .. }),
+        }),
+    };
+    let notices = suit_notices
+        .read()
+        .map(|n| n.0.clone())
+        .chain(take_notices.read().map(|n| n.0.clone()))
+        .chain(stream_notices.read().map(|n| n.0.clone()));
+    for notice in notices {
+        if view.notices.len() == NOTICES {
+            view.notices.pop_front();
+        }
+        view.notices.push_back(notice);
+    }
+    view.stream = stream.map(|s| crate::app::stream_status(&s.server));
+}
+
+/// The studio's end of the link.
+#[derive(Resource)]
+pub struct StudioLink {
+    pub view: Arc<Mutex<CaptureView>>,
+    pub commands: Sender<StudioCommand>,
+    /// Set when the capture has stopped.
+    pub stopped: Arc<AtomicBool>,
+}
+
+impl StudioLink {
+    pub fn send(&self, command: StudioCommand) {
+        // a capture that has stopped is told by `stopped`
+        let _ = self.commands.send(command);
+    }
+}

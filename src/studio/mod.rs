@@ -1,0 +1,242 @@
+//! The studio window: the capture on a thread of its own ([`link`]), and a Bevy window
+//! with the scene ([`scene`]), the console's panels ([`ui`]) and scripted screenshots
+//! ([`screenshots`]).
+
+pub mod link;
+pub mod scene;
+pub mod screenshots;
+pub mod ui;
+
+use crate::app::{headless_app, LiveOptions};
+use anyhow::{bail, Context, Result};
+use avatar::mannequin::Character;
+use avatar::retarget::{BoneMap, Retarget, Rig};
+use avatar::{AvatarPlugin, InspectPlugin};
+use bevy::asset::UnapprovedPathMode;
+use bevy::prelude::*;
+use bevy::render::RenderPlugin;
+use bevy::winit::WinitSettings;
+use bevy_egui::{EguiPlugin, EguiPrimaryContextPass};
+use console::dialog::SettingsDialog;
+use link::{CaptureLink, CaptureLinkPlugin, CaptureView, StudioLink};
+use scene::{CharacterToShow, Characters, View};
+use shapewrap::BodyModel;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// What the studio opens with.
+pub struct StudioOptions {
+    /// The capture: the simulated suit unless ports are given.
+    pub live: LiveOptions,
+    /// A glTF character to retarget the performer onto, beside the mannequin.
+    pub avatar: Option<PathBuf>,
+    /// Its bone map (a TOML file); guessed from its bone names when absent.
+    pub bone_map: Option<PathBuf>,
+    pub mirror: bool,
+    /// The Output Settings file.
+    pub settings_path: PathBuf,
+    pub screenshots: Option<screenshots::ScreenshotScript>,
+    pub window_size: (u32, u32),
+}
+
+/// Opens the studio; returns when its window is closed (or the capture stops).
+pub fn run_studio(mut options: StudioOptions) -> Result<()> {
+    let dialog = SettingsDialog::open(options.settings_path.clone())?;
+    options.live.output_settings = Some(dialog.settings.clone());
+    let model = BodyModel::new(options.live.subject.clone(), options.live.interval);
+    let scratch = std::env::temp_dir().join(format!("shapestudio-{}", std::process::id()));
+    let characters = characters(&options, &model, &scratch)?;
+    let takes_dir = options.live.takes_dir.clone();
+
+    let view = Arc::new(Mutex::new(CaptureView::default()));
+    let (commands, received) = crossbeam_channel::unbounded();
+    let (built, built_rx) = crossbeam_channel::bounded(1);
+    let capture_link = CaptureLink {
+        view: view.clone(),
+        commands: received,
+    };
+    let live = options.live.clone();
+    let stopped = Arc::new(AtomicBool::new(false));
+    let stopped_here = stopped.clone();
+    let capture = std::thread::Builder::new()
+        .name("capture".into())
+        .spawn(move || -> Result<()> {
+            // the window closes when the capture ends, however it ends
+            let _stopped = SetOnDrop(stopped_here);
+            let mut app = match headless_app(live) {
+                Ok(app) => app,
+                Err(e) => {
+                    let message = format!("{e:#}");
+                    let _ = built.send(Err(e));
+                    bail!(message);
+                }
+            };
+            app.add_plugins(CaptureLinkPlugin(capture_link));
+            let _ = built.send(Ok(()));
+            match app.run() {
+                AppExit::Success => Ok(()),
+                AppExit::Error(code) => bail!("the capture stopped with code {code}"),
+            }
+        })
+        .context("cannot start the capture thread")?;
+    built_rx
+        .recv()
+        .context("the capture thread ended before it started")??;
+    // checked once the capture's own options were found good, so those errors come first
+    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
+        let _ = commands.send(link::StudioCommand::Quit);
+        let _ = capture.join();
+        let _ = std::fs::remove_dir_all(&scratch);
+        bail!("no display to open the studio on (DISPLAY is not set); `shapestudio live --headless` captures without a window");
+    }
+
+    let mut app = App::new();
+    app.add_plugins(
+        DefaultPlugins
+            // a scripted screenshot must not catch a mesh whose shaders are still compiling
+            .set(RenderPlugin {
+                synchronous_pipeline_compilation: options.screenshots.is_some(),
+                ..default()
+            })
+            .set(WindowPlugin {
+                primary_window: Some(Window {
+                    title: "shapestudio".into(),
+                    resolution: options.window_size.into(),
+                    ..default()
+                }),
+                ..default()
+            })
+            // characters are loaded from wherever the user keeps them
+            .set(AssetPlugin {
+                unapproved_path_mode: UnapprovedPathMode::Allow,
+                ..default()
+            }),
+    )
+    // the window keeps drawing when it is not focused: it is watched, not used
+    .insert_resource(WinitSettings::continuous())
+    .add_plugins((
+        EguiPlugin::default(),
+        MeshPickingPlugin,
+        AvatarPlugin,
+        InspectPlugin,
+    ))
+    .insert_resource(scene::picking_settings())
+    .init_gizmo_group::<scene::OverlayGizmos>()
+    .insert_resource(model)
+    .init_resource::<shapewrap::BodyPose>()
+    .insert_resource(StudioLink {
+        view,
+        commands: commands.clone(),
+        stopped,
+    })
+    .insert_resource(characters)
+    .insert_resource(View {
+        mirror: options.mirror,
+        tapes: true,
+        grid: true,
+    })
+    .insert_resource(ui::Shown::default())
+    .insert_resource(ui::Dialog(dialog))
+    .insert_resource(ui::TakesFolder::new(takes_dir))
+    .add_systems(Startup, (scene::spawn_scene, scene::configure_gizmos))
+    .add_systems(First, copy_capture_view)
+    .add_systems(
+        Update,
+        (
+            scene::orbit_camera.run_if(not(bevy_egui::input::egui_wants_any_pointer_input)),
+            scene::apply_mirror,
+            scene::follow_joints,
+            scene::draw_gizmos,
+            ui::watch_takes,
+            stop_with_the_capture,
+        ),
+    )
+    .add_systems(EguiPrimaryContextPass, ui::panels);
+    if let Some(script) = options.screenshots.take() {
+        app.insert_resource(script)
+            .add_systems(Update, screenshots::take_screenshots);
+    }
+    let exit = app.run();
+    let _ = commands.send(link::StudioCommand::Quit);
+    let _ = std::fs::remove_dir_all(&scratch);
+    let captured = match capture.join() {
+        Ok(result) => result,
+        Err(_) => bail!("the capture thread panicked"),
+    };
+    captured?;
+    match exit {
+        AppExit::Success => Ok(()),
+        AppExit::Error(code) => bail!("the studio stopped with code {code}"),
+    }
+}
+
+/// The mannequin, made for the performer's own proportions (so that its joints are where
+/// the pose puts them), and the user's character beside it.
+fn characters(options: &StudioOptions, model: &BodyModel, dir: &Path) -> Result<Characters> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let mannequin = dir.join("mannequin.glb");
+    let bytes = Character::mannequin().glb(model);
+    std::fs::write(&mannequin, &bytes)
+        .with_context(|| format!("cannot write {}", mannequin.display()))?;
+    let rig = Rig::from_gltf(&bytes).map_err(anyhow::Error::msg)?;
+    let mut list = vec![CharacterToShow {
+        file: mannequin,
+        retarget: Retarget::new(rig, &BoneMap::mannequin(), model),
+        x: 0.0,
+    }];
+    if let Some(file) = &options.avatar {
+        let file = std::path::absolute(file).with_context(|| format!("{}", file.display()))?;
+        let bytes =
+            std::fs::read(&file).with_context(|| format!("cannot read {}", file.display()))?;
+        let rig = Rig::from_gltf(&bytes)
+            .map_err(anyhow::Error::msg)
+            .with_context(|| format!("{} is not a glTF character we can use", file.display()))?;
+        let map = match &options.bone_map {
+            Some(path) => BoneMap::load(path).map_err(anyhow::Error::msg)?,
+            None => BoneMap::guess(&rig),
+        };
+        list[0].x = -0.7;
+        list.push(CharacterToShow {
+            file,
+            retarget: Retarget::new(rig, &map, model),
+            x: 0.7,
+        });
+    }
+    Ok(Characters {
+        list,
+        our_hips_height_m: model.subject().standing_hip_height() / 1000.0,
+        mirror: options.mirror,
+    })
+}
+
+/// Sets its flag when dropped.
+struct SetOnDrop(Arc<AtomicBool>);
+
+impl Drop for SetOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// The capture's latest pose and state into the studio's world.
+fn copy_capture_view(
+    link: Res<StudioLink>,
+    mut pose: ResMut<shapewrap::BodyPose>,
+    mut shown: ResMut<ui::Shown>,
+) {
+    let Ok(view) = link.view.lock() else {
+        return;
+    };
+    if view.pose.sequence != pose.sequence {
+        pose.clone_from(&view.pose);
+    }
+    shown.0.clone_from(&view);
+}
+
+/// The window closes when the capture stops (Ctrl-C, or an error it printed).
+fn stop_with_the_capture(link: Res<StudioLink>, mut exit: MessageWriter<AppExit>) {
+    if link.stopped.load(Ordering::Relaxed) {
+        exit.write(AppExit::Success);
+    }
+}

@@ -1,0 +1,254 @@
+//! The 3-D scene: lights, the floor and its grid, the orbit camera, the characters (our
+//! mannequin, and beside it a user's glTF character retargeted), the reconstructed tapes
+//! drawn over the mannequin, and a pick proxy on each joint.
+
+use avatar::mannequin::gltf_point;
+use avatar::retarget::Retarget;
+use avatar::{Avatar, AvatarBones, JointInspector};
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
+use bevy::prelude::*;
+use shapewrap::{BodyPart, BodyPose, Joint};
+use std::path::PathBuf;
+
+/// A character to show: its glTF file (loaded by Bevy's glTF loader) and how it follows.
+pub struct CharacterToShow {
+    pub file: PathBuf,
+    pub retarget: Retarget,
+    /// Where it stands (m, along the floor's X).
+    pub x: f32,
+}
+
+/// The characters, until the scene spawns them.
+#[derive(Resource)]
+pub struct Characters {
+    pub list: Vec<CharacterToShow>,
+    pub our_hips_height_m: f32,
+    pub mirror: bool,
+}
+
+/// What the viewer chose to see.
+#[derive(Resource, Clone, Debug)]
+pub struct View {
+    pub mirror: bool,
+    /// The reconstructed tapes drawn over the mannequin.
+    pub tapes: bool,
+    pub grid: bool,
+}
+
+/// The first character: the mannequin the tapes and pick proxies belong to.
+#[derive(Component)]
+pub struct Mannequin;
+
+/// A joint's pick proxy: skinned meshes pick in their bind pose, so a click is caught by
+/// a small sphere that follows the joint.
+#[derive(Component)]
+pub struct JointProxy(pub Joint);
+
+/// The orbit camera: it turns round `focus`.
+#[derive(Component)]
+pub struct OrbitCamera {
+    pub focus: Vec3,
+    pub yaw: f32,
+    pub pitch: f32,
+    pub distance: f32,
+}
+
+impl OrbitCamera {
+    fn transform(&self) -> Transform {
+        let rotation = Quat::from_euler(EulerRot::YXZ, self.yaw, self.pitch, 0.0);
+        Transform::from_translation(self.focus + rotation * Vec3::Z * self.distance)
+            .looking_at(self.focus, Vec3::Y)
+    }
+}
+
+pub fn spawn_scene(
+    mut commands: Commands,
+    mut characters: ResMut<Characters>,
+    assets: Res<AssetServer>,
+    mut meshes: ResMut<Assets<Mesh>>,
+    mut materials: ResMut<Assets<StandardMaterial>>,
+) {
+    let orbit = OrbitCamera {
+        focus: Vec3::new(0.0, 0.95, 0.0),
+        yaw: 0.0,
+        pitch: -0.12,
+        distance: 4.2,
+    };
+    commands.spawn((
+        Camera3d::default(),
+        orbit.transform(),
+        orbit,
+        MeshPickingCamera,
+    ));
+    commands.spawn((
+        DirectionalLight {
+            illuminance: 9_000.0,
+            shadow_maps_enabled: true,
+            ..default()
+        },
+        Transform::from_xyz(3.0, 6.0, 4.0).looking_at(Vec3::ZERO, Vec3::Y),
+    ));
+    commands.insert_resource(GlobalAmbientLight {
+        brightness: 400.0,
+        ..default()
+    });
+    commands.spawn((
+        Mesh3d(meshes.add(Plane3d::default().mesh().size(12.0, 12.0))),
+        MeshMaterial3d(materials.add(Color::srgb(0.16, 0.17, 0.2))),
+    ));
+    let (height, mirror) = (characters.our_hips_height_m, characters.mirror);
+    for (k, character) in characters.list.drain(..).enumerate() {
+        let mut avatar = Avatar::new(character.retarget, height);
+        avatar.mirror = mirror;
+        let mut entity = commands.spawn((
+            Transform::from_xyz(character.x, 0.0, 0.0),
+            Visibility::default(),
+            avatar,
+            WorldAssetRoot(assets.load(GltfAssetLabel::Scene(0).from_asset(character.file))),
+        ));
+        if k == 0 {
+            entity.insert(Mannequin);
+        }
+    }
+    let proxy_mesh = meshes.add(Sphere::new(0.035));
+    let proxy_material = materials.add(StandardMaterial {
+        base_color: Color::srgba(1.0, 0.85, 0.2, 0.35),
+        alpha_mode: AlphaMode::Blend,
+        unlit: true,
+        ..default()
+    });
+    for joint in Joint::ALL {
+        commands
+            .spawn((
+                JointProxy(*joint),
+                // only the proxies are picked (see `picking_settings`)
+                Pickable::default(),
+                Mesh3d(proxy_mesh.clone()),
+                MeshMaterial3d(proxy_material.clone()),
+                Transform::from_xyz(0.0, -10.0, 0.0),
+            ))
+            .observe(
+                |click: On<Pointer<Click>>,
+                 proxies: Query<&JointProxy>,
+                 mut inspector: ResMut<JointInspector>| {
+                    if let Ok(proxy) = proxies.get(click.entity) {
+                        inspector.select(Some(proxy.0));
+                    }
+                },
+            );
+    }
+}
+
+/// Only entities marked `Pickable` (the joint proxies) are picked: the characters' skins
+/// would catch every click in their bind pose, over the joints inside them.
+pub fn picking_settings() -> MeshPickingSettings {
+    MeshPickingSettings {
+        require_markers: true,
+        ..default()
+    }
+}
+
+/// Drawn over everything: the tapes lie on the body's surface, the selected joint inside.
+#[derive(Default, Reflect, GizmoConfigGroup)]
+pub struct OverlayGizmos;
+
+pub fn configure_gizmos(mut store: ResMut<GizmoConfigStore>) {
+    let (config, _) = store.config_mut::<OverlayGizmos>();
+    config.depth_bias = -1.0;
+    config.line.width = 3.0;
+}
+
+/// Each proxy at its joint of the mannequin, as last drawn.
+pub fn follow_joints(
+    mannequin: Query<(&Avatar, &AvatarBones), With<Mannequin>>,
+    bones: Query<&GlobalTransform>,
+    mut proxies: Query<(&JointProxy, &mut Transform)>,
+) {
+    let Ok((avatar, found)) = mannequin.single() else {
+        return;
+    };
+    let mut at = [None; shapewrap::skeleton::JOINT_COUNT];
+    for (bone, joint) in avatar.retarget.mapped() {
+        at[joint.index()] = bones.get(found.0[bone]).ok().map(|t| t.translation());
+    }
+    for (proxy, mut transform) in &mut proxies {
+        if let Some(position) = at[proxy.0.index()] {
+            transform.translation = position;
+        }
+    }
+}
+
+/// The floor grid and, on request, each tape's solved shape over the mannequin.
+pub fn draw_gizmos(
+    mut gizmos: Gizmos,
+    mut overlay: Gizmos<OverlayGizmos>,
+    view: Res<View>,
+    pose: Res<BodyPose>,
+    mannequin: Query<&Transform, With<Mannequin>>,
+    inspector: Res<JointInspector>,
+    proxies: Query<(&JointProxy, &Transform), Without<Mannequin>>,
+) {
+    if view.grid {
+        gizmos.grid(
+            Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
+            UVec2::splat(12),
+            Vec2::splat(0.5),
+            LinearRgba::gray(0.4),
+        );
+    }
+    if let Some(joint) = inspector.joint() {
+        if let Some((_, at)) = proxies.iter().find(|(p, _)| p.0 == joint) {
+            overlay.sphere(at.translation, 0.06, Color::srgb(1.0, 0.85, 0.2));
+        }
+    }
+    let Ok(root) = mannequin.single() else {
+        return;
+    };
+    if !view.tapes || view.mirror {
+        // the tapes are the performer's own shape; mirrored they would not overlay
+        return;
+    }
+    for part in BodyPart::ALL {
+        if !pose.present[part.index()] {
+            continue;
+        }
+        let shape = &pose.tapes[part.index()];
+        for chain in &shape.chains {
+            let points = chain
+                .iter()
+                .map(|p| root.translation + gltf_point(shape.origin + *p));
+            overlay.linestrip(points, tape_colour(part));
+        }
+    }
+}
+
+fn tape_colour(part: BodyPart) -> Color {
+    let hue = part.index() as f32 / BodyPart::ALL.len() as f32 * 360.0;
+    Color::hsl(hue, 0.9, 0.6)
+}
+
+/// Mirror mode as the viewer sets it.
+pub fn apply_mirror(view: Res<View>, mut avatars: Query<&mut Avatar>) {
+    if view.is_changed() {
+        for mut avatar in &mut avatars {
+            avatar.mirror = view.mirror;
+        }
+    }
+}
+
+/// Left drag turns the camera round the characters, the wheel moves it nearer.
+pub fn orbit_camera(
+    buttons: Res<ButtonInput<MouseButton>>,
+    motion: Res<AccumulatedMouseMotion>,
+    scroll: Res<AccumulatedMouseScroll>,
+    mut cameras: Query<(&mut OrbitCamera, &mut Transform)>,
+) {
+    for (mut orbit, mut transform) in &mut cameras {
+        if buttons.pressed(MouseButton::Left) || buttons.pressed(MouseButton::Right) {
+            orbit.yaw -= motion.delta.x * 0.005;
+            orbit.pitch = (orbit.pitch - motion.delta.y * 0.005).clamp(-1.4, 1.4);
+        }
+        orbit.distance = (orbit.distance * (1.0 - scroll.delta.y * 0.1)).clamp(0.8, 20.0);
+        *transform = orbit.transform();
+    }
+}

@@ -1,0 +1,221 @@
+//! The console's panels in egui windows over the scene: the systems that hand them the
+//! studio's resources and carry out what they return.
+
+use super::link::{CaptureView, StudioCommand, StudioLink};
+use super::scene::View;
+use crate::offline::{export_take, TakeExport};
+use crate::settings::take_export;
+use avatar::JointInspector;
+use bevy::prelude::*;
+use bevy_egui::{egui, EguiContexts};
+use console::dialog::SettingsDialog;
+use console::panels::{self, CalibrationAction, TakeEntry, TakesAction};
+use shapewrap::SuitCommand;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use takes::TakeCommand;
+
+/// The capture's latest view, copied in at the start of each frame.
+#[derive(Resource, Default)]
+pub struct Shown(pub CaptureView);
+
+/// The Output Settings dialog's state.
+#[derive(Resource)]
+pub struct Dialog(pub SettingsDialog);
+
+/// The takes folder, what is in it, and the exports running.
+#[derive(Resource)]
+pub struct TakesFolder {
+    pub dir: PathBuf,
+    pub takes: Vec<TakeEntry>,
+    pub new_take: String,
+    pub exports: Vec<(PathBuf, JoinHandle<anyhow::Result<u64>>)>,
+    pub last_message: Option<String>,
+    scanned: Option<Instant>,
+}
+
+impl TakesFolder {
+    pub fn new(dir: PathBuf) -> Self {
+        TakesFolder {
+            dir,
+            takes: Vec::new(),
+            new_take: "take-1".to_string(),
+            exports: Vec::new(),
+            last_message: None,
+            scanned: None,
+        }
+    }
+}
+
+/// The takes folder is looked at again this often.
+const RESCAN: Duration = Duration::from_secs(2);
+
+/// Joint-data files are told by these endings.
+const JOINT_DATA: [&str; 3] = [".bvh", ".c3d", ".txt"];
+
+/// Every take in `dir` (a folder with a `take.toml`), by name.
+pub fn scan_takes(dir: &Path) -> Vec<TakeEntry> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut takes: Vec<TakeEntry> = entries
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.join("take.toml").is_file())
+        .map(|folder| {
+            let mut exported: Vec<String> = std::fs::read_dir(&folder)
+                .into_iter()
+                .flatten()
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|name| JOINT_DATA.iter().any(|end| name.ends_with(end)))
+                .collect();
+            exported.sort();
+            TakeEntry { folder, exported }
+        })
+        .collect();
+    takes.sort_by(|a, b| a.folder.cmp(&b.folder));
+    takes
+}
+
+/// Keeps the takes list current and reports exports as they finish.
+pub fn watch_takes(mut folder: ResMut<TakesFolder>) {
+    let now = Instant::now();
+    if folder.scanned.is_none_or(|at| now - at >= RESCAN) {
+        folder.takes = scan_takes(&folder.dir);
+        folder.scanned = Some(now);
+    }
+    let running = std::mem::take(&mut folder.exports);
+    for (take, handle) in running {
+        if !handle.is_finished() {
+            folder.exports.push((take, handle));
+            continue;
+        }
+        let message = match handle.join() {
+            Ok(Ok(samples)) => format!("exported {}: {samples} samples", take.display()),
+            Ok(Err(e)) => format!("export of {} failed: {e:#}", take.display()),
+            Err(_) => format!("export of {} failed", take.display()),
+        };
+        folder.last_message = Some(message);
+        folder.scanned = None;
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn panels(
+    mut contexts: EguiContexts,
+    link: Res<StudioLink>,
+    shown: Res<Shown>,
+    mut dialog: ResMut<Dialog>,
+    mut view: ResMut<View>,
+    mut folder: ResMut<TakesFolder>,
+    inspector: Res<JointInspector>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    let capture = &shown.0;
+    egui::Window::new("Suit")
+        .default_pos([8.0, 8.0])
+        .show(ctx, |ui| {
+            panels::tapes_panel(ui, &capture.parts, &capture.statuses);
+            ui.separator();
+            match panels::calibration_panel(ui, &capture.phase) {
+                Some(CalibrationAction::CaptureFlat) => {
+                    link.send(StudioCommand::Suit(SuitCommand::CaptureFlat {
+                        frames: 100,
+                    }))
+                }
+                Some(CalibrationAction::HomeIn(s)) => {
+                    link.send(StudioCommand::HomeIn(Duration::from_secs(s)))
+                }
+                Some(CalibrationAction::ClearHoming) => {
+                    link.send(StudioCommand::Suit(SuitCommand::ClearHoming))
+                }
+                None => {}
+            }
+            if let Some(stream) = &capture.stream {
+                ui.label(format!("output server:{stream}"));
+            }
+            for notice in &capture.notices {
+                ui.small(notice);
+            }
+        });
+    egui::Window::new("Transport")
+        .anchor(egui::Align2::LEFT_BOTTOM, [8.0, -8.0])
+        .show(ctx, |ui| {
+            let mut name = folder.new_take.clone();
+            let command = panels::transport_panel(ui, &capture.transport, &mut name);
+            folder.new_take = name;
+            match command {
+                Some(TakeCommand::StartRecording(name)) => {
+                    let take = folder.dir.join(name);
+                    link.send(StudioCommand::Take(TakeCommand::StartRecording(take)));
+                    folder.new_take = next_take_name(&folder.new_take);
+                    folder.scanned = None;
+                }
+                Some(command) => link.send(StudioCommand::Take(command)),
+                None => {}
+            }
+            ui.separator();
+            let busy: Vec<PathBuf> = folder.exports.iter().map(|(t, _)| t.clone()).collect();
+            match panels::takes_panel(ui, &folder.takes, &busy) {
+                Some(TakesAction::Open(take)) => {
+                    link.send(StudioCommand::Take(TakeCommand::Open(take)))
+                }
+                Some(TakesAction::Export(take)) => {
+                    let handle = start_export(&take, &dialog.0.settings);
+                    folder.exports.push((take, handle));
+                }
+                None => {}
+            }
+            if let Some(message) = &folder.last_message {
+                ui.small(message);
+            }
+        });
+    egui::Window::new("Output Settings")
+        .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+        .default_width(320.0)
+        .show(ctx, |ui| {
+            if dialog.0.show(ui) {
+                link.send(StudioCommand::Settings(dialog.0.settings.clone()));
+            }
+        });
+    egui::Window::new("View")
+        .anchor(egui::Align2::RIGHT_BOTTOM, [-8.0, -8.0])
+        .show(ctx, |ui| {
+            let mut v = view.clone();
+            ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
+            ui.checkbox(&mut v.tapes, "Tapes");
+            ui.checkbox(&mut v.grid, "Grid");
+            if v.mirror != view.mirror || v.tapes != view.tapes || v.grid != view.grid {
+                *view = v;
+            }
+            ui.separator();
+            panels::joint_panel(ui, &inspector);
+        });
+    Ok(())
+}
+
+/// Records joint data from `take` in the formats the settings check, beside the take.
+pub fn start_export(
+    take: &Path,
+    settings: &crate::settings::OutputSettings,
+) -> JoinHandle<anyhow::Result<u64>> {
+    let job = TakeExport {
+        take: take.to_path_buf(),
+        files: take_export(settings).files_for(take),
+        until: None,
+        quiet: true,
+    };
+    std::thread::spawn(move || export_take(&job, &AtomicBool::new(false)))
+}
+
+/// `take-1` → `take-2`; a name without a number gets `-2`.
+pub fn next_take_name(name: &str) -> String {
+    let (base, number) = match name.rsplit_once('-') {
+        Some((base, n)) if n.parse::<u64>().is_ok() => (base, n.parse::<u64>().unwrap_or(1)),
+        _ => (name, 1),
+    };
+    format!("{base}-{}", number + 1)
+}
