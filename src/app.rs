@@ -2,7 +2,9 @@
 //! status line), and the calibration session that starts every capture.
 
 use crate::offline::{export_take, AutoExport, JointFiles, TakeExport};
-use crate::settings::{OutputSettings, OutputSettingsPlugin, StreamedSuit};
+use crate::settings::{
+    follow_trigger_settings, OutputSettings, OutputSettingsPlugin, StreamedSuit,
+};
 use anyhow::{bail, Context, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
@@ -276,7 +278,13 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
                 parts: parts.clone(),
                 rate_hz: options.poll_hz,
             })
-            .add_plugins((StreamPlugin, OutputSettingsPlugin));
+            .add_plugins((StreamPlugin, OutputSettingsPlugin))
+            .insert_resource(ExportsAfterTakes {
+                export: AutoExport::default(),
+                running: Vec::new(),
+            })
+            .add_systems(Update, follow_trigger_settings)
+            .add_systems(Last, export_closed_takes.after(TakeSystems::Finish));
     }
     let reader = SuitReader::start(ports, reader_config);
     app.set_runner(run_on_frames);
@@ -586,8 +594,8 @@ fn stop_when_done(
 /// Joint data written from each triggered take once it closes, each on its own thread
 /// so that capture goes on meanwhile.
 #[derive(Resource)]
-struct ExportsAfterTakes {
-    export: AutoExport,
+pub(crate) struct ExportsAfterTakes {
+    pub(crate) export: AutoExport,
     running: Vec<(PathBuf, std::thread::JoinHandle<Result<u64>>)>,
 }
 

@@ -11,7 +11,7 @@ use shapestudio::studio::screenshots::ScreenshotScript;
 use shapestudio::studio::StudioOptions;
 use shapewrap::reader::{list_ports, PortConfig};
 use shapewrap::sim::{Motion, SimConfig, SimSuit, SimTriggerLine};
-use shapewrap::{BodyPart, Subject};
+use shapewrap::{BodyPart, Joint, Subject};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use stream::{ServerConfig, StreamFormat};
@@ -325,6 +325,9 @@ struct WindowArgs {
         default_value = "2,4"
     )]
     screenshot_at: Vec<f64>,
+    /// First click this joint (e.g. LeftWrist) to inspect it in the screenshots.
+    #[arg(long, value_name = "JOINT", value_parser = parse_joint)]
+    screenshot_click: Option<Joint>,
     /// The window's size, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = parse_size)]
     window_size: (u32, u32),
@@ -340,9 +343,18 @@ impl Default for WindowArgs {
             settings: None,
             screenshot: None,
             screenshot_at: vec![2.0, 4.0],
+            screenshot_click: None,
             window_size: (1280, 800),
         }
     }
+}
+
+fn parse_joint(name: &str) -> Result<Joint, String> {
+    Joint::ALL
+        .iter()
+        .find(|j| j.name().eq_ignore_ascii_case(name))
+        .copied()
+        .ok_or_else(|| format!("`{name}` is not a joint (e.g. LeftWrist, Head, RightKnee)"))
 }
 
 fn parse_size(text: &str) -> Result<(u32, u32), String> {
@@ -686,7 +698,7 @@ fn live(mut args: LiveArgs) -> Result<()> {
             }
             std::fs::create_dir_all(&dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
-            Some(ScreenshotScript::new(dir, at))
+            Some(ScreenshotScript::new(dir, at, window.screenshot_click))
         }
         None => None,
     };

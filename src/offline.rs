@@ -57,7 +57,7 @@ impl JointFormat {
 }
 
 /// Formats to write next to each raw take when it closes (triggered recording).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct AutoExport {
     pub formats: Vec<JointFormat>,
     pub toes: bool,

@@ -1,13 +1,15 @@
 //! The studio as a user meets it: the Output Settings dialog clicked (its options change
-//! what an export and the output server write, and survive a restart), and the window
-//! rendered on a software Vulkan driver, the avatar moving in its screenshots.
+//! what an export, the output server and the serial-port trigger do, and survive a
+//! restart), and the window rendered on a software Vulkan driver: the avatar moving in
+//! its screenshots, and a click on a joint picking it.
 
 use console::dialog::SettingsDialog;
-use egui::accesskit::Toggled;
+use egui::accesskit::{Role, Toggled};
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use shapestudio::app::{headless_app, LiveOptions, Source};
 use shapestudio::offline::JointFiles;
+use shapestudio::settings::OutputSettings;
 use shapestudio::studio::link::{CaptureLink, CaptureLinkPlugin, CaptureView, StudioCommand};
 use shapestudio::studio::ui::start_export;
 use shapewrap::sim::Motion;
@@ -38,12 +40,21 @@ fn checked(harness: &Harness<'_, SettingsDialog>, label: &str) -> bool {
     harness.get_by_label(label).accesskit_node().toggled() == Some(Toggled::True)
 }
 
-/// The server address's text field.
-fn address_field<'h>(harness: &'h Harness<'_, SettingsDialog>) -> egui_kittest::Node<'h> {
-    harness
-        .get_all_by_value("127.0.0.1:7000")
-        .find(|n| n.accesskit_node().role() == egui::accesskit::Role::TextInput)
-        .expect("the address field")
+/// Replaces the text of the field labelled `label`, as a user does: click into it,
+/// select all, type.
+fn type_into(harness: &mut Harness<'_, SettingsDialog>, label: &str, text: &str) {
+    let field = |h: &Harness<'_, SettingsDialog>| {
+        h.get_by_role_and_label(Role::TextInput, label)
+            .accesskit_node()
+            .id()
+    };
+    let id = field(harness);
+    harness.get_by(|n| n.id() == id).focus();
+    harness.run();
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    harness.run();
+    harness.get_by(|n| n.id() == id).type_text(text);
+    harness.run();
 }
 
 fn record_take(take: &Path) {
@@ -149,6 +160,39 @@ fn the_dialogs_output_server_box_starts_the_server_of_the_running_capture() {
     let server: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
     let mut harness = dialog_harness(dir.join("output-settings.toml"));
     // the capture as the studio runs it, linked to the dialog
+    let (mut capture, commands, view) = linked_capture(&harness.state().settings, &dir);
+    assert!(line_from(&mut capture, server).is_none(), "no server yet");
+
+    // the box and the address, typed in, as the studio sends them on
+    harness.get_by_label("Implement output server").click();
+    harness.run();
+    type_into(&mut harness, "IP address and port", &server.to_string());
+    commands
+        .send(StudioCommand::Settings(harness.state().settings.clone()))
+        .unwrap();
+    assert_eq!(harness.state().settings.server_address, server);
+    let line = line_from(&mut capture, server).unwrap_or_else(|| {
+        let view = view.lock().unwrap();
+        panic!(
+            "no line: {:?} {:?} {:?}",
+            view.phase, view.stream, view.notices
+        )
+    });
+    assert_eq!(line.split(' ').count(), 223, "GPO lines: {line}");
+    let shown = view.lock().unwrap().clone();
+    assert!(shown.stream.is_some(), "the studio is shown the server");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The capture as the studio runs it, on the simulated suit, with its end of the link.
+fn linked_capture(
+    settings: &OutputSettings,
+    dir: &Path,
+) -> (
+    bevy::app::App,
+    crossbeam_channel::Sender<StudioCommand>,
+    Arc<Mutex<CaptureView>>,
+) {
     let (commands, received) = crossbeam_channel::unbounded();
     let view = Arc::new(Mutex::new(CaptureView::default()));
     let mut capture = headless_app(LiveOptions {
@@ -166,7 +210,7 @@ fn the_dialogs_output_server_box_starts_the_server_of_the_running_capture() {
         takes_dir: dir.join("takes"),
         trigger: None,
         stream: None,
-        output_settings: Some(harness.state().settings.clone()),
+        output_settings: Some(settings.clone()),
     })
     .unwrap();
     capture.add_plugins(CaptureLinkPlugin(CaptureLink {
@@ -175,31 +219,69 @@ fn the_dialogs_output_server_box_starts_the_server_of_the_running_capture() {
     }));
     capture.finish();
     capture.cleanup();
-    assert!(line_from(&mut capture, server).is_none(), "no server yet");
+    (capture, commands, view)
+}
 
-    // the box and the address, typed in, as the studio sends them on
-    harness.get_by_label("Implement output server").click();
-    harness.run();
-    address_field(&harness).focus();
-    harness.run();
-    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    harness.run();
-    address_field(&harness).type_text(&server.to_string());
-    harness.run();
-    commands
-        .send(StudioCommand::Settings(harness.state().settings.clone()))
-        .unwrap();
-    assert_eq!(harness.state().settings.server_address, server);
-    let line = line_from(&mut capture, server).unwrap_or_else(|| {
-        let view = view.lock().unwrap();
-        panic!(
-            "no line: {:?} {:?} {:?}",
-            view.phase, view.stream, view.notices
-        )
+/// Updates the capture until `done` holds (at most 30 s).
+fn run_until(capture: &mut bevy::app::App, what: &str, mut done: impl FnMut() -> bool) {
+    let started = Instant::now();
+    while !done() {
+        assert!(started.elapsed() < Duration::from_secs(30), "never: {what}");
+        capture.update();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+#[test]
+fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
+    let dir = scratch("studio-trigger");
+    let mut line = shapewrap::sim::SimTriggerLine::start(&dir.join("trigger")).unwrap();
+    let base = dir.join("shot");
+    let mut harness = dialog_harness(dir.join("output-settings.toml"));
+    let (mut capture, commands, view) = linked_capture(&harness.state().settings, &dir);
+    run_until(&mut capture, "homed", || {
+        view.lock().unwrap().phase == console::panels::CalibrationPhase::Live
     });
-    assert_eq!(line.split(' ').count(), 223, "GPO lines: {line}");
-    let shown = view.lock().unwrap().clone();
-    assert!(shown.stream.is_some(), "the studio is shown the server");
+
+    harness.get_by_label("Serial Port Triggered").click();
+    harness.run();
+    harness.get_by_label("Triggered Output Properties").click();
+    harness.run();
+    type_into(&mut harness, "Trigger port", &text(line.path()));
+    type_into(&mut harness, "Base file name", &text(&base));
+    harness
+        .get_by_label("Save Cartesian data after each file")
+        .click();
+    harness.run();
+    let settings = harness.state().settings.clone();
+    assert!(settings.serial_port_triggered && settings.trigger.stop_on_second_transition);
+    assert_eq!(settings.trigger.port.as_deref(), Some(line.path()));
+    commands.send(StudioCommand::Settings(settings)).unwrap();
+    for _ in 0..50 {
+        capture.update();
+    }
+    // a trigger starts shot1, the next one stops it; its GPO file follows
+    let take = dir.join("shot1");
+    line.pulse().unwrap();
+    run_until(&mut capture, "shot1 recording", || {
+        take.join("take.toml").exists()
+    });
+    for _ in 0..100 {
+        capture.update();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    line.pulse().unwrap();
+    let gpo = take.join("shot1.txt");
+    run_until(&mut capture, "shot1.txt written", || {
+        std::fs::read_to_string(&gpo).is_ok_and(|t| t.lines().count() > 10)
+    });
+    let notices = view.lock().unwrap().notices.clone();
+    assert!(
+        notices.iter().any(|n| n.contains("serial-port triggered")),
+        "{notices:?}"
+    );
+    let take = takes::Take::open(&take).unwrap();
+    assert_eq!(take.tapes.len(), 8);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -226,19 +308,20 @@ fn is_avatar(p: [u8; 3]) -> bool {
     r > 60 && r > b + 8
 }
 
-/// The avatar's pixels in the middle of the frame (the panels are at its sides).
+/// The avatar's pixels in the middle of the frame, below the Joint window (the panels
+/// are at its sides).
 fn avatar_mask(width: usize, height: usize, pixels: &[[u8; 3]]) -> Vec<bool> {
     (0..pixels.len())
         .map(|i| {
             let (x, y) = (i % width, i / width);
-            let middle = x > width * 3 / 8 && x < width * 5 / 8 && y > height / 10;
+            let middle = x > width * 3 / 8 && x < width * 5 / 8 && y > height * 3 / 10;
             middle && is_avatar(pixels[i])
         })
         .collect()
 }
 
 #[test]
-fn the_studio_window_shows_the_avatar_moving() {
+fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
     if Command::new("xvfb-run").arg("--help").output().is_err() {
         assert!(
             std::env::var_os("SHAPESTUDIO_REQUIRE_WINDOW").is_none(),
@@ -258,6 +341,7 @@ fn the_studio_window_shows_the_avatar_moving() {
             "--screenshot-at",
             "1,2.5",
         ])
+        .args(["--screenshot-click", "Head"])
         .args(["--settings", &text(&dir.join("output-settings.toml"))])
         .args(["--takes-dir", &text(&dir.join("takes")), "--seconds", "180"])
         .env("WGPU_BACKEND", "vulkan")
@@ -265,6 +349,9 @@ fn the_studio_window_shows_the_avatar_moving() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
+    // the click on the head's proxy, picked by bevy_picking, reached the inspector
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("inspecting Head"), "{stdout}\n{stderr}");
     let shots: Vec<_> = [1, 2]
         .iter()
         .map(|k| decode(&dir.join(format!("shot-{k}.png"))))

@@ -132,6 +132,7 @@ pub fn spawn_scene(
                  proxies: Query<&JointProxy>,
                  mut inspector: ResMut<JointInspector>| {
                     if let Ok(proxy) = proxies.get(click.entity) {
+                        println!("inspecting {}", proxy.0.name());
                         inspector.select(Some(proxy.0));
                     }
                 },

@@ -1,14 +1,21 @@
 //! Scripted screenshots: the window is captured at given times after the performer is
-//! homed and the mannequin is on screen, then the studio closes. What the README's
-//! picture and the rendering tests use.
+//! homed and the mannequin is on screen, then the studio closes. First, a joint's pick
+//! proxy can be clicked (a mouse press and release at its place on screen, through
+//! `bevy_picking` as a real click goes), so that the pictures show it inspected. What the README's picture and the
+//! rendering tests use.
 
-use super::scene::Mannequin;
+use super::scene::{JointProxy, Mannequin};
 use super::ui::Shown;
 use avatar::AvatarBones;
+use avatar::JointInspector;
+use bevy::camera::NormalizedRenderTarget;
 use bevy::diagnostic::FrameCount;
+use bevy::picking::pointer::{Location, PointerAction, PointerButton, PointerId, PointerInput};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot, ScreenshotCaptured};
+use bevy::window::{PrimaryWindow, WindowRef};
 use console::panels::CalibrationPhase;
+use shapewrap::Joint;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -20,6 +27,10 @@ pub struct ScreenshotScript {
     pub dir: PathBuf,
     /// When each is taken, after homing.
     pub at: Vec<Duration>,
+    /// The joint clicked once the mannequin is on screen, and how far that click has got.
+    pub click: Option<Joint>,
+    clicked: u8,
+    tries: u8,
     taken: usize,
     saved: Arc<AtomicUsize>,
     /// When the performer was homed and the mannequin on screen, and the frame then.
@@ -27,10 +38,13 @@ pub struct ScreenshotScript {
 }
 
 impl ScreenshotScript {
-    pub fn new(dir: PathBuf, at: Vec<Duration>) -> Self {
+    pub fn new(dir: PathBuf, at: Vec<Duration>, click: Option<Joint>) -> Self {
         ScreenshotScript {
             dir,
             at,
+            click,
+            clicked: 0,
+            tries: 0,
             taken: 0,
             saved: Arc::new(AtomicUsize::new(0)),
             ready: None,
@@ -38,12 +52,23 @@ impl ScreenshotScript {
     }
 }
 
+/// A scripted click's steps: move, press, release, and a frame for the panel to show it.
+const CLICK_STEPS: u8 = 4;
+/// Clicks tried before the screenshot is taken anyway.
+const CLICK_TRIES: u8 = 20;
+
 /// Frames drawn after the mannequin is ready before the first screenshot: its meshes
 /// and their materials have reached the screen.
 const SETTLE_FRAMES: u32 = 10;
 
+#[allow(clippy::too_many_arguments)]
 pub fn take_screenshots(
     mut commands: Commands,
+    proxies: Query<(&JointProxy, &GlobalTransform)>,
+    camera: Query<(&Camera, &GlobalTransform)>,
+    window: Query<Entity, With<PrimaryWindow>>,
+    mut pointer: MessageWriter<PointerInput>,
+    inspector: Res<JointInspector>,
     mut script: ResMut<ScreenshotScript>,
     shown: Res<Shown>,
     mannequin: Query<(), (With<Mannequin>, With<AvatarBones>)>,
@@ -58,10 +83,50 @@ pub fn take_screenshots(
         exit.write(AppExit::Success);
         return;
     }
+    if frame.0.wrapping_sub(ready_frame) < SETTLE_FRAMES {
+        return;
+    }
+    if let Some(joint) = script.click {
+        if script.clicked == CLICK_STEPS && inspector.joint() != Some(joint) {
+            // the joint moved away between the aim and the ray cast (or another
+            // joint's proxy was in front of it): aim again
+            script.clicked = 0;
+            script.tries += 1;
+        }
+    }
+    let clicking = script.clicked < CLICK_STEPS && script.tries < CLICK_TRIES;
+    if let Some(joint) = script.click.filter(|_| clicking) {
+        let place = proxies
+            .iter()
+            .find(|(p, _)| p.0 == joint)
+            .zip(camera.single().ok())
+            .and_then(|((_, at), (camera, eye))| {
+                camera.world_to_viewport(eye, at.translation()).ok()
+            });
+        let target = window
+            .single()
+            .ok()
+            .and_then(|w| WindowRef::Primary.normalize(Some(w)));
+        if let (Some(position), Some(window)) = (place, target) {
+            let location = Location {
+                target: NormalizedRenderTarget::Window(window),
+                position,
+            };
+            // one step a frame: the pointer moves there, presses, releases
+            let action = match script.clicked {
+                0 => PointerAction::Move { delta: Vec2::ZERO },
+                1 => PointerAction::Press(PointerButton::Primary),
+                _ => PointerAction::Release(PointerButton::Primary),
+            };
+            pointer.write(PointerInput::new(PointerId::Mouse, location, action));
+        }
+        script.clicked += 1;
+        return;
+    }
     let Some(at) = script.at.get(script.taken).copied() else {
         return;
     };
-    if ready.elapsed() < at || frame.0.wrapping_sub(ready_frame) < SETTLE_FRAMES {
+    if ready.elapsed() < at {
         return;
     }
     script.taken += 1;

@@ -111,7 +111,7 @@ pub fn panels(
     mut dialog: ResMut<Dialog>,
     mut view: ResMut<View>,
     mut folder: ResMut<TakesFolder>,
-    inspector: Res<JointInspector>,
+    mut inspector: ResMut<JointInspector>,
 ) -> Result {
     let ctx = contexts.ctx_mut()?;
     let capture = &shown.0;
@@ -173,27 +173,42 @@ pub fn panels(
                 ui.small(message);
             }
         });
-    egui::Window::new("Output Settings")
+    // one column on the right, growing downwards as sections open
+    egui::Window::new("Studio")
         .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+        .resizable(false)
         .default_width(320.0)
         .show(ctx, |ui| {
-            if dialog.0.show(ui) {
-                link.send(StudioCommand::Settings(dialog.0.settings.clone()));
-            }
+            egui::CollapsingHeader::new("Output Settings")
+                .default_open(true)
+                .show(ui, |ui| {
+                    if dialog.0.show(ui) {
+                        link.send(StudioCommand::Settings(dialog.0.settings.clone()));
+                    }
+                });
+            egui::CollapsingHeader::new("View")
+                .default_open(true)
+                .show(ui, |ui| {
+                    let mut v = view.clone();
+                    ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
+                    ui.checkbox(&mut v.tapes, "Tapes");
+                    ui.checkbox(&mut v.grid, "Grid");
+                    if v.mirror != view.mirror || v.tapes != view.tapes || v.grid != view.grid {
+                        *view = v;
+                    }
+                });
         });
-    egui::Window::new("View")
-        .anchor(egui::Align2::RIGHT_BOTTOM, [-8.0, -8.0])
-        .show(ctx, |ui| {
-            let mut v = view.clone();
-            ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
-            ui.checkbox(&mut v.tapes, "Tapes");
-            ui.checkbox(&mut v.grid, "Grid");
-            if v.mirror != view.mirror || v.tapes != view.tapes || v.grid != view.grid {
-                *view = v;
-            }
-            ui.separator();
-            panels::joint_panel(ui, &inspector);
-        });
+    if inspector.joint().is_some() {
+        let mut open = true;
+        egui::Window::new("Joint")
+            .default_pos([360.0, 8.0])
+            .resizable(false)
+            .open(&mut open)
+            .show(ctx, |ui| panels::joint_panel(ui, &inspector));
+        if !open {
+            inspector.select(None);
+        }
+    }
     Ok(())
 }
 

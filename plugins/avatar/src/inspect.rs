@@ -67,7 +67,8 @@ impl JointInspector {
         self.history.iter()
     }
 
-    fn record(&mut self, pose: &BodyPose, now: Instant) {
+    /// Adds the inspected joint's sample of `pose`, taken at `now`.
+    pub fn record(&mut self, pose: &BodyPose, now: Instant) {
         let Some(joint) = self.joint else {
             return;
         };

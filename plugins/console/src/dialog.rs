@@ -90,13 +90,17 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
     let t = &mut s.trigger;
     let mut changed = false;
     ui.horizontal(|ui| {
-        ui.label("Trigger port");
+        let label = ui.label("Trigger port");
         let mut port = t
             .port
             .as_ref()
             .map(|p| p.display().to_string())
             .unwrap_or_default();
-        if ui.text_edit_singleline(&mut port).changed() {
+        if ui
+            .text_edit_singleline(&mut port)
+            .labelled_by(label.id)
+            .changed()
+        {
             t.port = (!port.trim().is_empty()).then(|| PathBuf::from(port.trim()));
             changed = true;
         }
@@ -125,9 +129,10 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         .checkbox(&mut t.append, "Append data to current file")
         .changed();
     ui.horizontal(|ui| {
-        ui.label("Base file name");
+        let label = ui.label("Base file name");
         let mut base = t.base.display().to_string();
-        if ui.text_edit_singleline(&mut base).changed() && !base.trim().is_empty() {
+        let edit = ui.text_edit_singleline(&mut base).labelled_by(label.id);
+        if edit.changed() && !base.trim().is_empty() {
             t.base = PathBuf::from(base.trim());
             changed = true;
         }
@@ -149,8 +154,8 @@ fn address_field(ui: &mut Ui, address: &mut SocketAddr) -> bool {
         .unwrap_or_else(|| address.to_string());
     let mut changed = false;
     ui.horizontal(|ui| {
-        ui.label("IP address and port");
-        ui.text_edit_singleline(&mut text);
+        let label = ui.label("IP address and port");
+        ui.text_edit_singleline(&mut text).labelled_by(label.id);
         match text.trim().parse::<SocketAddr>() {
             Ok(parsed) if parsed != *address => {
                 *address = parsed;

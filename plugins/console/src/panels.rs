@@ -221,7 +221,7 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
         let [yaw, pitch, roll] = now.angles;
         ui.monospace(format!("x {x:8.1}  y {y:8.1}  z {z:8.1} mm"));
         ui.monospace(format!(
-            "yaw {yaw:7.1}  pitch {pitch:7.1}  roll {roll:7.1} °"
+            "yaw {yaw:6.1}°  pitch {pitch:6.1}°  roll {roll:6.1}°"
         ));
     }
     let samples: Vec<(f32, [f32; 3])> = inspector
@@ -231,15 +231,19 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
     plot(ui, &samples, inspector.span.as_secs_f32());
 }
 
+/// The plot's width (points): fixed, so that a window sized to its content stays put.
+const PLOT_WIDTH: f32 = 300.0;
+
 /// x, y and z against time, each in its own colour, scaled to fit.
 fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
-    let (response, painter) =
-        ui.allocate_painter(Vec2::new(ui.available_width(), 120.0), Sense::hover());
+    let (response, painter) = ui.allocate_painter(Vec2::new(PLOT_WIDTH, 120.0), Sense::hover());
     let rect = response.rect;
     painter.rect_filled(rect, 2.0, Color32::from_gray(24));
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         return;
     };
+    // a margin, so that the extremes are drawn whole
+    let rect = rect.shrink(4.0);
     let (low, high) = samples
         .iter()
         .flat_map(|(_, p)| p.iter().copied())
@@ -259,6 +263,8 @@ fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
     ];
     for (axis, colour) in colours.iter().enumerate() {
         let line: Vec<Pos2> = samples.iter().map(|(t, p)| at(*t, p[axis])).collect();
-        painter.add(egui::Shape::line(line, Stroke::new(1.5, *colour)));
+        for pair in line.windows(2) {
+            painter.line_segment([pair[0], pair[1]], Stroke::new(2.0, *colour));
+        }
     }
 }

@@ -43,20 +43,15 @@ fn enabled(harness: &Harness<'_, Transport>, button: &str) -> bool {
         .is_disabled()
 }
 
-const BUTTONS: [&str; 7] = [
-    "⏮",
-    "⏴",
-    "⏺",
-    "⏵",
-    "▶",
-    "⏩",
-    "⏹",
-];
+const BUTTONS: [&str; 7] = ["⏮", "⏴", "⏺", "⏵", "▶", "⏩", "⏹"];
 
 #[test]
 fn with_no_take_open_only_record_works_and_it_records_the_named_take() {
     let mut harness = transport(TransportView::default());
-    let on: Vec<&str> = BUTTONS.into_iter().filter(|b| enabled(&harness, b)).collect();
+    let on: Vec<&str> = BUTTONS
+        .into_iter()
+        .filter(|b| enabled(&harness, b))
+        .collect();
     assert_eq!(on, ["⏺"]);
     harness.get_by_role_and_label(Role::Button, "⏺").click();
     harness.run();
@@ -72,7 +67,10 @@ fn while_recording_only_stop_works() {
         recording: Some(PathBuf::from("takes/walk-01")),
         playing: None,
     });
-    let on: Vec<&str> = BUTTONS.into_iter().filter(|b| enabled(&harness, b)).collect();
+    let on: Vec<&str> = BUTTONS
+        .into_iter()
+        .filter(|b| enabled(&harness, b))
+        .collect();
     assert_eq!(on, ["⏹"]);
     harness.get_by_label_contains("recording takes/walk-01");
     harness.get_by_role_and_label(Role::Button, "⏹").click();
@@ -230,4 +228,29 @@ fn the_dialog_refuses_a_bad_address_and_keeps_the_trigger_properties() {
     assert_eq!(saved.trigger.stop_after_samples, Some(1000));
     assert!(saved.trigger.append);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_inspected_joint_is_plotted() {
+    use avatar::JointInspector;
+    use shapewrap::sim::{Motion, SimPerformer};
+    use shapewrap::Joint;
+    let performer = SimPerformer::new(shapewrap::Subject::default(), 1);
+    let mut inspector = JointInspector::default();
+    inspector.select(Some(Joint::LeftWrist));
+    let start = std::time::Instant::now();
+    for k in 0..50 {
+        let pose = performer.truth(Motion::Walk, k as f32 / 10.0);
+        inspector.record(&pose, start + std::time::Duration::from_millis(100 * k));
+    }
+    let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
+    harness.run();
+    harness.get_by_label("LeftWrist");
+    let segments: usize = harness
+        .output()
+        .shapes
+        .iter()
+        .filter(|s| matches!(&s.shape, egui::Shape::LineSegment { .. }))
+        .count();
+    assert_eq!(segments, 3 * 49, "x, y and z plotted, sample to sample");
 }

@@ -62,7 +62,7 @@ impl Default for SimConfig {
             noise_counts: 0.0,
             garbage: 0.0,
             pace_baud: Some(115_200),
-            link_dir: std::env::temp_dir().join(format!("shapestudio-sim-{}", std::process::id())),
+            link_dir: fresh_link_dir(),
         }
     }
 }
@@ -336,6 +336,18 @@ fn gaussian(rng: &mut rand::rngs::SmallRng) -> f32 {
     let u1: f32 = rng.random_range(f32::EPSILON..1.0);
     let u2: f32 = rng.random();
     (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}
+
+/// A folder of its own for each simulated suit of this process (two suits in one
+/// process, as in tests, must not share their links).
+fn fresh_link_dir() -> PathBuf {
+    static SUITS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let n = SUITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = match n {
+        0 => format!("shapestudio-sim-{}", std::process::id()),
+        n => format!("shapestudio-sim-{}-{n}", std::process::id()),
+    };
+    std::env::temp_dir().join(name)
 }
 
 #[cfg(test)]
