@@ -48,6 +48,22 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     let scratch = std::env::temp_dir().join(format!("shapestudio-{}", std::process::id()));
     let characters = characters(&options, &model, &scratch)?;
     let takes_dir = options.live.takes_dir.clone();
+    // the Character panel over the user's character: its map saved where it was loaded
+    // from, or next to the character
+    let editor = characters
+        .list
+        .get(1)
+        .map(|character| scene::CharacterEditor {
+            rig: character.retarget.rig().clone(),
+            map: character.map.clone(),
+            save_to: options
+                .bone_map
+                .clone()
+                .unwrap_or_else(|| character.file.with_extension("bonemap.toml"))
+                .display()
+                .to_string(),
+            message: None,
+        });
 
     let view = Arc::new(Mutex::new(CaptureView::default()));
     let (commands, received) = crossbeam_channel::unbounded();
@@ -152,7 +168,16 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
             stop_with_the_capture,
         ),
     )
-    .add_systems(EguiPrimaryContextPass, ui::panels);
+    .add_systems(
+        EguiPrimaryContextPass,
+        (
+            ui::panels,
+            ui::character_panel.run_if(resource_exists::<scene::CharacterEditor>),
+        ),
+    );
+    if let Some(editor) = editor {
+        app.insert_resource(editor);
+    }
     if let Some(script) = options.screenshots.take() {
         app.insert_resource(script)
             .add_systems(Update, screenshots::take_screenshots);
@@ -180,9 +205,11 @@ fn characters(options: &StudioOptions, model: &BodyModel, dir: &Path) -> Result<
     std::fs::write(&mannequin, &bytes)
         .with_context(|| format!("cannot write {}", mannequin.display()))?;
     let rig = Rig::from_gltf(&bytes).map_err(anyhow::Error::msg)?;
+    let map = BoneMap::mannequin();
     let mut list = vec![CharacterToShow {
         file: mannequin,
-        retarget: Retarget::new(rig, &BoneMap::mannequin(), model),
+        retarget: Retarget::new(rig, &map, model),
+        map,
         x: 0.0,
     }];
     if let Some(file) = &options.avatar {
@@ -200,6 +227,7 @@ fn characters(options: &StudioOptions, model: &BodyModel, dir: &Path) -> Result<
         list.push(CharacterToShow {
             file,
             retarget: Retarget::new(rig, &map, model),
+            map,
             x: 0.7,
         });
     }

@@ -3,7 +3,7 @@
 //! drawn over the mannequin, and a pick proxy on each joint.
 
 use avatar::mannequin::gltf_point;
-use avatar::retarget::Retarget;
+use avatar::retarget::{BoneMap, Retarget, Rig};
 use avatar::{Avatar, AvatarBones, JointInspector};
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
@@ -14,6 +14,7 @@ use std::path::PathBuf;
 pub struct CharacterToShow {
     pub file: PathBuf,
     pub retarget: Retarget,
+    pub map: BoneMap,
     /// Where it stands (m, along the floor's X).
     pub x: f32,
 }
@@ -38,6 +39,20 @@ pub struct View {
 /// The first character: the mannequin the tapes and pick proxies belong to.
 #[derive(Component)]
 pub struct Mannequin;
+
+/// The user's character (`--avatar`), whose bone map can be edited.
+#[derive(Component)]
+pub struct UserCharacter;
+
+/// The user's character's rig and bone map, as the Character panel edits them.
+#[derive(Resource)]
+pub struct CharacterEditor {
+    pub rig: Rig,
+    pub map: BoneMap,
+    /// Where Save map writes.
+    pub save_to: String,
+    pub message: Option<String>,
+}
 
 /// A joint's pick proxy: skinned meshes pick in their bind pose, so a click is caught by
 /// a small sphere that follows the joint.
@@ -108,6 +123,8 @@ pub fn spawn_scene(
         ));
         if k == 0 {
             entity.insert(Mannequin);
+        } else {
+            entity.insert(UserCharacter);
         }
     }
     let proxy_mesh = meshes.add(Sphere::new(0.035));

@@ -2,14 +2,18 @@
 //! studio's resources and carry out what they return.
 
 use super::link::{CaptureView, StudioCommand, StudioLink};
-use super::scene::View;
+use super::scene::{CharacterEditor, UserCharacter, View};
 use crate::offline::{export_take, TakeExport};
 use crate::settings::take_export;
+use avatar::retarget::Retarget;
+use avatar::Avatar;
 use avatar::JointInspector;
 use bevy::prelude::*;
 use bevy_egui::{egui, EguiContexts};
 use console::dialog::SettingsDialog;
+use console::panels::BoneMapAction;
 use console::panels::{self, CalibrationAction, TakeEntry, TakesAction};
+use shapewrap::BodyModel;
 use shapewrap::SuitCommand;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -209,6 +213,48 @@ pub fn panels(
             inspector.select(None);
         }
     }
+    Ok(())
+}
+
+/// The user's character's bone map, edited: each change retargets the character at
+/// once; Save map writes the file `--bone-map` reads.
+pub fn character_panel(
+    mut contexts: EguiContexts,
+    mut editor: ResMut<CharacterEditor>,
+    model: Res<BodyModel>,
+    mut characters: Query<&mut Avatar, With<UserCharacter>>,
+) -> Result {
+    let ctx = contexts.ctx_mut()?;
+    let editor = &mut *editor;
+    egui::Window::new("Character")
+        .default_pos([690.0, 8.0])
+        .default_open(false)
+        .show(ctx, |ui| {
+            ui.label("Each of our joints drives the character's bone chosen here.");
+            match panels::bone_map_panel(
+                ui,
+                &mut editor.map,
+                &editor.rig.names,
+                &mut editor.save_to,
+            ) {
+                Some(BoneMapAction::Changed) => {
+                    for mut avatar in &mut characters {
+                        avatar.retarget = Retarget::new(editor.rig.clone(), &editor.map, &model);
+                    }
+                    editor.message = None;
+                }
+                Some(BoneMapAction::Save(path)) => {
+                    editor.message = Some(match editor.map.save(&path) {
+                        Ok(()) => format!("saved {}", path.display()),
+                        Err(e) => format!("not saved: {e}"),
+                    });
+                }
+                None => {}
+            }
+            if let Some(message) = &editor.message {
+                ui.small(message);
+            }
+        });
     Ok(())
 }
 

@@ -1,10 +1,12 @@
 //! The studio's panels: tapes and ports, calibration, the VCR transport with its
-//! timeline, the takes with their export buttons, and the inspected joint. Each shows
-//! plain data and returns what the user asked for; nothing here touches the ECS.
+//! timeline, the takes with their export buttons, the inspected joint, and a character's
+//! bone map. Each shows plain data and returns what the user asked for; nothing here
+//! touches the ECS.
 
+use avatar::retarget::{BoneMap, MappedBone};
 use avatar::JointInspector;
 use egui::{Color32, Pos2, Sense, Stroke, Ui, Vec2};
-use shapewrap::{BodyPart, TapeStatuses};
+use shapewrap::{BodyPart, Joint, TapeStatuses};
 use std::path::PathBuf;
 use takes::TakeCommand;
 
@@ -267,4 +269,77 @@ fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
             painter.line_segment([pair[0], pair[1]], Stroke::new(2.0, *colour));
         }
     }
+}
+
+/// What the bone map panel asks for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BoneMapAction {
+    /// The map was edited: retarget with it.
+    Changed,
+    /// Save the map to this file.
+    Save(PathBuf),
+}
+
+/// The user's character's bone map: for each of our joints, the character's bone that
+/// follows it (or none), chosen from the character's own bones; and a file to save the
+/// map to, for `--bone-map` next time.
+pub fn bone_map_panel(
+    ui: &mut Ui,
+    map: &mut BoneMap,
+    bones: &[String],
+    save_to: &mut String,
+) -> Option<BoneMapAction> {
+    let mut action = None;
+    egui::ScrollArea::vertical()
+        .max_height(260.0)
+        .show(ui, |ui| {
+            egui::Grid::new("bone map").striped(true).show(ui, |ui| {
+                for joint in Joint::ALL {
+                    ui.label(joint.name());
+                    let current = map.bones.iter().position(|b| b.joint == joint.name());
+                    let mut chosen = current.map(|i| map.bones[i].bone.clone());
+                    egui::ComboBox::from_id_salt(joint.name())
+                        .selected_text(chosen.as_deref().unwrap_or("(none)"))
+                        .show_ui(ui, |ui| {
+                            ui.selectable_value(&mut chosen, None, "(none)");
+                            for bone in bones {
+                                ui.selectable_value(&mut chosen, Some(bone.clone()), bone);
+                            }
+                        })
+                        .response
+                        .widget_info(|| {
+                            egui::WidgetInfo::labeled(
+                                egui::WidgetType::ComboBox,
+                                true,
+                                joint.name(),
+                            )
+                        });
+                    let before = current.map(|i| map.bones[i].bone.clone());
+                    if chosen != before {
+                        if let Some(i) = current {
+                            map.bones.remove(i);
+                        }
+                        if let Some(bone) = chosen {
+                            map.bones.push(MappedBone {
+                                joint: joint.name().to_string(),
+                                bone,
+                            });
+                        }
+                        action = Some(BoneMapAction::Changed);
+                    }
+                    ui.end_row();
+                }
+            });
+        });
+    ui.horizontal(|ui| {
+        let label = ui.label("Map file");
+        ui.text_edit_singleline(save_to).labelled_by(label.id);
+        if ui
+            .add_enabled(!save_to.trim().is_empty(), egui::Button::new("Save map"))
+            .clicked()
+        {
+            action = Some(BoneMapAction::Save(PathBuf::from(save_to.trim())));
+        }
+    });
+    action
 }

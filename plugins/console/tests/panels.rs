@@ -254,3 +254,57 @@ fn the_inspected_joint_is_plotted() {
         .count();
     assert_eq!(segments, 3 * 49, "x, y and z plotted, sample to sample");
 }
+
+#[test]
+fn a_bone_is_remapped_and_the_map_saved() {
+    use avatar::retarget::{BoneMap, MappedBone};
+    use console::panels::{bone_map_panel, BoneMapAction};
+    struct Editor {
+        map: BoneMap,
+        save_to: String,
+        asked: Vec<BoneMapAction>,
+    }
+    let bones: Vec<String> = ["hips", "spine", "arm.L", "forearm.L"]
+        .map(String::from)
+        .to_vec();
+    let mut harness = Harness::new_ui_state(
+        move |ui, e: &mut Editor| {
+            e.asked
+                .extend(bone_map_panel(ui, &mut e.map, &bones, &mut e.save_to));
+        },
+        Editor {
+            map: BoneMap {
+                bones: vec![MappedBone {
+                    joint: "LeftElbow".into(),
+                    bone: "arm.L".into(),
+                }],
+            },
+            save_to: "character.bonemap.toml".into(),
+            asked: Vec::new(),
+        },
+    );
+    harness.run();
+    // the elbow's bone is the forearm, not the upper arm
+    harness
+        .get_by_role_and_label(Role::ComboBox, "LeftElbow")
+        .click();
+    harness.run();
+    harness.get_by_label("forearm.L").click();
+    harness.run();
+    assert_eq!(
+        harness.state().map.bones,
+        [MappedBone {
+            joint: "LeftElbow".into(),
+            bone: "forearm.L".into()
+        }]
+    );
+    harness.get_by_label("Save map").click();
+    harness.run();
+    assert_eq!(
+        harness.state().asked,
+        [
+            BoneMapAction::Changed,
+            BoneMapAction::Save(PathBuf::from("character.bonemap.toml"))
+        ]
+    );
+}
