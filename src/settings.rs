@@ -31,33 +31,38 @@ pub fn stream_options(settings: &OutputSettings) -> Option<StreamOptions> {
 
 /// What exporting a take writes: the formats checked, with their toes and delimiter.
 pub fn take_export(settings: &OutputSettings) -> AutoExport {
-    let formats = [
-        (settings.global_position_and_orientation, JointFormat::Gpo),
-        (settings.c3d, JointFormat::C3d),
-        (settings.bvh, JointFormat::Bvh),
-        (settings.motionbuilder, JointFormat::Mobu),
-    ];
-    AutoExport {
-        formats: formats
-            .into_iter()
-            .filter_map(|(checked, format)| checked.then_some(format))
-            .collect(),
-        toes: settings.bvh_toes,
-        delimiter: settings.delimiter(),
-    }
+    checked_formats(
+        settings,
+        [
+            (settings.global_position_and_orientation, JointFormat::Gpo),
+            (settings.c3d, JointFormat::C3d),
+            (settings.bvh, JointFormat::Bvh),
+            (settings.motionbuilder, JointFormat::Mobu),
+        ],
+    )
 }
 
 /// What is written after each triggered take closes: Cartesian data (GPO) if "Save
 /// Cartesian data" is checked, and the checked BVH / C3D formats if "Save joint data" is.
 pub fn after_trigger_export(settings: &OutputSettings) -> AutoExport {
     let t = &settings.trigger;
-    let formats = [
-        (t.save_cartesian, JointFormat::Gpo),
-        (t.save_joint_data && settings.bvh, JointFormat::Bvh),
-        (t.save_joint_data && settings.c3d, JointFormat::C3d),
-    ];
+    checked_formats(
+        settings,
+        [
+            (t.save_cartesian, JointFormat::Gpo),
+            (t.save_joint_data && settings.bvh, JointFormat::Bvh),
+            (t.save_joint_data && settings.c3d, JointFormat::C3d),
+        ],
+    )
+}
+
+/// The formats whose box is checked, with the settings' toes and delimiter.
+fn checked_formats<const N: usize>(
+    settings: &OutputSettings,
+    boxes: [(bool, JointFormat); N],
+) -> AutoExport {
     AutoExport {
-        formats: formats
+        formats: boxes
             .into_iter()
             .filter_map(|(checked, format)| checked.then_some(format))
             .collect(),

@@ -9,13 +9,8 @@ use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 use stream::{encode_request, OutputStream, StreamPlugin};
 
-fn free_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+mod common;
+use common::free_port;
 
 fn studio(settings: OutputSettings) -> App {
     let mut app = App::new();

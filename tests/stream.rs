@@ -1,15 +1,7 @@
 //! `shapestudio serve` and `shapestudio listen` as a user runs them.
 
 mod common;
-use common::{shapestudio, spawn_until};
-
-fn free_port() -> u16 {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
+use common::{free_port, shapestudio, spawn_until};
 
 /// Starts `serve` with `extra`, waits until it serves, and returns it.
 fn serve(port: u16, extra: &[&str]) -> std::process::Child {

@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 use stream::encode_request;
 
 mod common;
-use common::{run, scratch, text};
+use common::{free_port, run, scratch, text};
 
 fn dialog_harness(path: PathBuf) -> Harness<'static, SettingsDialog> {
     let dialog = SettingsDialog::open(path).unwrap();
@@ -118,14 +118,6 @@ fn the_output_settings_dialog_changes_the_export_and_survives_a_restart() {
     let c3d = c3dio::C3d::from_bytes(&bytes).expect("a C3D file c3dio reads");
     assert_eq!(c3d.points.rows() as u64, samples);
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-fn free_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
 }
 
 /// Asks `server` for data from a fresh client while `app` runs (again every 100 ms, as

@@ -5,10 +5,12 @@
 
 use crate::app::Session;
 use crate::settings::OutputSettings;
+use avatar::inspect::JointSample;
+use avatar::{InspectPlugin, JointInspector};
 use bevy::prelude::*;
 use console::panels::{CalibrationPhase, PlaybackView, TransportView};
 use crossbeam_channel::{Receiver, Sender};
-use shapewrap::{BodyPart, BodyPose, SuitCommand, SuitInput, SuitNotice, TapeStatuses};
+use shapewrap::{BodyPart, BodyPose, Joint, SuitCommand, SuitInput, SuitNotice, TapeStatuses};
 use std::collections::VecDeque;
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
@@ -25,6 +27,8 @@ pub enum StudioCommand {
     Suit(SuitCommand),
     /// Count down, then capture homing.
     HomeIn(Duration),
+    /// Inspect this joint (or none): the capture records it at the suit's rate.
+    Inspect(Option<Joint>),
     Quit,
 }
 
@@ -40,6 +44,8 @@ pub struct CaptureView {
     pub notices: VecDeque<String>,
     /// The output server's clients and counters, while it runs.
     pub stream: Option<String>,
+    /// The inspected joint's samples not yet taken by the studio, oldest first.
+    pub inspected: Vec<(Joint, JointSample)>,
 }
 
 impl Default for CaptureView {
@@ -52,12 +58,15 @@ impl Default for CaptureView {
             transport: TransportView::default(),
             notices: VecDeque::new(),
             stream: None,
+            inspected: Vec::new(),
         }
     }
 }
 
 /// Notices kept for the studio.
 const NOTICES: usize = 8;
+/// Inspected samples kept for the studio between its frames (10 s at 100 Hz).
+const INSPECTED: usize = 1000;
 
 /// The capture's end of the link.
 #[derive(Resource, Clone)]
@@ -73,6 +82,7 @@ pub struct CaptureLinkPlugin(pub CaptureLink);
 impl Plugin for CaptureLinkPlugin {
     fn build(&self, app: &mut App) {
         app.insert_resource(self.0.clone())
+            .add_plugins(InspectPlugin)
             .add_systems(First, carry_out_studio_commands)
             .add_systems(Last, publish_view);
     }
@@ -84,6 +94,7 @@ fn carry_out_studio_commands(
     mut session: ResMut<Session>,
     mut takes: MessageWriter<TakeCommand>,
     mut suit: MessageWriter<SuitCommand>,
+    mut inspector: ResMut<JointInspector>,
     mut exit: MessageWriter<AppExit>,
 ) {
     let mut settings = settings;
@@ -106,6 +117,7 @@ fn carry_out_studio_commands(
                     last_said: u64::MAX,
                 };
             }
+            StudioCommand::Inspect(joint) => inspector.select(joint),
             StudioCommand::Quit => {
                 exit.write(AppExit::Success);
             }
@@ -122,6 +134,8 @@ fn publish_view(
     session: Res<Session>,
     takes: Res<Takes>,
     stream: Option<Res<OutputStream>>,
+    inspector: Res<JointInspector>,
+    mut published: Local<Option<(Joint, f32)>>,
     mut suit_notices: MessageReader<SuitNotice>,
     mut take_notices: MessageReader<TakeNotice>,
     mut stream_notices: MessageReader<StreamNotice>,
@@ -167,6 +181,19 @@ fn publish_view(
         view.notices.push_back(notice);
     }
     view.stream = stream.map(|s| crate::app::stream_status(&s.server));
+    if let Some(joint) = inspector.joint() {
+        let after = match *published {
+            Some((j, t)) if j == joint => t,
+            _ => f32::MIN,
+        };
+        let new: Vec<_> = inspector.since(after).map(|s| (joint, *s)).collect();
+        if let Some((_, last)) = new.last() {
+            *published = Some((joint, last.time_s));
+        }
+        view.inspected.extend(new);
+        let over = view.inspected.len().saturating_sub(INSPECTED);
+        view.inspected.drain(..over);
+    }
 }
 
 /// The studio's end of the link.

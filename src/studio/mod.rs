@@ -11,7 +11,7 @@ use crate::app::{headless_app, LiveOptions};
 use anyhow::{bail, Context, Result};
 use avatar::mannequin::Character;
 use avatar::retarget::{BoneMap, Retarget, Rig};
-use avatar::{AvatarPlugin, InspectPlugin};
+use avatar::{AvatarPlugin, JointInspector};
 use bevy::asset::UnapprovedPathMode;
 use bevy::prelude::*;
 use bevy::render::RenderPlugin;
@@ -131,12 +131,8 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     )
     // the window keeps drawing when it is not focused: it is watched, not used
     .insert_resource(WinitSettings::continuous())
-    .add_plugins((
-        EguiPlugin::default(),
-        MeshPickingPlugin,
-        AvatarPlugin,
-        InspectPlugin,
-    ))
+    .add_plugins((EguiPlugin::default(), MeshPickingPlugin, AvatarPlugin))
+    .init_resource::<JointInspector>()
     .insert_resource(scene::picking_settings())
     .init_gizmo_group::<scene::OverlayGizmos>()
     .insert_resource(model)
@@ -252,12 +248,19 @@ fn copy_capture_view(
     link: Res<StudioLink>,
     mut pose: ResMut<shapewrap::BodyPose>,
     mut shown: ResMut<ui::Shown>,
+    mut inspector: ResMut<JointInspector>,
 ) {
-    let Ok(view) = link.view.lock() else {
+    let Ok(mut view) = link.view.lock() else {
         return;
     };
     if view.pose.sequence != pose.sequence {
         pose.clone_from(&view.pose);
+    }
+    // the inspected joint's samples at the suit's rate, however slowly the window draws
+    for (joint, sample) in view.inspected.drain(..) {
+        if inspector.joint() == Some(joint) {
+            inspector.push(sample);
+        }
     }
     shown.0.clone_from(&view);
 }

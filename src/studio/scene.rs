@@ -2,6 +2,7 @@
 //! mannequin, and beside it a user's glTF character retargeted), the reconstructed tapes
 //! drawn over the mannequin, and a pick proxy on each joint.
 
+use super::link::{StudioCommand, StudioLink};
 use avatar::mannequin::gltf_point;
 use avatar::retarget::{BoneMap, Retarget, Rig};
 use avatar::{Avatar, AvatarBones, JointInspector};
@@ -147,10 +148,12 @@ pub fn spawn_scene(
             .observe(
                 |click: On<Pointer<Click>>,
                  proxies: Query<&JointProxy>,
-                 mut inspector: ResMut<JointInspector>| {
+                 mut inspector: ResMut<JointInspector>,
+                 link: Res<StudioLink>| {
                     if let Ok(proxy) = proxies.get(click.entity) {
                         println!("inspecting {}", proxy.0.name());
                         inspector.select(Some(proxy.0));
+                        link.send(StudioCommand::Inspect(Some(proxy.0)));
                     }
                 },
             );

@@ -211,6 +211,7 @@ pub fn panels(
             .show(ctx, |ui| panels::joint_panel(ui, &inspector));
         if !open {
             inspector.select(None);
+            link.send(StudioCommand::Inspect(None));
         }
     }
     Ok(())

@@ -56,3 +56,12 @@ pub fn spawn_until(args: &[&str], marker: &str) -> (Child, Lines<BufReader<Child
     }
     (child, lines)
 }
+
+/// A loopback UDP port free a moment ago.
+pub fn free_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}

@@ -73,16 +73,26 @@ impl JointInspector {
             return;
         };
         let started = *self.started.get_or_insert(now);
-        let time_s = now.duration_since(started).as_secs_f32();
-        self.history.push_back(JointSample {
-            time_s,
+        self.push(JointSample {
+            time_s: now.duration_since(started).as_secs_f32(),
             position: pose.position(joint).to_array(),
             angles: roll_pitch_yaw(pose.rotation(joint)),
         });
-        let oldest = time_s - self.span.as_secs_f32();
+    }
+
+    /// Adds a sample taken elsewhere (the studio window shows what the capture recorded
+    /// at the suit's rate); samples older than `span` before it go.
+    pub fn push(&mut self, sample: JointSample) {
+        let oldest = sample.time_s - self.span.as_secs_f32();
+        self.history.push_back(sample);
         while self.history.front().is_some_and(|s| s.time_s < oldest) {
             self.history.pop_front();
         }
+    }
+
+    /// The samples recorded after `time_s`, oldest first.
+    pub fn since(&self, time_s: f32) -> impl Iterator<Item = &JointSample> {
+        self.history.iter().filter(move |s| s.time_s > time_s)
     }
 }
 
@@ -137,6 +147,17 @@ mod tests {
         assert_eq!(history.len(), 101);
         assert!(history.windows(2).all(|w| w[0].time_s < w[1].time_s));
         assert!((history[0].time_s - 1.99).abs() < 1e-3);
+        // what came after a time, for a copy elsewhere; the copy keeps the same span
+        let newer: Vec<JointSample> = inspector.since(2.9).copied().collect();
+        assert_eq!(newer.len(), 9);
+        let mut copy = JointInspector {
+            span: Duration::from_secs(1),
+            ..JointInspector::default()
+        };
+        copy.select(Some(Joint::LeftElbow));
+        inspector.history().for_each(|s| copy.push(*s));
+        assert_eq!(copy.history().count(), 101);
+        assert_eq!(copy.current(), inspector.current());
         // another joint: the history starts again
         inspector.select(Some(Joint::Head));
         assert!(inspector.current().is_none());

@@ -211,7 +211,7 @@ pub fn takes_panel(ui: &mut Ui, takes: &[TakeEntry], busy: &[PathBuf]) -> Option
 }
 
 /// The inspected joint: position (mm) and orientation (degrees) in GPO units, and a plot
-/// of its position over the inspector's span.
+/// of its position over the inspector's span (x red, y green, z blue).
 pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
     let Some(joint) = inspector.joint() else {
         ui.label("click a joint to inspect it");
@@ -236,7 +236,11 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
 /// The plot's width (points): fixed, so that a window sized to its content stays put.
 const PLOT_WIDTH: f32 = 300.0;
 
-/// x, y and z against time, each in its own colour, scaled to fit.
+/// The least range an axis of the plot spans.
+const MIN_RANGE_MM: f32 = 50.0;
+
+/// x, y and z against time, each in its own colour and scaled to its own range (at
+/// least [`MIN_RANGE_MM`]).
 fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
     let (response, painter) = ui.allocate_painter(Vec2::new(PLOT_WIDTH, 120.0), Sense::hover());
     let rect = response.rect;
@@ -246,28 +250,32 @@ fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
     };
     // a margin, so that the extremes are drawn whole
     let rect = rect.shrink(4.0);
-    let (low, high) = samples
-        .iter()
-        .flat_map(|(_, p)| p.iter().copied())
-        .fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    let height = (high - low).max(1.0);
     let start = first.0.max(last.0 - span_s);
-    let at = |t: f32, v: f32| {
-        Pos2::new(
-            rect.left() + (t - start) / span_s * rect.width(),
-            rect.bottom() - (v - low) / height * rect.height(),
-        )
-    };
+    let x = |t: f32| rect.left() + (t - start) / span_s * rect.width();
     let colours = [
         Color32::LIGHT_RED,
         Color32::LIGHT_GREEN,
         Color32::LIGHT_BLUE,
     ];
     for (axis, colour) in colours.iter().enumerate() {
-        let line: Vec<Pos2> = samples.iter().map(|(t, p)| at(*t, p[axis])).collect();
-        for pair in line.windows(2) {
-            painter.line_segment([pair[0], pair[1]], Stroke::new(2.0, *colour));
-        }
+        // each axis over its own range, so that a small motion still shows its shape
+        let (low, high) = samples
+            .iter()
+            .map(|(_, p)| p[axis])
+            .fold((f32::MAX, f32::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        // at least MIN_RANGE_MM tall, centred, so that a still axis draws flat
+        let height = (high - low).max(MIN_RANGE_MM);
+        let low = (low + high - height) / 2.0;
+        let y = |v: f32| rect.bottom() - (v - low) / height * rect.height();
+        // two points a pixel at the most
+        let step = samples.len().div_ceil(2 * PLOT_WIDTH as usize).max(1);
+        let line: Vec<Pos2> = samples
+            .iter()
+            .step_by(step)
+            .chain(std::iter::once(last))
+            .map(|(t, p)| Pos2::new(x(*t), y(p[axis])))
+            .collect();
+        painter.add(egui::Shape::line(line, Stroke::new(2.0, *colour)));
     }
 }
 

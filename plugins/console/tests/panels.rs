@@ -246,13 +246,17 @@ fn the_inspected_joint_is_plotted() {
     let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
     harness.run();
     harness.get_by_label("LeftWrist");
-    let segments: usize = harness
+    let lines: Vec<usize> = harness
         .output()
         .shapes
         .iter()
-        .filter(|s| matches!(&s.shape, egui::Shape::LineSegment { .. }))
-        .count();
-    assert_eq!(segments, 3 * 49, "x, y and z plotted, sample to sample");
+        .filter_map(|s| match &s.shape {
+            egui::Shape::Path(path) => Some(path.points.len()),
+            _ => None,
+        })
+        .collect();
+    // every sample, and the latest once more at the end
+    assert_eq!(lines, [51, 51, 51], "x, y and z plotted");
 }
 
 #[test]
