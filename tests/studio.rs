@@ -312,6 +312,56 @@ fn avatar_mask(width: usize, height: usize, pixels: &[[u8; 3]]) -> Vec<bool> {
         .collect()
 }
 
+/// Runs the studio under Xvfb on the simulated suit playing `motion`, with `extra`
+/// options; its standard output, and each screenshot's mask of avatar pixels.
+fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Vec<bool>>) {
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(env!("CARGO_BIN_EXE_shapestudio"))
+        .args(["live", "--motion", motion, "--screenshot", &text(dir)])
+        .args(["--screenshot-at", at])
+        .args(extra)
+        .args(["--settings", &text(&dir.join("output-settings.toml"))])
+        .args(["--takes-dir", &text(&dir.join("takes")), "--seconds", "180"])
+        .env("WGPU_BACKEND", "vulkan")
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let masks = (1..=at.split(',').count())
+        .map(|k| {
+            let (width, height, pixels) = decode(&dir.join(format!("shot-{k}.png")));
+            assert_eq!((width, height), (1280, 800));
+            let colours: std::collections::HashSet<[u8; 3]> = pixels.iter().copied().collect();
+            assert!(
+                colours.len() > 200,
+                "not a blank frame: {} colours",
+                colours.len()
+            );
+            let mask = avatar_mask(width, height, &pixels);
+            let avatar = mask.iter().filter(|m| **m).count();
+            assert!(
+                avatar > 3000,
+                "{motion}: the avatar is shown: {avatar} pixels"
+            );
+            let rows: Vec<usize> = (0..mask.len())
+                .filter(|i| mask[*i])
+                .map(|i| i / width)
+                .collect();
+            let tall = rows.iter().max().unwrap() - rows.iter().min().unwrap();
+            assert!(tall > height / 5, "{motion}: a figure: {tall} px tall");
+            mask
+        })
+        .collect();
+    (stdout, masks)
+}
+
+/// Pixels where one mask has the avatar and the other not.
+fn differing(a: &[bool], b: &[bool]) -> usize {
+    a.iter().zip(b).filter(|(a, b)| a != b).count()
+}
+
 #[test]
 fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
     if Command::new("xvfb-run").arg("--help").output().is_err() {
@@ -322,62 +372,18 @@ fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
         eprintln!("skipped: no xvfb-run; install xvfb and mesa-vulkan-drivers as .ci/run does");
         return;
     }
-    let dir = scratch("studio-window");
-    let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
-        .arg(env!("CARGO_BIN_EXE_shapestudio"))
-        .args([
-            "live",
-            "--screenshot",
-            &text(&dir),
-            "--screenshot-at",
-            "1,2.5",
-        ])
-        .args(["--screenshot-click", "Head"])
-        .args(["--settings", &text(&dir.join("output-settings.toml"))])
-        .args(["--takes-dir", &text(&dir.join("takes")), "--seconds", "180"])
-        .env("WGPU_BACKEND", "vulkan")
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    let (walk_dir, squat_dir) = (scratch("studio-walk"), scratch("studio-squat"));
+    let (stdout, walk) = render(&walk_dir, "walk", "1,2.5", &["--screenshot-click", "Head"]);
     // the click on the head's proxy, picked by bevy_picking, reached the inspector
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("inspecting Head"), "{stdout}\n{stderr}");
-    let shots: Vec<_> = [1, 2]
-        .iter()
-        .map(|k| decode(&dir.join(format!("shot-{k}.png"))))
-        .collect();
-    let (width, height, _) = shots[0];
-    assert_eq!((width, height), (1280, 800));
-    let masks: Vec<Vec<bool>> = shots
-        .iter()
-        .map(|(w, h, pixels)| avatar_mask(*w, *h, pixels))
-        .collect();
-    for ((_, _, pixels), mask) in shots.iter().zip(&masks) {
-        let colours: std::collections::HashSet<[u8; 3]> = pixels.iter().copied().collect();
-        assert!(
-            colours.len() > 200,
-            "not a blank frame: {} colours",
-            colours.len()
-        );
-        let avatar = mask.iter().filter(|m| **m).count();
-        assert!(avatar > 3000, "the avatar is shown: {avatar} pixels");
-        let rows: Vec<usize> = (0..mask.len())
-            .filter(|i| mask[*i])
-            .map(|i| i / width)
-            .collect();
-        let tall = rows.iter().max().unwrap() - rows.iter().min().unwrap();
-        assert!(tall > height / 4, "a standing figure: {tall} px tall");
-    }
-    let moved = masks[0]
-        .iter()
-        .zip(&masks[1])
-        .filter(|(a, b)| a != b)
-        .count();
+    assert!(stdout.contains("inspecting Head"), "{stdout}");
+    let (_, squat) = render(&squat_dir, "squat", "1.5", &[]);
+    let moved = differing(&walk[0], &walk[1]);
     assert!(
         moved > 500,
-        "the avatar moved between the frames: {moved} pixels"
+        "the avatar walked between the frames: {moved} pixels"
     );
-    let _ = std::fs::remove_dir_all(&dir);
+    let other = differing(&walk[1], &squat[0]);
+    assert!(other > 500, "a squat is not a walk: {other} pixels");
+    let _ = std::fs::remove_dir_all(&walk_dir);
+    let _ = std::fs::remove_dir_all(&squat_dir);
 }

@@ -90,14 +90,13 @@ impl Plugin for CaptureLinkPlugin {
 
 fn carry_out_studio_commands(
     link: Res<CaptureLink>,
-    settings: Option<ResMut<OutputSettings>>,
+    mut settings: Option<ResMut<OutputSettings>>,
     mut session: ResMut<Session>,
     mut takes: MessageWriter<TakeCommand>,
     mut suit: MessageWriter<SuitCommand>,
     mut inspector: ResMut<JointInspector>,
     mut exit: MessageWriter<AppExit>,
 ) {
-    let mut settings = settings;
     for command in link.commands.try_iter() {
         match command {
             StudioCommand::Settings(new) => {

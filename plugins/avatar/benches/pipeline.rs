@@ -1,14 +1,17 @@
 //! The ECS pipeline's CPU time per frame with the full suit, rendering excluded: eight
 //! tapes' frames taken in, calibrated and solved, a joint-data sample written (GPO and
 //! BVH), a stream line published, and the mannequin's 68 bones driven and their
-//! transforms propagated. Goal: ≤ 1 ms. `cargo bench --bench pipeline`
+//! transforms propagated. Goal: ≤ 1 ms. `cargo bench -p shapestudio-avatar --bench pipeline`
+//! (here, beside the avatar, so that it builds without the renderer).
 
 use avatar::mannequin::Character;
 use avatar::plugin::spawn_rig;
 use avatar::retarget::{BoneMap, Retarget, Rig};
 use avatar::{Avatar, AvatarPlugin};
-use bevy::prelude::*;
-use bevy::transform::TransformPlugin;
+use bevy_app::App;
+use bevy_ecs::prelude::*;
+use bevy_transform::prelude::*;
+use bevy_transform::TransformPlugin;
 use criterion::{criterion_group, criterion_main, Criterion};
 use export::{
     BvhSkeleton, BvhWriter, Delimiter, ExportPlugin, GpoLayout, GpoWriter, JointRecording,
@@ -116,7 +119,7 @@ fn pipeline(c: &mut Criterion) {
     .insert_resource(recording)
     .insert_resource(stream);
     let root = app.world_mut().spawn((Transform::default(), avatar)).id();
-    let mut queue = bevy::ecs::world::CommandQueue::default();
+    let mut queue = bevy_ecs::world::CommandQueue::default();
     let mut commands = Commands::new(&mut queue, app.world());
     spawn_rig(&mut commands, root, &rig);
     queue.apply(app.world_mut());
