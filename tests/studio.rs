@@ -4,6 +4,7 @@
 //! its screenshots, and a click on a joint picking it.
 
 use console::dialog::SettingsDialog;
+use console::panels::CalibrationPhase;
 use egui::accesskit::{Role, Toggled};
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
@@ -20,6 +21,7 @@ use std::process::Command;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use stream::encode_request;
+use takes::TakeCommand;
 
 mod common;
 use common::{free_port, run, scratch, text};
@@ -232,7 +234,7 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     let mut harness = dialog_harness(dir.join("output-settings.toml"));
     let (mut capture, commands, view) = linked_capture(&harness.state().settings, &dir);
     run_until(&mut capture, "homed", || {
-        view.lock().unwrap().phase == console::panels::CalibrationPhase::Live
+        view.lock().unwrap().phase == CalibrationPhase::Live
     });
 
     harness.get_by_label("Serial Port Triggered").click();
@@ -274,6 +276,72 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     );
     let take = takes::Take::open(&take).unwrap();
     assert_eq!(take.tapes.len(), 8);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_transport_and_calibration_buttons_reach_the_running_capture() {
+    let dir = scratch("studio-transport");
+    let harness = dialog_harness(dir.join("output-settings.toml"));
+    let (mut capture, commands, view) = linked_capture(&harness.state().settings, &dir);
+    let phase = || view.lock().unwrap().phase.clone();
+    run_until(&mut capture, "homed", || phase() == CalibrationPhase::Live);
+
+    // the record button, then stop: a take, shown as recording meanwhile
+    let take = dir.join("takes").join("take-1");
+    let send = |c: StudioCommand| commands.send(c).unwrap();
+    send(StudioCommand::Take(TakeCommand::StartRecording(
+        take.clone(),
+    )));
+    run_until(&mut capture, "recording shown", || {
+        view.lock().unwrap().transport.recording.as_deref() == Some(take.as_path())
+    });
+    for _ in 0..200 {
+        capture.update();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    send(StudioCommand::Take(TakeCommand::Stop));
+    run_until(&mut capture, "recording stopped", || {
+        view.lock().unwrap().transport.recording.is_none()
+    });
+    let recorded = takes::Take::open(&take).unwrap();
+    assert_eq!(recorded.tapes.len(), 8);
+
+    // open it: the timeline shows its frames; play moves along it
+    send(StudioCommand::Take(TakeCommand::Open(take.clone())));
+    run_until(&mut capture, "take open", || {
+        view.lock().unwrap().transport.playing.is_some()
+    });
+    let frames = view
+        .lock()
+        .unwrap()
+        .transport
+        .playing
+        .as_ref()
+        .unwrap()
+        .frames;
+    assert!(frames > 10, "{frames} frames on the timeline");
+    send(StudioCommand::Take(TakeCommand::Play));
+    run_until(&mut capture, "playing", || {
+        let view = view.lock().unwrap();
+        view.transport.playing.as_ref().and_then(|p| p.position) > Some(5)
+    });
+    send(StudioCommand::Take(TakeCommand::Close));
+
+    // "Home in 5 s": the countdown shows, homing is captured again at its end
+    send(StudioCommand::HomeIn(Duration::from_secs(1)));
+    run_until(&mut capture, "counting down", || {
+        matches!(phase(), CalibrationPhase::CountingDown { .. })
+    });
+    run_until(&mut capture, "homed again", || {
+        phase() == CalibrationPhase::Live
+    });
+    run_until(&mut capture, "homing captured again", || {
+        let view = view.lock().unwrap();
+        view.notices
+            .back()
+            .is_some_and(|n| n.contains("homing captured"))
+    });
     let _ = std::fs::remove_dir_all(&dir);
 }
 
