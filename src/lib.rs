@@ -1,8 +1,6 @@
-//! The shapestudio app: plugin assembly for the headless capture and the studio window,
-//! and offline export.
+//! The shapestudio app: the studio window over the capture. The capture itself (the
+//! headless app, offline export, playback, the Output Settings applied) is the
+//! `shapestudio-capture` crate, re-exported here under its module names.
 
-pub mod app;
-pub mod offline;
-pub mod playback;
-pub mod settings;
+pub use capture::{app, offline, playback, settings};
 pub mod studio;

@@ -165,7 +165,7 @@ const SIM_HOMING_HOLD: Duration = Duration::from_millis(300);
 
 /// Where a session is in its calibration.
 #[derive(Resource, Clone, Debug, PartialEq)]
-pub(crate) enum Session {
+pub enum Session {
     WaitingForTapes,
     CapturingFlat { captured: usize },
     HoldingHoming { since: Instant },

@@ -2,9 +2,9 @@
 //! and 256 continuous clients on loopback for 10 s at 100 Hz. Prints datagrams lost,
 //! the CPU each thread used, and the latency from a sample's arrival on the serial
 //! port (its newest frame read by the host) to its datagram's receipt, p50 and p99.
-//! `cargo bench --bench stream [-- CLIENTS SECONDS]`
+//! `cargo bench -p shapestudio-capture --bench stream [-- CLIENTS SECONDS]`
 
-use shapestudio::app::{headless_app, LiveOptions, Source, StreamOptions};
+use capture::app::{headless_app, LiveOptions, Source, StreamOptions};
 use shapewrap::sim::Motion;
 use std::net::{SocketAddr, SocketAddrV4, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -163,7 +163,7 @@ fn main() {
     let started = Instant::now();
     app.finish();
     app.cleanup();
-    shapestudio::app::update_on_frames(&mut app);
+    capture::app::update_on_frames(&mut app);
     let wall = started.elapsed().as_secs_f64();
     let cpu_after = thread_cpu();
     std::thread::sleep(Duration::from_millis(300)); // the last datagrams in flight
