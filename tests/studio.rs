@@ -440,7 +440,13 @@ fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
         eprintln!("skipped: no xvfb-run; install xvfb and mesa-vulkan-drivers as .ci/run does");
         return;
     }
-    let (walk_dir, squat_dir) = (scratch("studio-walk"), scratch("studio-squat"));
+    // kept after the test, to look at: target/tmp/studio-screenshots/{walk,squat}
+    let shots = Path::new(env!("CARGO_TARGET_TMPDIR")).join("studio-screenshots");
+    let (walk_dir, squat_dir) = (shots.join("walk"), shots.join("squat"));
+    for dir in [&walk_dir, &squat_dir] {
+        let _ = std::fs::remove_dir_all(dir);
+        std::fs::create_dir_all(dir).unwrap();
+    }
     let (stdout, walk) = render(&walk_dir, "walk", "1,2.5", &["--screenshot-click", "Head"]);
     // the click on the head's proxy, picked by bevy_picking, reached the inspector
     assert!(stdout.contains("inspecting Head"), "{stdout}");
@@ -452,6 +458,4 @@ fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
     );
     let other = differing(&walk[1], &squat[0]);
     assert!(other > 500, "a squat is not a walk: {other} pixels");
-    let _ = std::fs::remove_dir_all(&walk_dir);
-    let _ = std::fs::remove_dir_all(&squat_dir);
 }

@@ -199,7 +199,9 @@ pub fn follow_joints(
     }
 }
 
-/// The floor grid and, on request, each tape's solved shape over the mannequin.
+/// The floor grid and, on request, each tape's solved shape over the mannequin: the
+/// fibre from the joint it is clamped to, with its own region lengths and mounting, so
+/// it runs beside the bones it measures rather than along their axes.
 pub fn draw_gizmos(
     mut gizmos: Gizmos,
     mut overlay: Gizmos<OverlayGizmos>,
