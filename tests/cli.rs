@@ -137,6 +137,25 @@ fn a_missing_port_is_reported_not_fatal() {
 }
 
 #[test]
+fn the_studio_without_a_display_says_so() {
+    let out = shapestudio()
+        .args(["live", "--seconds", "5"])
+        .env_remove("DISPLAY")
+        .env(
+            "XDG_CONFIG_HOME",
+            std::env::temp_dir().join("no-display-config"),
+        )
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("no X display") && stderr.contains("--headless"),
+        "{stderr}"
+    );
+}
+
+#[test]
 fn bad_options_get_clear_errors() {
     let (ok, _, stderr) = run(&["live", "--port", "elbow=/dev/ttyS0"]);
     assert!(!ok);

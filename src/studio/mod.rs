@@ -65,46 +65,13 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
             message: None,
         });
 
-    let view = Arc::new(Mutex::new(CaptureView::default()));
-    let (commands, received) = crossbeam_channel::unbounded();
-    let (built, built_rx) = crossbeam_channel::bounded(1);
-    let capture_link = CaptureLink {
-        view: view.clone(),
-        commands: received,
-    };
-    let live = options.live.clone();
-    let stopped = Arc::new(AtomicBool::new(false));
-    let stopped_here = stopped.clone();
-    let capture = std::thread::Builder::new()
-        .name("capture".into())
-        .spawn(move || -> Result<()> {
-            // the window closes when the capture ends, however it ends
-            let _stopped = SetOnDrop(stopped_here);
-            let mut app = match headless_app(live) {
-                Ok(app) => app,
-                Err(e) => {
-                    let message = format!("{e:#}");
-                    let _ = built.send(Err(e));
-                    bail!(message);
-                }
-            };
-            app.add_plugins(CaptureLinkPlugin(capture_link));
-            let _ = built.send(Ok(()));
-            match app.run() {
-                AppExit::Success => Ok(()),
-                AppExit::Error(code) => bail!("the capture stopped with code {code}"),
-            }
-        })
-        .context("cannot start the capture thread")?;
-    built_rx
-        .recv()
-        .context("the capture thread ended before it started")??;
+    let capture = Capture::start(options.live.clone())?;
     // checked once the capture's own options were found good, so those errors come first
-    if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
-        let _ = commands.send(link::StudioCommand::Quit);
-        let _ = capture.join();
+    // (the window is X11's: XWayland serves it under Wayland)
+    if std::env::var_os("DISPLAY").is_none() {
         let _ = std::fs::remove_dir_all(&scratch);
-        bail!("no display to open the studio on (DISPLAY is not set); `shapestudio live --headless` captures without a window");
+        capture.stop()?;
+        bail!("no X display to open the studio on (DISPLAY is not set); `shapestudio live --headless` captures without a window");
     }
 
     let mut app = App::new();
@@ -138,9 +105,9 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     .insert_resource(model)
     .init_resource::<shapewrap::BodyPose>()
     .insert_resource(StudioLink {
-        view,
-        commands: commands.clone(),
-        stopped,
+        view: capture.view.clone(),
+        commands: capture.commands.clone(),
+        stopped: capture.stopped.clone(),
     })
     .insert_resource(characters)
     .insert_resource(View {
@@ -179,16 +146,74 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
             .add_systems(Update, screenshots::take_screenshots);
     }
     let exit = app.run();
-    let _ = commands.send(link::StudioCommand::Quit);
     let _ = std::fs::remove_dir_all(&scratch);
-    let captured = match capture.join() {
-        Ok(result) => result,
-        Err(_) => bail!("the capture thread panicked"),
-    };
-    captured?;
+    capture.stop()?;
     match exit {
         AppExit::Success => Ok(()),
         AppExit::Error(code) => bail!("the studio stopped with code {code}"),
+    }
+}
+
+/// The capture on its thread, and the studio's end of its link.
+struct Capture {
+    thread: std::thread::JoinHandle<Result<()>>,
+    view: Arc<Mutex<CaptureView>>,
+    commands: crossbeam_channel::Sender<link::StudioCommand>,
+    stopped: Arc<AtomicBool>,
+}
+
+impl Capture {
+    /// Builds the headless app on a thread of its own and runs it there; returns once it
+    /// is built (or with the error that stopped it).
+    fn start(live: LiveOptions) -> Result<Capture> {
+        let view = Arc::new(Mutex::new(CaptureView::default()));
+        let (commands, received) = crossbeam_channel::unbounded();
+        let (built, built_rx) = crossbeam_channel::bounded(1);
+        let link = CaptureLink {
+            view: view.clone(),
+            commands: received,
+        };
+        let stopped = Arc::new(AtomicBool::new(false));
+        let stopped_here = stopped.clone();
+        let thread = std::thread::Builder::new()
+            .name("capture".into())
+            .spawn(move || -> Result<()> {
+                // the window closes when the capture ends, however it ends
+                let _stopped = SetOnDrop(stopped_here);
+                let mut app = match headless_app(live) {
+                    Ok(app) => app,
+                    Err(e) => {
+                        let message = format!("{e:#}");
+                        let _ = built.send(Err(e));
+                        bail!(message);
+                    }
+                };
+                app.add_plugins(CaptureLinkPlugin(link));
+                let _ = built.send(Ok(()));
+                match app.run() {
+                    AppExit::Success => Ok(()),
+                    AppExit::Error(code) => bail!("the capture stopped with code {code}"),
+                }
+            })
+            .context("cannot start the capture thread")?;
+        built_rx
+            .recv()
+            .context("the capture thread ended before it started")??;
+        Ok(Capture {
+            thread,
+            view,
+            commands,
+            stopped,
+        })
+    }
+
+    /// Asks the capture to stop and waits while it closes its files.
+    fn stop(self) -> Result<()> {
+        let _ = self.commands.send(link::StudioCommand::Quit);
+        match self.thread.join() {
+            Ok(result) => result,
+            Err(_) => bail!("the capture thread panicked"),
+        }
     }
 }
 
