@@ -90,6 +90,10 @@ pub fn watch_takes(mut folder: ResMut<TakesFolder>) {
     if folder.scanned.is_none_or(|at| now - at >= RESCAN) {
         folder.takes = scan_takes(&folder.dir);
         folder.scanned = Some(now);
+        // the record button offers a name no take has yet (takes are never overwritten)
+        while folder.dir.join(folder.new_take.trim()).exists() {
+            folder.new_take = next_take_name(folder.new_take.trim());
+        }
     }
     let running = std::mem::take(&mut folder.exports);
     for (take, handle) in running {
@@ -280,4 +284,41 @@ pub fn next_take_name(name: &str) -> String {
         _ => (name, 1),
     };
     format!("{base}-{}", number + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_next_take_name_counts_on() {
+        assert_eq!(next_take_name("take-1"), "take-2");
+        assert_eq!(next_take_name("walk-09"), "walk-10");
+        assert_eq!(next_take_name("walk"), "walk-2");
+        assert_eq!(next_take_name("a-b"), "a-b-2");
+    }
+
+    #[test]
+    fn takes_are_found_with_their_joint_data() {
+        let dir = std::env::temp_dir().join(format!("studio-takes-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        for (take, files) in [
+            ("b", &["take.toml", "b.bvh", "b.txt"][..]),
+            ("a", &["take.toml"]),
+        ] {
+            std::fs::create_dir_all(dir.join(take)).unwrap();
+            for file in files {
+                std::fs::write(dir.join(take).join(file), "").unwrap();
+            }
+        }
+        std::fs::create_dir_all(dir.join("not-a-take")).unwrap();
+        let takes = scan_takes(&dir);
+        let names: Vec<_> = takes
+            .iter()
+            .map(|t| t.folder.file_name().unwrap().to_owned())
+            .collect();
+        assert_eq!(names, ["a", "b"]);
+        assert_eq!(takes[1].exported, ["b.bvh", "b.txt"]);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
