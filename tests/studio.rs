@@ -169,11 +169,11 @@ fn the_dialogs_output_server_box_starts_the_server_of_the_running_capture() {
         let view = view.lock().unwrap();
         panic!(
             "no line: {:?} {:?} {:?}",
-            view.phase, view.stream, view.notices
+            view.status.phase, view.status.stream, view.status.notices
         )
     });
     assert_eq!(line.split(' ').count(), 223, "GPO lines: {line}");
-    let shown = view.lock().unwrap().clone();
+    let shown = view.lock().unwrap().status.clone();
     assert!(shown.stream.is_some(), "the studio is shown the server");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -234,7 +234,7 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     let mut harness = dialog_harness(dir.join("output-settings.toml"));
     let (mut capture, commands, view) = linked_capture(&harness.state().settings, &dir);
     run_until(&mut capture, "homed", || {
-        view.lock().unwrap().phase == CalibrationPhase::Live
+        view.lock().unwrap().status.phase == CalibrationPhase::Live
     });
 
     harness.get_by_label("Serial Port Triggered").click();
@@ -269,7 +269,7 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     run_until(&mut capture, "shot1.txt written", || {
         std::fs::read_to_string(&gpo).is_ok_and(|t| t.lines().count() > 10)
     });
-    let notices = view.lock().unwrap().notices.clone();
+    let notices = view.lock().unwrap().status.notices.clone();
     assert!(
         notices.iter().any(|n| n.contains("serial-port triggered")),
         "{notices:?}"
@@ -284,7 +284,7 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     let dir = scratch("studio-transport");
     let harness = dialog_harness(dir.join("output-settings.toml"));
     let (mut capture, commands, view) = linked_capture(&harness.state().settings, &dir);
-    let phase = || view.lock().unwrap().phase.clone();
+    let phase = || view.lock().unwrap().status.phase.clone();
     run_until(&mut capture, "homed", || phase() == CalibrationPhase::Live);
 
     // the record button, then stop: a take, shown as recording meanwhile
@@ -294,7 +294,7 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
         take.clone(),
     )));
     run_until(&mut capture, "recording shown", || {
-        view.lock().unwrap().transport.recording.as_deref() == Some(take.as_path())
+        view.lock().unwrap().status.transport.recording.as_deref() == Some(take.as_path())
     });
     for _ in 0..200 {
         capture.update();
@@ -302,7 +302,7 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     }
     send(StudioCommand::Take(TakeCommand::Stop));
     run_until(&mut capture, "recording stopped", || {
-        view.lock().unwrap().transport.recording.is_none()
+        view.lock().unwrap().status.transport.recording.is_none()
     });
     let recorded = takes::Take::open(&take).unwrap();
     assert_eq!(recorded.tapes.len(), 8);
@@ -310,11 +310,12 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     // open it: the timeline shows its frames; play moves along it
     send(StudioCommand::Take(TakeCommand::Open(take.clone())));
     run_until(&mut capture, "take open", || {
-        view.lock().unwrap().transport.playing.is_some()
+        view.lock().unwrap().status.transport.playing.is_some()
     });
     let frames = view
         .lock()
         .unwrap()
+        .status
         .transport
         .playing
         .as_ref()
@@ -324,7 +325,12 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     send(StudioCommand::Take(TakeCommand::Play));
     run_until(&mut capture, "playing", || {
         let view = view.lock().unwrap();
-        view.transport.playing.as_ref().and_then(|p| p.position) > Some(5)
+        view.status
+            .transport
+            .playing
+            .as_ref()
+            .and_then(|p| p.position)
+            > Some(5)
     });
     send(StudioCommand::Take(TakeCommand::Close));
 
@@ -338,7 +344,8 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     });
     run_until(&mut capture, "homing captured again", || {
         let view = view.lock().unwrap();
-        view.notices
+        view.status
+            .notices
             .back()
             .is_some_and(|n| n.contains("homing captured"))
     });

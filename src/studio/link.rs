@@ -32,10 +32,20 @@ pub enum StudioCommand {
     Quit,
 }
 
-/// The capture's state as the studio shows it.
-#[derive(Clone, Debug)]
+/// What the capture publishes for the studio.
+#[derive(Clone, Debug, Default)]
 pub struct CaptureView {
+    /// The latest pose, for the characters.
     pub pose: BodyPose,
+    /// What the panels show.
+    pub status: CaptureStatus,
+    /// The inspected joint's samples not yet taken by the studio, oldest first.
+    pub inspected: Vec<(Joint, JointSample)>,
+}
+
+/// The capture's state as the panels show it.
+#[derive(Clone, Debug, Default)]
+pub struct CaptureStatus {
     pub parts: Vec<BodyPart>,
     pub statuses: TapeStatuses,
     pub phase: CalibrationPhase,
@@ -44,27 +54,13 @@ pub struct CaptureView {
     pub notices: VecDeque<String>,
     /// The output server's clients and counters, while it runs.
     pub stream: Option<String>,
-    /// The inspected joint's samples not yet taken by the studio, oldest first.
-    pub inspected: Vec<(Joint, JointSample)>,
-}
-
-impl Default for CaptureView {
-    fn default() -> Self {
-        CaptureView {
-            pose: BodyPose::default(),
-            parts: Vec::new(),
-            statuses: TapeStatuses::default(),
-            phase: CalibrationPhase::WaitingForTapes,
-            transport: TransportView::default(),
-            notices: VecDeque::new(),
-            stream: None,
-            inspected: Vec::new(),
-        }
-    }
 }
 
 /// Notices kept for the studio.
 const NOTICES: usize = 8;
+/// How often the panels' state is published: often enough for any screen, while the
+/// capture updates at every tape's frame (some 800 times a second).
+const STATUS_EVERY: Duration = Duration::from_millis(10);
 /// Inspected samples kept for the studio between its frames (10 s at 100 Hz).
 const INSPECTED: usize = 1000;
 
@@ -135,6 +131,7 @@ fn publish_view(
     stream: Option<Res<OutputStream>>,
     inspector: Res<JointInspector>,
     mut published: Local<Option<(Joint, f32)>>,
+    mut status_at: Local<Option<Instant>>,
     mut suit_notices: MessageReader<SuitNotice>,
     mut take_notices: MessageReader<TakeNotice>,
     mut stream_notices: MessageReader<StreamNotice>,
@@ -145,41 +142,31 @@ fn publish_view(
     if view.pose.sequence != pose.sequence {
         view.pose.clone_from(&pose);
     }
-    if view.parts.is_empty() {
-        view.parts = input.0.ports().iter().map(|p| p.part).collect();
-    }
-    view.statuses.clone_from(&statuses);
-    view.phase = match &*session {
-        Session::WaitingForTapes => CalibrationPhase::WaitingForTapes,
-        Session::CapturingFlat { .. } => CalibrationPhase::CapturingFlat,
-        Session::HoldingHoming { .. } => CalibrationPhase::HoldingHoming,
-        Session::CountingDown { until, .. } => CalibrationPhase::CountingDown {
-            seconds_left: until.saturating_duration_since(Instant::now()).as_secs() + 1,
-        },
-        Session::Live => CalibrationPhase::Live,
-    };
-    view.transport = TransportView {
-        recording: takes.recorder.as_ref().map(|r| r.dir().to_path_buf()),
-        playing: takes.player.as_ref().map(|p| PlaybackView {
-            take: p.take().dir.clone(),
-            position: p.position(),
-            frames: p.len(),
-            rate_hz: p.take().meta.rate_hz,
-            playing: matches!(p.transport(), takes::player::Transport::Playing { .. }),
-        }),
-    };
     let notices = suit_notices
         .read()
         .map(|n| n.0.clone())
         .chain(take_notices.read().map(|n| n.0.clone()))
         .chain(stream_notices.read().map(|n| n.0.clone()));
+    let shown = &mut view.status;
     for notice in notices {
-        if view.notices.len() == NOTICES {
-            view.notices.pop_front();
+        if shown.notices.len() == NOTICES {
+            shown.notices.pop_front();
         }
-        view.notices.push_back(notice);
+        shown.notices.push_back(notice);
     }
-    view.stream = stream.map(|s| crate::app::stream_status(&s.server));
+    let now = Instant::now();
+    if status_at.is_none_or(|at| now - at >= STATUS_EVERY) {
+        *status_at = Some(now);
+        publish_status(
+            shown,
+            &input,
+            &statuses,
+            &session,
+            &takes,
+            stream.as_deref(),
+            now,
+        );
+    }
     if let Some(joint) = inspector.joint() {
         let after = match *published {
             Some((j, t)) if j == joint => t,
@@ -193,6 +180,42 @@ fn publish_view(
         let over = view.inspected.len().saturating_sub(INSPECTED);
         view.inspected.drain(..over);
     }
+}
+
+/// The panels' state, from the capture's resources.
+fn publish_status(
+    shown: &mut CaptureStatus,
+    input: &SuitInput,
+    statuses: &TapeStatuses,
+    session: &Session,
+    takes: &Takes,
+    stream: Option<&OutputStream>,
+    now: Instant,
+) {
+    if shown.parts.is_empty() {
+        shown.parts = input.0.ports().iter().map(|p| p.part).collect();
+    }
+    shown.statuses.clone_from(statuses);
+    shown.phase = match session {
+        Session::WaitingForTapes => CalibrationPhase::WaitingForTapes,
+        Session::CapturingFlat { .. } => CalibrationPhase::CapturingFlat,
+        Session::HoldingHoming { .. } => CalibrationPhase::HoldingHoming,
+        Session::CountingDown { until, .. } => CalibrationPhase::CountingDown {
+            seconds_left: until.saturating_duration_since(now).as_secs() + 1,
+        },
+        Session::Live => CalibrationPhase::Live,
+    };
+    shown.transport = TransportView {
+        recording: takes.recorder.as_ref().map(|r| r.dir().to_path_buf()),
+        playing: takes.player.as_ref().map(|p| PlaybackView {
+            take: p.take().dir.clone(),
+            position: p.position(),
+            frames: p.len(),
+            rate_hz: p.take().meta.rate_hz,
+            playing: matches!(p.transport(), takes::player::Transport::Playing { .. }),
+        }),
+    };
+    shown.stream = stream.map(|s| crate::app::stream_status(&s.server));
 }
 
 /// The studio's end of the link.

@@ -255,7 +255,6 @@ fn characters(options: &StudioOptions, model: &BodyModel, dir: &Path) -> Result<
     Ok(Characters {
         list,
         our_hips_height_m: model.subject().standing_hip_height() / 1000.0,
-        mirror: options.mirror,
     })
 }
 
@@ -287,7 +286,7 @@ fn copy_capture_view(
             inspector.push(sample);
         }
     }
-    shown.0.clone_from(&view);
+    shown.0.clone_from(&view.status);
 }
 
 /// The window closes when the capture stops (Ctrl-C, or an error it printed).

@@ -25,11 +25,10 @@ pub struct CharacterToShow {
 pub struct Characters {
     pub list: Vec<CharacterToShow>,
     pub our_hips_height_m: f32,
-    pub mirror: bool,
 }
 
 /// What the viewer chose to see.
-#[derive(Resource, Clone, Debug)]
+#[derive(Resource, Clone, Debug, PartialEq)]
 pub struct View {
     pub mirror: bool,
     /// The reconstructed tapes drawn over the mannequin.
@@ -80,6 +79,7 @@ impl OrbitCamera {
 pub fn spawn_scene(
     mut commands: Commands,
     mut characters: ResMut<Characters>,
+    view: Res<View>,
     assets: Res<AssetServer>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
@@ -112,10 +112,10 @@ pub fn spawn_scene(
         Mesh3d(meshes.add(Plane3d::default().mesh().size(12.0, 12.0))),
         MeshMaterial3d(materials.add(Color::srgb(0.16, 0.17, 0.2))),
     ));
-    let (height, mirror) = (characters.our_hips_height_m, characters.mirror);
+    let height = characters.our_hips_height_m;
     for (k, character) in characters.list.drain(..).enumerate() {
         let mut avatar = Avatar::new(character.retarget, height);
-        avatar.mirror = mirror;
+        avatar.mirror = view.mirror;
         let mut entity = commands.spawn((
             Transform::from_xyz(character.x, 0.0, 0.0),
             Visibility::default(),

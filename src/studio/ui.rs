@@ -1,9 +1,9 @@
 //! The console's panels in egui windows over the scene: the systems that hand them the
 //! studio's resources and carry out what they return.
 
-use super::link::{CaptureView, StudioCommand, StudioLink};
+use super::link::{CaptureStatus, StudioCommand, StudioLink};
 use super::scene::{CharacterEditor, UserCharacter, View};
-use crate::offline::{export_take, TakeExport};
+use crate::offline::export_in_background;
 use crate::settings::take_export;
 use avatar::retarget::Retarget;
 use avatar::Avatar;
@@ -16,14 +16,13 @@ use console::panels::{self, CalibrationAction, TakeEntry, TakesAction};
 use shapewrap::BodyModel;
 use shapewrap::SuitCommand;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use takes::TakeCommand;
 
-/// The capture's latest view, copied in at the start of each frame.
+/// The capture's latest state for the panels, copied in at the start of each frame.
 #[derive(Resource, Default)]
-pub struct Shown(pub CaptureView);
+pub struct Shown(pub CaptureStatus);
 
 /// The Output Settings dialog's state.
 #[derive(Resource)]
@@ -197,11 +196,12 @@ pub fn panels(
             egui::CollapsingHeader::new("View")
                 .default_open(true)
                 .show(ui, |ui| {
+                    // written back only when changed: the mirror system follows changes
                     let mut v = view.clone();
                     ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
                     ui.checkbox(&mut v.tapes, "Tapes");
                     ui.checkbox(&mut v.grid, "Grid");
-                    if v.mirror != view.mirror || v.tapes != view.tapes || v.grid != view.grid {
+                    if v != *view {
                         *view = v;
                     }
                 });
@@ -268,13 +268,7 @@ pub fn start_export(
     take: &Path,
     settings: &crate::settings::OutputSettings,
 ) -> JoinHandle<anyhow::Result<u64>> {
-    let job = TakeExport {
-        take: take.to_path_buf(),
-        files: take_export(settings).files_for(take),
-        until: None,
-        quiet: true,
-    };
-    std::thread::spawn(move || export_take(&job, &AtomicBool::new(false)))
+    export_in_background(take, take_export(settings).files_for(take))
 }
 
 /// `take-1` → `take-2`; a name without a number gets `-2`.

@@ -92,7 +92,9 @@ impl JointInspector {
 
     /// The samples recorded after `time_s`, oldest first.
     pub fn since(&self, time_s: f32) -> impl Iterator<Item = &JointSample> {
-        self.history.iter().filter(move |s| s.time_s > time_s)
+        // the history is in time order: no need to look at what came before
+        let start = self.history.partition_point(|s| s.time_s <= time_s);
+        self.history.range(start..)
     }
 }
 

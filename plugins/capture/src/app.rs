@@ -1,7 +1,7 @@
 //! Plugin assembly: the headless live app (`MinimalPlugins` + the suit pipeline + a
 //! status line), and the calibration session that starts every capture.
 
-use crate::offline::{export_take, AutoExport, JointFiles, TakeExport};
+use crate::offline::{export_in_background, AutoExport, JointFiles};
 use crate::settings::{
     follow_trigger_settings, OutputSettings, OutputSettingsPlugin, StreamedSuit,
 };
@@ -609,15 +609,9 @@ fn export_closed_takes(
         if files.is_empty() {
             continue;
         }
-        let job = TakeExport {
-            take: take.clone(),
-            files,
-            until: None,
-            quiet: true,
-        };
-        let never = AtomicBool::new(false);
-        let handle = std::thread::spawn(move || export_take(&job, &never));
-        exports.running.push((take.clone(), handle));
+        exports
+            .running
+            .push((take.clone(), export_in_background(take, files)));
     }
     // finished ones are reported; at exit, every one is waited for
     let exiting = exits.read().next().is_some();

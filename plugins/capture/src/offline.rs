@@ -14,7 +14,7 @@ use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -220,6 +220,21 @@ pub struct TakeExport {
     pub until: Option<Duration>,
     /// No progress bar or notices (an export running beside a live session).
     pub quiet: bool,
+}
+
+/// Records joint data from `take` into `files` on a thread of its own, beside a running
+/// capture (no progress bar, no notices); the thread returns the number of samples.
+pub fn export_in_background(
+    take: &Path,
+    files: JointFiles,
+) -> std::thread::JoinHandle<Result<u64>> {
+    let job = TakeExport {
+        take: take.to_path_buf(),
+        files,
+        until: None,
+        quiet: true,
+    };
+    std::thread::spawn(move || export_take(&job, &AtomicBool::new(false)))
 }
 
 /// Replays the take through the pipeline, one raw frame per update, into every

@@ -37,8 +37,9 @@ pub fn tapes_panel(ui: &mut Ui, parts: &[BodyPart], statuses: &TapeStatuses) {
 }
 
 /// Where the calibration is.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub enum CalibrationPhase {
+    #[default]
     WaitingForTapes,
     CapturingFlat,
     HoldingHoming,
