@@ -2,14 +2,22 @@
 //! and 256 continuous clients on loopback for 10 s at 100 Hz. Prints datagrams lost,
 //! the CPU each thread used, and the latency from a sample's arrival on the serial
 //! port (its newest frame read by the host) to its datagram's receipt, p50 and p99.
-//! `cargo bench -p shapestudio-capture --bench stream [-- CLIENTS SECONDS]`
+//! `cargo bench -p shapestudio-capture --bench stream [-- CLIENTS SECONDS]` (Linux)
+//!
+//! Receipt is when the datagram lands in the client's socket: the kernel time-stamps
+//! each one (`SO_TIMESTAMPNS`), for all the clients, whenever they read it. The clients
+//! share the server's cores here, unlike in the field.
 
 use capture::app::{headless_app, LiveOptions, Source, StreamOptions};
+use nix::sys::socket::{recvmsg, setsockopt, sockopt, ControlMessageOwned, MsgFlags};
+use nix::sys::time::TimeSpec;
 use shapewrap::sim::Motion;
+use std::io::IoSliceMut;
 use std::net::{SocketAddr, SocketAddrV4, UdpSocket};
+use std::os::fd::AsRawFd;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use stream::{encode_request, OutputStream, ServerConfig, ServerCounters, StreamFormat};
 
 /// CPU seconds of each of this process's threads, by name.
@@ -38,8 +46,88 @@ fn thread_cpu() -> Vec<(String, f64)> {
     out
 }
 
+/// CPU seconds the host took from this VM (steal time), all cores together.
+fn stolen() -> f64 {
+    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    let steal = stat
+        .lines()
+        .next()
+        .and_then(|cpu| cpu.split_whitespace().nth(8))
+        .and_then(|ticks| ticks.parse::<f64>().ok());
+    steal.unwrap_or(0.0) / 100.0 // USER_HZ
+}
+
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+fn report(what: &str, latency_ms: impl Iterator<Item = f64>) {
+    let mut latency_ms: Vec<f64> = latency_ms.collect();
+    latency_ms.sort_by(f64::total_cmp);
+    println!(
+        "latency, {what} ({} datagrams): p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+        latency_ms.len(),
+        percentile(&latency_ms, 0.5),
+        percentile(&latency_ms, 0.99),
+        latency_ms.last().unwrap()
+    );
+}
+
+fn since_ms(later: Instant, earlier: Instant) -> f64 {
+    later.saturating_duration_since(earlier).as_secs_f64() * 1000.0
+}
+
+/// The wall clock, which the kernel's receive time stamps are on.
+fn since_epoch() -> Duration {
+    SystemTime::now().duration_since(UNIX_EPOCH).unwrap()
+}
+
+/// One datagram received: when it landed in the socket (the kernel's time stamp, on
+/// the wall clock) and the time stamp its line carries (the data clock).
+struct Receipt {
+    landed: Duration,
+    time_ms: f64,
+}
+
+/// A client socket on loopback whose datagrams the kernel time-stamps.
+fn stamped_socket() -> (UdpSocket, SocketAddrV4) {
+    let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+    setsockopt(&socket, sockopt::ReceiveTimestampns, &true).unwrap();
+    let SocketAddr::V4(own) = socket.local_addr().unwrap() else {
+        unreachable!()
+    };
+    (socket, own)
+}
+
+/// Buffers for [`receive_stamped`], kept from one datagram to the next.
+struct Receiving {
+    buffer: Vec<u8>,
+    control: Vec<u8>,
+}
+
+impl Receiving {
+    fn new() -> Self {
+        Receiving {
+            buffer: vec![0; 8_192],
+            control: nix::cmsg_space!(TimeSpec),
+        }
+    }
+}
+
+fn receive_stamped(socket: &UdpSocket, flags: MsgFlags, with: &mut Receiving) -> Option<Receipt> {
+    let Receiving { buffer, control } = with;
+    let (len, landed) = {
+        let mut iov = [IoSliceMut::new(buffer)];
+        let message = recvmsg::<()>(socket.as_raw_fd(), &mut iov, Some(control), flags).ok()?;
+        let landed = message.cmsgs().ok()?.find_map(|c| match c {
+            ControlMessageOwned::ScmTimestampns(at) => Some(Duration::from(at)),
+            _ => None,
+        })?;
+        (message.bytes, landed)
+    };
+    let line = std::str::from_utf8(&buffer[..len]).ok()?;
+    let time_ms = line.trim_end().rsplit(' ').next()?.parse().ok()?;
+    Some(Receipt { landed, time_ms })
 }
 
 fn main() {
@@ -83,25 +171,19 @@ fn main() {
     let stop = Arc::new(AtomicBool::new(false));
     let received = Arc::new(AtomicU64::new(0));
 
-    // the load: clients polled by two threads, renewing every 2 s
+    // the load: clients drained by two threads every 5 ms, renewing every 2 s
     let mut threads = Vec::new();
     for group in 0..2 {
         let (stop, received) = (stop.clone(), received.clone());
         let sockets: Vec<(UdpSocket, SocketAddrV4)> = (0..clients / 2 + group * (clients % 2))
-            .map(|_| {
-                let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
-                socket.set_nonblocking(true).unwrap();
-                let SocketAddr::V4(own) = socket.local_addr().unwrap() else {
-                    unreachable!()
-                };
-                (socket, own)
-            })
+            .map(|_| stamped_socket())
             .collect();
         threads.push(
             std::thread::Builder::new()
                 .name(format!("clients {group}"))
                 .spawn(move || {
-                    let mut buffer = vec![0u8; 65_536];
+                    let mut receipts = Vec::new();
+                    let mut receiving = Receiving::new();
                     let mut renewed = Instant::now() - Duration::from_secs(10);
                     while !stop.load(Ordering::Relaxed) {
                         if renewed.elapsed() >= Duration::from_secs(2) {
@@ -110,48 +192,47 @@ fn main() {
                                 let _ = socket.send_to(&encode_request(*own), server);
                             }
                         }
-                        let mut any = false;
+                        let before = receipts.len();
                         for (socket, _) in &sockets {
-                            while socket.recv_from(&mut buffer).is_ok() {
-                                received.fetch_add(1, Ordering::Relaxed);
-                                any = true;
+                            while let Some(receipt) =
+                                receive_stamped(socket, MsgFlags::MSG_DONTWAIT, &mut receiving)
+                            {
+                                receipts.push(receipt);
                             }
                         }
-                        if !any {
+                        received.fetch_add((receipts.len() - before) as u64, Ordering::Relaxed);
+                        if receipts.len() == before {
                             std::thread::sleep(Duration::from_millis(5));
                         }
                     }
+                    receipts
                 })
                 .unwrap(),
         );
     }
-    // the latency probe: one more client, blocking, time-stamping each receipt
+    // the latency probe: one more client, its thread waiting on its socket, to see
+    // when a line is read as well as when it landed
     let probe = {
         let stop = stop.clone();
         std::thread::Builder::new()
             .name("latency probe".into())
             .spawn(move || {
-                let socket = UdpSocket::bind("127.0.0.1:0").unwrap();
+                let (socket, own) = stamped_socket();
                 socket
                     .set_read_timeout(Some(Duration::from_millis(100)))
                     .unwrap();
-                let SocketAddr::V4(own) = socket.local_addr().unwrap() else {
-                    unreachable!()
-                };
-                let mut buffer = vec![0u8; 65_536];
                 let mut receipts = Vec::new();
+                let mut receiving = Receiving::new();
                 let mut renewed = Instant::now() - Duration::from_secs(10);
                 while !stop.load(Ordering::Relaxed) {
                     if renewed.elapsed() >= Duration::from_secs(2) {
                         renewed = Instant::now();
                         socket.send_to(&encode_request(own), server).unwrap();
                     }
-                    if let Ok((len, _)) = socket.recv_from(&mut buffer) {
-                        let at = Instant::now();
-                        let line = std::str::from_utf8(&buffer[..len]).unwrap();
-                        let time_ms: f64 =
-                            line.trim_end().rsplit(' ').next().unwrap().parse().unwrap();
-                        receipts.push((at, time_ms));
+                    if let Some(receipt) =
+                        receive_stamped(&socket, MsgFlags::empty(), &mut receiving)
+                    {
+                        receipts.push((Instant::now(), receipt));
                     }
                 }
                 receipts
@@ -159,25 +240,28 @@ fn main() {
             .unwrap()
     };
 
+    let clocks = (since_epoch(), Instant::now());
     let cpu_before = thread_cpu();
+    let stolen_before = stolen();
     let started = Instant::now();
     app.finish();
     app.cleanup();
     capture::app::update_on_frames(&mut app);
     let wall = started.elapsed().as_secs_f64();
     let cpu_after = thread_cpu();
+    let stolen_during = stolen() - stolen_before;
     std::thread::sleep(Duration::from_millis(300)); // the last datagrams in flight
     stop.store(true, Ordering::Relaxed);
-    for thread in threads {
-        thread.join().unwrap();
-    }
-    let receipts = probe.join().unwrap();
+    let landed: Vec<Receipt> = threads
+        .into_iter()
+        .flat_map(|thread| thread.join().unwrap())
+        .collect();
+    let probe = probe.join().unwrap();
 
     let stream = app.world().resource::<OutputStream>();
     let counters = stream.server.counters();
     let sent = ServerCounters::get(&counters.datagrams);
-    let probe_count = receipts.len() as u64;
-    let got = received.load(Ordering::Relaxed) + probe_count;
+    let got = received.load(Ordering::Relaxed) + probe.len() as u64;
     println!(
         "{clients} clients (+1 probe), {wall:.1} s: {sent} datagrams sent, {got} received, {} lost ({} send errors, {} samples dropped)",
         sent.saturating_sub(got),
@@ -185,20 +269,24 @@ fn main() {
         ServerCounters::get(&counters.samples_dropped),
     );
     let clock = stream.clock_start().expect("samples were sent");
-    let mut latency_ms: Vec<f64> = receipts
+    let (real, mono) = clocks;
+    // a line's time stamp on the data clock → when its newest frame was read
+    let arrival = |time_ms: f64| clock + Duration::from_secs_f64(time_ms / 1000.0);
+    let landed_at = |receipt: &Receipt| mono + receipt.landed.saturating_sub(real);
+    let landed_ms = landed
         .iter()
-        .map(|(at, time_ms)| {
-            let arrival = clock + Duration::from_secs_f64(time_ms / 1000.0);
-            at.saturating_duration_since(arrival).as_secs_f64() * 1000.0
-        })
-        .collect();
-    latency_ms.sort_by(f64::total_cmp);
-    println!(
-        "latency, the newest frame read → its datagram received ({} samples): p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
-        latency_ms.len(),
-        percentile(&latency_ms, 0.5),
-        percentile(&latency_ms, 0.99),
-        latency_ms.last().unwrap()
+        .chain(probe.iter().map(|(_, receipt)| receipt))
+        .map(|r| since_ms(landed_at(r), arrival(r.time_ms)));
+    report(
+        "the newest frame read → its datagram in a client's socket, all clients",
+        landed_ms,
+    );
+    let read_ms = probe
+        .iter()
+        .map(|(read, r)| since_ms(*read, arrival(r.time_ms)));
+    report(
+        "the newest frame read → its line read by the waiting probe",
+        read_ms,
     );
     let mut by_name: std::collections::BTreeMap<String, f64> = Default::default();
     for (name, after) in &cpu_after {
@@ -214,4 +302,9 @@ fn main() {
         .map(|(name, cpu)| format!("{name} {:.0} %", cpu / wall * 100.0))
         .collect();
     println!("CPU of one core, by thread: {}", line.join(", "));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "taken by the host (steal): {:.1} % of the {cores} cores",
+        stolen_during / (wall * cores as f64) * 100.0
+    );
 }

@@ -2,6 +2,7 @@
 //! ([`request`]), made safe to expose; VMC ([`vmc`], OSC over UDP) for today's tools;
 //! and [`StreamPlugin`] sending each sample to both.
 
+mod fanout;
 pub mod plugin;
 pub mod request;
 pub mod server;

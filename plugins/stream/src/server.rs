@@ -9,10 +9,11 @@
 //! `client_timeout` is dropped; there is a cap on continuous clients and a rate limit on
 //! requests from each source address. Malformed requests are counted and dropped.
 //!
-//! One thread takes requests; [`SENDERS`] threads send each published sample, each to
-//! its share of the clients, so that the last of hundreds of clients does not wait for
-//! all the others' datagrams.
+//! One thread takes requests. Sender threads, one per core, share out each published
+//! sample's clients between them, so that the last of hundreds of clients does not wait
+//! for all the others' datagrams ([`crate::fanout`]).
 
+use crate::fanout::{Fanout, Sample, SendCounters};
 use crate::request::decode_request;
 use crossbeam_channel::{Receiver, Sender};
 use std::collections::HashMap;
@@ -28,8 +29,6 @@ pub const DEFAULT_PORT: u16 = 7_000;
 /// Source addresses the rate limiter keeps track of; more, and it starts over (a flood
 /// of forged sources cannot grow it without bound).
 const MAX_TRACKED_SOURCES: usize = 4_096;
-/// Threads sending samples, each to its share of the clients.
-pub const SENDERS: usize = 4;
 /// Refusals logged per second, at most (the counters count them all).
 const LOG_PER_SECOND: u32 = 5;
 
@@ -76,8 +75,19 @@ pub struct ServerCounters {
     pub expired: AtomicU64,
     pub datagrams: AtomicU64,
     pub send_errors: AtomicU64,
-    /// Samples not sent because the sender thread was behind.
+    /// Samples not sent (to some or all clients) because a sender thread was behind.
     pub samples_dropped: AtomicU64,
+}
+
+impl SendCounters for ServerCounters {
+    fn sent(&self, datagrams: u64, errors: u64) {
+        self.datagrams.fetch_add(datagrams, Ordering::Relaxed);
+        self.send_errors.fetch_add(errors, Ordering::Relaxed);
+    }
+
+    fn dropped(&self) {
+        self.samples_dropped.fetch_add(1, Ordering::Relaxed);
+    }
 }
 
 impl ServerCounters {
@@ -91,18 +101,17 @@ struct Shared {
     latest: Mutex<Option<Arc<[u8]>>>,
     /// Continuous clients and when each last asked.
     clients: Mutex<HashMap<SocketAddrV4, Instant>>,
-    counters: ServerCounters,
-    stop: AtomicBool,
 }
 
 /// The running server.
 pub struct OutputServer {
     shared: Arc<Shared>,
-    /// One queue per sender thread.
-    samples: Vec<Sender<Arc<[u8]>>>,
+    counters: Arc<ServerCounters>,
+    stop: Arc<AtomicBool>,
+    fanout: Fanout,
     log: Receiver<String>,
     address: SocketAddr,
-    threads: Vec<JoinHandle<()>>,
+    requests: Option<JoinHandle<()>>,
 }
 
 impl OutputServer {
@@ -115,35 +124,24 @@ impl OutputServer {
             config,
             latest: Mutex::new(None),
             clients: Mutex::new(HashMap::new()),
-            counters: ServerCounters::default(),
-            stop: AtomicBool::new(false),
         });
-        let mut threads = Vec::new();
-        let mut samples = Vec::new();
-        for share in 0..SENDERS {
-            let (tx, queue) = crossbeam_channel::bounded::<Arc<[u8]>>(64);
-            let sender_socket = socket.try_clone()?;
-            let shared = shared.clone();
-            threads.push(
-                std::thread::Builder::new()
-                    .name(format!("output server sender {share}"))
-                    .spawn(move || send_samples(&sender_socket, &shared, &queue, share))?,
-            );
-            samples.push(tx);
-        }
+        let counters = Arc::new(ServerCounters::default());
+        let stop = Arc::new(AtomicBool::new(false));
+        let fanout = Fanout::start(&socket, counters.clone(), stop.clone())?;
         let requests = {
-            let shared = shared.clone();
+            let (shared, counters, stop) = (shared.clone(), counters.clone(), stop.clone());
             std::thread::Builder::new()
                 .name("output server requests".into())
-                .spawn(move || take_requests(&socket, &shared, &log_tx))?
+                .spawn(move || take_requests(&socket, &shared, &counters, &stop, &log_tx))?
         };
-        threads.push(requests);
         Ok(OutputServer {
             shared,
-            samples,
+            counters,
+            stop,
+            fanout,
             log,
             address,
-            threads,
+            requests: Some(requests),
         })
     }
 
@@ -157,7 +155,7 @@ impl OutputServer {
     }
 
     pub fn counters(&self) -> &ServerCounters {
-        &self.shared.counters
+        &self.counters
     }
 
     /// Continuous clients now.
@@ -165,17 +163,25 @@ impl OutputServer {
         self.shared.clients.lock().expect("not poisoned").len()
     }
 
-    /// A new sample (one line of text) for the clients; never blocks.
+    /// A new sample (one line of text) for the clients; never blocks. Continuous
+    /// clients that did not renew in time are dropped here.
     pub fn publish(&self, line: Vec<u8>) {
         let line: Arc<[u8]> = line.into();
         *self.shared.latest.lock().expect("not poisoned") = Some(line.clone());
-        for queue in &self.samples {
-            if queue.try_send(line.clone()).is_err() {
-                self.shared
-                    .counters
-                    .samples_dropped
-                    .fetch_add(1, Ordering::Relaxed);
-            }
+        if self.shared.config.per_sample {
+            return;
+        }
+        let clients: Vec<SocketAddrV4> = {
+            let mut clients = self.shared.clients.lock().expect("not poisoned");
+            let (now, timeout) = (Instant::now(), self.shared.config.client_timeout);
+            let before = clients.len();
+            clients.retain(|_, renewed| now.duration_since(*renewed) < timeout);
+            let expired = (before - clients.len()) as u64;
+            self.counters.expired.fetch_add(expired, Ordering::Relaxed);
+            clients.keys().copied().collect()
+        };
+        if !clients.is_empty() && !self.fanout.send(Sample::new(line, clients)) {
+            self.counters.dropped();
         }
     }
 
@@ -187,9 +193,10 @@ impl OutputServer {
 
 impl Drop for OutputServer {
     fn drop(&mut self) {
-        self.shared.stop.store(true, Ordering::Relaxed);
-        for thread in self.threads.drain(..) {
-            let _ = thread.join();
+        self.stop.store(true, Ordering::Relaxed);
+        self.fanout.join();
+        if let Some(requests) = self.requests.take() {
+            let _ = requests.join();
         }
     }
 }
@@ -238,9 +245,14 @@ impl Logger<'_> {
     }
 }
 
-fn take_requests(socket: &UdpSocket, shared: &Shared, log: &Sender<String>) {
+fn take_requests(
+    socket: &UdpSocket,
+    shared: &Shared,
+    counters: &ServerCounters,
+    stop: &AtomicBool,
+    log: &Sender<String>,
+) {
     let config = &shared.config;
-    let counters = &shared.counters;
     let count = |counter: &AtomicU64| {
         counter.fetch_add(1, Ordering::Relaxed);
     };
@@ -255,7 +267,7 @@ fn take_requests(socket: &UdpSocket, shared: &Shared, log: &Sender<String>) {
         said: 0,
     };
     let mut buffer = [0u8; 64];
-    while !shared.stop.load(Ordering::Relaxed) {
+    while !stop.load(Ordering::Relaxed) {
         let Ok((len, source)) = socket.recv_from(&mut buffer) else {
             continue;
         };
@@ -300,43 +312,6 @@ fn take_requests(socket: &UdpSocket, shared: &Shared, log: &Sender<String>) {
             continue;
         }
         clients.insert(target, now);
-    }
-}
-
-/// Which sender thread serves a client.
-fn share_of(client: &SocketAddrV4) -> usize {
-    let spread = u32::from(*client.ip()).wrapping_mul(2_654_435_761) ^ u32::from(client.port());
-    spread as usize % SENDERS
-}
-
-fn send_samples(socket: &UdpSocket, shared: &Shared, queue: &Receiver<Arc<[u8]>>, share: usize) {
-    let counters = &shared.counters;
-    let mut targets = Vec::new();
-    while !shared.stop.load(Ordering::Relaxed) {
-        let Ok(line) = queue.recv_timeout(Duration::from_millis(50)) else {
-            continue;
-        };
-        if shared.config.per_sample {
-            continue;
-        }
-        let now = Instant::now();
-        targets.clear();
-        {
-            let mut clients = shared.clients.lock().expect("not poisoned");
-            let timeout = shared.config.client_timeout;
-            let before = clients.len();
-            // each thread expires its own share
-            clients.retain(|client, renewed| {
-                share_of(client) != share || now.duration_since(*renewed) < timeout
-            });
-            counters
-                .expired
-                .fetch_add((before - clients.len()) as u64, Ordering::Relaxed);
-            targets.extend(clients.keys().filter(|c| share_of(c) == share).copied());
-        }
-        for target in &targets {
-            send(socket, &line, *target, counters);
-        }
     }
 }
 

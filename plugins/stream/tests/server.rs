@@ -77,6 +77,95 @@ fn continuous_mode_streams_every_sample_to_each_client() {
     assert_eq!(get(&server.counters().datagrams), 40);
 }
 
+/// Clients on loopback, each having asked for the stream.
+fn streaming_clients(server: &OutputServer, n: usize) -> Vec<UdpSocket> {
+    let before = get(&server.counters().requests);
+    let clients: Vec<UdpSocket> = (0..n)
+        .map(|_| {
+            let (socket, address) = client("127.0.0.1");
+            socket
+                .send_to(&encode_request(address), server.address())
+                .unwrap();
+            socket
+        })
+        .collect();
+    requests_taken(server, before + n as u64);
+    clients
+}
+
+/// Waits until the server has sent `n` datagrams in all.
+fn datagrams_sent(server: &OutputServer, n: u64) {
+    let started = Instant::now();
+    while get(&server.counters().datagrams) < n {
+        assert!(
+            started.elapsed() < Duration::from_secs(5),
+            "datagrams missing"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+#[test]
+fn hundreds_of_clients_get_every_sample_once_and_in_order() {
+    // the senders share out the clients a few at a time: none may be missed or served
+    // twice, whichever sender takes it
+    let server = server(ServerConfig {
+        request_burst: 1_000.0,
+        ..ServerConfig::default()
+    });
+    let clients = streaming_clients(&server, 200);
+    for k in 0..10 {
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    datagrams_sent(&server, 2_000);
+    for socket in &clients {
+        for k in 0..10 {
+            assert_eq!(receive(socket).unwrap(), format!("line {k}\n").as_bytes());
+        }
+        socket.set_nonblocking(true).unwrap();
+        assert!(receive(socket).is_none(), "a sample sent twice");
+    }
+    assert_eq!(get(&server.counters().datagrams), 2_000);
+    assert_eq!(get(&server.counters().samples_dropped), 0);
+}
+
+#[test]
+fn a_client_that_cannot_be_sent_to_is_counted_and_the_rest_are_served() {
+    let server = server(ServerConfig {
+        allow_forwarding: true,
+        request_burst: 1_000.0,
+        ..ServerConfig::default()
+    });
+    let clients = streaming_clients(&server, 40);
+    // a loopback-bound socket cannot send to another network: every send there fails
+    let (asker, _) = client("127.0.0.1");
+    let unreachable: SocketAddrV4 = "192.0.2.1:9".parse().unwrap();
+    asker
+        .send_to(&encode_request(unreachable), server.address())
+        .unwrap();
+    requests_taken(&server, 41);
+    assert_eq!(server.clients(), 41);
+    for k in 0..5 {
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    datagrams_sent(&server, 200);
+    for socket in &clients {
+        for k in 0..5 {
+            assert_eq!(receive(socket).unwrap(), format!("line {k}\n").as_bytes());
+        }
+    }
+    let started = Instant::now();
+    while get(&server.counters().send_errors) < 5 {
+        assert!(
+            started.elapsed() < Duration::from_secs(5),
+            "errors not counted"
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert_eq!(get(&server.counters().send_errors), 5);
+    assert_eq!(get(&server.counters().datagrams), 200);
+}
+
 #[test]
 fn per_sample_mode_answers_each_request_with_the_latest() {
     let server = server(ServerConfig {
