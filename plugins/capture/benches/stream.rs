@@ -6,9 +6,11 @@
 //!
 //! Receipt is when the datagram lands in the client's socket: the kernel time-stamps
 //! each one (`SO_TIMESTAMPNS`), for all the clients, whenever they read it. The clients
-//! share the server's cores here, unlike in the field.
+//! share the server's cores here, unlike in the field, so they read as cheaply as they
+//! can. Steal time is printed too: on a shared VM the host's load moves the tail.
 
 use capture::app::{headless_app, LiveOptions, Source, StreamOptions};
+use nix::sys::epoll::{Epoll, EpollCreateFlags, EpollEvent, EpollFlags, EpollTimeout};
 use nix::sys::socket::{recvmsg, setsockopt, sockopt, ControlMessageOwned, MsgFlags};
 use nix::sys::time::TimeSpec;
 use shapewrap::sim::Motion;
@@ -171,7 +173,8 @@ fn main() {
     let stop = Arc::new(AtomicBool::new(false));
     let received = Arc::new(AtomicU64::new(0));
 
-    // the load: clients drained by two threads every 5 ms, renewing every 2 s
+    // the load: clients drained by two threads every 5 ms (epoll says which sockets have
+    // a datagram), renewing every 2 s
     let mut threads = Vec::new();
     for group in 0..2 {
         let (stop, received) = (stop.clone(), received.clone());
@@ -184,6 +187,12 @@ fn main() {
                 .spawn(move || {
                     let mut receipts = Vec::new();
                     let mut receiving = Receiving::new();
+                    let ready_sockets = Epoll::new(EpollCreateFlags::empty()).unwrap();
+                    for (i, (socket, _)) in sockets.iter().enumerate() {
+                        let readable = EpollEvent::new(EpollFlags::EPOLLIN, i as u64);
+                        ready_sockets.add(socket, readable).unwrap();
+                    }
+                    let mut events = vec![EpollEvent::empty(); sockets.len()];
                     let mut renewed = Instant::now() - Duration::from_secs(10);
                     while !stop.load(Ordering::Relaxed) {
                         if renewed.elapsed() >= Duration::from_secs(2) {
@@ -193,8 +202,11 @@ fn main() {
                             }
                         }
                         let before = receipts.len();
-                        for (socket, _) in &sockets {
-                            while let Some(receipt) =
+                        // only the sockets with a datagram waiting
+                        let ready = ready_sockets.wait(&mut events, EpollTimeout::ZERO).unwrap();
+                        for event in &events[..ready] {
+                            let (socket, _) = &sockets[event.data() as usize];
+                            if let Some(receipt) =
                                 receive_stamped(socket, MsgFlags::MSG_DONTWAIT, &mut receiving)
                             {
                                 receipts.push(receipt);
