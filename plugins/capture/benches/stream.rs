@@ -192,7 +192,7 @@ fn main() {
                         let readable = EpollEvent::new(EpollFlags::EPOLLIN, i as u64);
                         ready_sockets.add(socket, readable).unwrap();
                     }
-                    let mut events = vec![EpollEvent::empty(); sockets.len()];
+                    let mut events = vec![EpollEvent::empty(); sockets.len().max(1)];
                     let mut renewed = Instant::now() - Duration::from_secs(10);
                     while !stop.load(Ordering::Relaxed) {
                         if renewed.elapsed() >= Duration::from_secs(2) {
