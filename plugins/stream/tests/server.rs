@@ -42,13 +42,22 @@ fn get(counter: &std::sync::atomic::AtomicU64) -> u64 {
     ServerCounters::get(counter)
 }
 
+/// Waits until a counter (which the server's threads bump) reaches `n`.
+fn counted(counter: &std::sync::atomic::AtomicU64, n: u64, what: &str) {
+    let started = Instant::now();
+    while get(counter) < n {
+        assert!(
+            started.elapsed() < Duration::from_secs(5),
+            "{what}: {}",
+            get(counter)
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
 /// Waits until the server has taken `n` requests in all.
 fn requests_taken(server: &OutputServer, n: u64) {
-    let started = Instant::now();
-    while get(&server.counters().requests) < n {
-        assert!(started.elapsed() < Duration::from_secs(5), "requests lost");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    counted(&server.counters().requests, n, "requests taken");
 }
 
 #[test]
@@ -93,15 +102,19 @@ fn streaming_clients(server: &OutputServer, n: usize) -> Vec<UdpSocket> {
     clients
 }
 
-/// Waits until the server has sent `n` datagrams in all.
-fn datagrams_sent(server: &OutputServer, n: u64) {
-    let started = Instant::now();
-    while get(&server.counters().datagrams) < n {
-        assert!(
-            started.elapsed() < Duration::from_secs(5),
-            "datagrams missing"
-        );
-        std::thread::sleep(Duration::from_millis(1));
+/// Publishes `line 0` … `line n-1` and waits until they are sent to every client.
+fn publish_lines(server: &OutputServer, n: usize) {
+    for k in 0..n {
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    let datagrams = (n * server.clients()) as u64;
+    counted(&server.counters().datagrams, datagrams, "datagrams sent");
+}
+
+/// `line 0` … `line n-1` arrived at this client, in order.
+fn lines_received(socket: &UdpSocket, n: usize) {
+    for k in 0..n {
+        assert_eq!(receive(socket).unwrap(), format!("line {k}\n").as_bytes());
     }
 }
 
@@ -114,14 +127,9 @@ fn hundreds_of_clients_get_every_sample_once_and_in_order() {
         ..ServerConfig::default()
     });
     let clients = streaming_clients(&server, 200);
-    for k in 0..10 {
-        server.publish(format!("line {k}\n").into_bytes());
-    }
-    datagrams_sent(&server, 2_000);
+    publish_lines(&server, 10);
     for socket in &clients {
-        for k in 0..10 {
-            assert_eq!(receive(socket).unwrap(), format!("line {k}\n").as_bytes());
-        }
+        lines_received(socket, 10);
         socket.set_nonblocking(true).unwrap();
         assert!(receive(socket).is_none(), "a sample sent twice");
     }
@@ -148,19 +156,10 @@ fn a_client_that_cannot_be_sent_to_is_counted_and_the_rest_are_served() {
     for k in 0..5 {
         server.publish(format!("line {k}\n").into_bytes());
     }
-    datagrams_sent(&server, 200);
+    counted(&server.counters().send_errors, 5, "send errors");
+    counted(&server.counters().datagrams, 200, "datagrams sent");
     for socket in &clients {
-        for k in 0..5 {
-            assert_eq!(receive(socket).unwrap(), format!("line {k}\n").as_bytes());
-        }
-    }
-    let started = Instant::now();
-    while get(&server.counters().send_errors) < 5 {
-        assert!(
-            started.elapsed() < Duration::from_secs(5),
-            "errors not counted"
-        );
-        std::thread::sleep(Duration::from_millis(1));
+        lines_received(socket, 5);
     }
     assert_eq!(get(&server.counters().send_errors), 5);
     assert_eq!(get(&server.counters().datagrams), 200);
