@@ -17,6 +17,7 @@
 //! Datagrams go out from the server's own socket, so they come from the address and port
 //! that the clients sent their requests to.
 
+use crate::server::ServerCounters;
 use crossbeam_channel::{Receiver, Sender};
 use std::net::{SocketAddrV4, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -55,12 +56,6 @@ impl Sample {
     }
 }
 
-/// What a sender reports.
-pub(crate) trait SendCounters: Send + Sync + 'static {
-    fn sent(&self, datagrams: u64, errors: u64);
-    fn dropped(&self);
-}
-
 /// The chain of senders.
 pub(crate) struct Fanout {
     first: Sender<Arc<Sample>>,
@@ -69,9 +64,9 @@ pub(crate) struct Fanout {
 
 impl Fanout {
     /// Senders that send from `socket` until `stop` is set.
-    pub fn start<C: SendCounters>(
+    pub fn start(
         socket: &UdpSocket,
-        counters: Arc<C>,
+        counters: Arc<ServerCounters>,
         stop: Arc<AtomicBool>,
     ) -> std::io::Result<Fanout> {
         let senders = std::thread::available_parallelism()
@@ -97,7 +92,7 @@ impl Fanout {
                     .name(format!("output sender {index}"))
                     .spawn(move || {
                         pin_to_own_core(index, senders);
-                        sender.run(&own_queue, &*counters, &stop)
+                        sender.run(&own_queue, &counters, &stop)
                     })?,
             );
         }
@@ -123,23 +118,23 @@ struct ChunkSender {
 }
 
 impl ChunkSender {
-    fn run(self, queue: &Receiver<Arc<Sample>>, counters: &impl SendCounters, stop: &AtomicBool) {
+    fn run(self, queue: &Receiver<Arc<Sample>>, counters: &ServerCounters, stop: &AtomicBool) {
         let mut batch = Batch::default();
         while !stop.load(Ordering::Relaxed) {
             let Ok(sample) = queue.recv_timeout(Duration::from_millis(50)) else {
                 continue;
             };
             if let Some(next) = &self.to_next {
-                if next.try_send(sample.clone()).is_err() {
-                    counters.dropped();
-                }
+                // a sender that is behind misses the sample: the others send it all
+                let _ = next.try_send(sample.clone());
             }
             let (mut sent, mut errors) = (0, 0);
             while let Some(chunk) = sample.take() {
                 let (s, e) = batch.send(&self.socket, &sample.line, chunk);
                 (sent, errors) = (sent + s, errors + e);
             }
-            counters.sent(sent, errors);
+            counters.datagrams.fetch_add(sent, Ordering::Relaxed);
+            counters.send_errors.fetch_add(errors, Ordering::Relaxed);
         }
     }
 }

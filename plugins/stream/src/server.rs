@@ -13,7 +13,7 @@
 //! sample's clients between them, so that the last of hundreds of clients does not wait
 //! for all the others' datagrams ([`crate::fanout`]).
 
-use crate::fanout::{Fanout, Sample, SendCounters};
+use crate::fanout::{Fanout, Sample};
 use crate::request::decode_request;
 use crossbeam_channel::{Receiver, Sender};
 use std::collections::HashMap;
@@ -75,19 +75,8 @@ pub struct ServerCounters {
     pub expired: AtomicU64,
     pub datagrams: AtomicU64,
     pub send_errors: AtomicU64,
-    /// Samples not sent (to some or all clients) because a sender thread was behind.
+    /// Samples not sent because the sender threads were behind.
     pub samples_dropped: AtomicU64,
-}
-
-impl SendCounters for ServerCounters {
-    fn sent(&self, datagrams: u64, errors: u64) {
-        self.datagrams.fetch_add(datagrams, Ordering::Relaxed);
-        self.send_errors.fetch_add(errors, Ordering::Relaxed);
-    }
-
-    fn dropped(&self) {
-        self.samples_dropped.fetch_add(1, Ordering::Relaxed);
-    }
 }
 
 impl ServerCounters {
@@ -181,7 +170,9 @@ impl OutputServer {
             clients.keys().copied().collect()
         };
         if !clients.is_empty() && !self.fanout.send(Sample::new(line, clients)) {
-            self.counters.dropped();
+            self.counters
+                .samples_dropped
+                .fetch_add(1, Ordering::Relaxed);
         }
     }
 
