@@ -56,19 +56,17 @@ impl Sample {
     }
 }
 
-/// The chain of senders.
+/// The chain of senders; they stop when it is dropped.
 pub(crate) struct Fanout {
     first: Sender<Arc<Sample>>,
+    stop: Arc<AtomicBool>,
     threads: Vec<JoinHandle<()>>,
 }
 
 impl Fanout {
-    /// Senders that send from `socket` until `stop` is set.
-    pub fn start(
-        socket: &UdpSocket,
-        counters: Arc<ServerCounters>,
-        stop: Arc<AtomicBool>,
-    ) -> std::io::Result<Fanout> {
+    /// Senders that send from `socket` and count into `counters`.
+    pub fn start(socket: &UdpSocket, counters: Arc<ServerCounters>) -> std::io::Result<Fanout> {
+        let stop = Arc::new(AtomicBool::new(false));
         let senders = std::thread::available_parallelism()
             .map_or(1, |n| n.get())
             .clamp(1, MAX_SENDERS);
@@ -96,16 +94,22 @@ impl Fanout {
                     })?,
             );
         }
-        Ok(Fanout { first, threads })
+        Ok(Fanout {
+            first,
+            stop,
+            threads,
+        })
     }
 
     /// Hands a sample to the senders; never blocks. False when the first is behind.
     pub fn send(&self, sample: Sample) -> bool {
         self.first.try_send(Arc::new(sample)).is_ok()
     }
+}
 
-    /// Waits for the senders once `stop` is set.
-    pub fn join(&mut self) {
+impl Drop for Fanout {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
         for thread in self.threads.drain(..) {
             let _ = thread.join();
         }

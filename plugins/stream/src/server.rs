@@ -90,13 +90,13 @@ struct Shared {
     latest: Mutex<Option<Arc<[u8]>>>,
     /// Continuous clients and when each last asked.
     clients: Mutex<HashMap<SocketAddrV4, Instant>>,
+    counters: Arc<ServerCounters>,
+    stop: AtomicBool,
 }
 
 /// The running server.
 pub struct OutputServer {
     shared: Arc<Shared>,
-    counters: Arc<ServerCounters>,
-    stop: Arc<AtomicBool>,
     fanout: Fanout,
     log: Receiver<String>,
     address: SocketAddr,
@@ -113,20 +113,18 @@ impl OutputServer {
             config,
             latest: Mutex::new(None),
             clients: Mutex::new(HashMap::new()),
+            counters: Arc::default(),
+            stop: AtomicBool::new(false),
         });
-        let counters = Arc::new(ServerCounters::default());
-        let stop = Arc::new(AtomicBool::new(false));
-        let fanout = Fanout::start(&socket, counters.clone(), stop.clone())?;
+        let fanout = Fanout::start(&socket, shared.counters.clone())?;
         let requests = {
-            let (shared, counters, stop) = (shared.clone(), counters.clone(), stop.clone());
+            let shared = shared.clone();
             std::thread::Builder::new()
                 .name("output server requests".into())
-                .spawn(move || take_requests(&socket, &shared, &counters, &stop, &log_tx))?
+                .spawn(move || take_requests(&socket, &shared, &log_tx))?
         };
         Ok(OutputServer {
             shared,
-            counters,
-            stop,
             fanout,
             log,
             address,
@@ -144,7 +142,7 @@ impl OutputServer {
     }
 
     pub fn counters(&self) -> &ServerCounters {
-        &self.counters
+        &self.shared.counters
     }
 
     /// Continuous clients now.
@@ -166,13 +164,13 @@ impl OutputServer {
             let before = clients.len();
             clients.retain(|_, renewed| now.duration_since(*renewed) < timeout);
             let expired = (before - clients.len()) as u64;
-            self.counters.expired.fetch_add(expired, Ordering::Relaxed);
+            let counters = &self.shared.counters;
+            counters.expired.fetch_add(expired, Ordering::Relaxed);
             clients.keys().copied().collect()
         };
         if !clients.is_empty() && !self.fanout.send(Sample::new(line, clients)) {
-            self.counters
-                .samples_dropped
-                .fetch_add(1, Ordering::Relaxed);
+            let counters = &self.shared.counters;
+            counters.samples_dropped.fetch_add(1, Ordering::Relaxed);
         }
     }
 
@@ -184,8 +182,8 @@ impl OutputServer {
 
 impl Drop for OutputServer {
     fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
-        self.fanout.join();
+        // the senders stop when `fanout` is dropped, after this
+        self.shared.stop.store(true, Ordering::Relaxed);
         if let Some(requests) = self.requests.take() {
             let _ = requests.join();
         }
@@ -236,14 +234,9 @@ impl Logger<'_> {
     }
 }
 
-fn take_requests(
-    socket: &UdpSocket,
-    shared: &Shared,
-    counters: &ServerCounters,
-    stop: &AtomicBool,
-    log: &Sender<String>,
-) {
+fn take_requests(socket: &UdpSocket, shared: &Shared, log: &Sender<String>) {
     let config = &shared.config;
+    let counters = &shared.counters;
     let count = |counter: &AtomicU64| {
         counter.fetch_add(1, Ordering::Relaxed);
     };
@@ -258,7 +251,7 @@ fn take_requests(
         said: 0,
     };
     let mut buffer = [0u8; 64];
-    while !stop.load(Ordering::Relaxed) {
+    while !shared.stop.load(Ordering::Relaxed) {
         let Ok((len, source)) = socket.recv_from(&mut buffer) else {
             continue;
         };
