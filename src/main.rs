@@ -15,7 +15,8 @@ use shapewrap::{BodyPart, Joint, Subject};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use stream::{ServerConfig, StreamFormat};
-use takes::trigger::{StopRule, TriggerSettings};
+use takes::remote::AllowedSources;
+use takes::trigger::{StopRules, TriggerSettings};
 
 #[derive(Parser)]
 #[command(
@@ -73,7 +74,9 @@ struct FileArgs {
     /// Write Position/Bend/Twist text here (per tape, per region).
     #[arg(long, value_name = "FILE")]
     pbt: Option<PathBuf>,
-    /// Commas between the numbers of text files instead of spaces.
+    /// Commas between the numbers of the Global Position and Orientation and
+    /// Position/Bend/Twist text (files, and the server's GPO lines) instead of spaces;
+    /// MotionBuilder text stays space-delimited, as its plug-ins read it.
     #[arg(long)]
     comma: bool,
 }
@@ -109,13 +112,13 @@ struct ExportArgs {
     #[arg(long, value_parser = parse_motion)]
     sim: Option<Motion>,
     /// From a take: stop at this many seconds into it.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds, allow_negative_numbers = true)]
     until: Option<f64>,
     /// With --sim: how long a take to make.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: f64,
     /// Samples per second.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, value_parser = parse_rate, allow_negative_numbers = true)]
     rate: f64,
     /// Which tapes the suit has (default: all eight).
     #[arg(long = "part", value_parser = parse_part)]
@@ -138,14 +141,15 @@ struct TriggerArgs {
     /// The tapes' external-trigger input going high is a trigger too.
     #[arg(long)]
     tape_trigger: bool,
-    /// Close each take after this many samples.
+    /// Close each take after this many samples (or sooner, by another rule given).
     #[arg(long, value_name = "N")]
     stop_after_samples: Option<u64>,
-    /// Close each take after this time limit.
-    #[arg(long, value_name = "SECONDS")]
+    /// Close each take after this time limit (or sooner, by another rule given).
+    #[arg(long, value_name = "SECONDS", value_parser = parse_time_limit, allow_negative_numbers = true)]
     stop_after_seconds: Option<f64>,
-    /// Close each take at the next trigger (the default).
-    #[arg(long, conflicts_with_all = ["stop_after_samples", "stop_after_seconds"])]
+    /// Close each take at the next trigger: the default when no rule is given; with
+    /// the others, whichever comes first.
+    #[arg(long)]
     stop_on_second_trigger: bool,
     /// Append every trigger's data to the take BASE instead of making BASE1, BASE2, …
     #[arg(long)]
@@ -170,7 +174,7 @@ struct ServeArgs {
     #[arg(long, default_value = "gpo", value_parser = parse_stream_format)]
     format: StreamFormat,
     /// Each request is answered with the latest sample (otherwise one request starts a
-    /// stream, renewed by sending it again within --client-timeout).
+    /// stream: see --client-timeout).
     #[arg(long)]
     per_sample: bool,
     /// Let a request name another host than the one it came from (legacy setups).
@@ -179,17 +183,31 @@ struct ServeArgs {
     /// Continuous clients at most.
     #[arg(long, default_value_t = 256)]
     max_clients: usize,
-    /// A continuous client is dropped unless it renews its request within this.
-    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    /// Continuous clients one target IP address may have, at most (default: 4 bound off
+    /// loopback, no cap on loopback).
+    #[arg(long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    max_clients_per_host: Option<usize>,
+    /// Bytes a second sent to one target IP address, at most; what goes past it is not
+    /// sent (default: 2000000 bound off loopback, no cap on loopback).
+    #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(1_000..))]
+    max_bytes_per_host: Option<u64>,
+    /// Bound off loopback, a continuous client is dropped unless it renews its request
+    /// within this (on loopback, or with --trusted-network, clients stay until the
+    /// server stops).
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0, value_parser = parse_client_timeout, allow_negative_numbers = true)]
     client_timeout: f64,
     /// Requests per second from one address, at most (on average; bursts of a fifth).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = 1000.0, value_parser = parse_request_rate, allow_negative_numbers = true)]
     max_request_rate: f64,
+    /// The network is trusted (nobody on it forges requests): continuous clients stay
+    /// until the server stops, as the manual has it, off loopback too.
+    #[arg(long)]
+    trusted_network: bool,
     /// Also send VMC (OSC over UDP) to this receiver (default 127.0.0.1:39539).
     #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:39539")]
     vmc: Option<std::net::SocketAddr>,
     /// VMC bundles per second.
-    #[arg(long, value_name = "HZ", default_value_t = 60.0)]
+    #[arg(long, value_name = "HZ", default_value_t = 60.0, value_parser = parse_rate, allow_negative_numbers = true)]
     vmc_rate: f64,
     /// Serve this take (played once, in real time) instead of live capture.
     #[arg(long, value_name = "TAKE")]
@@ -218,19 +236,19 @@ struct ListenArgs {
     #[arg(long, default_value = "127.0.0.1:0")]
     listen: std::net::SocketAddrV4,
     /// Ask for each sample (the server runs with --per-sample), this many a second.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", value_parser = parse_rate, allow_negative_numbers = true)]
     per_sample: Option<f64>,
     /// Stop after this many lines.
     #[arg(long)]
     count: Option<u64>,
     /// Stop after this many seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: Option<f64>,
     /// Save the lines to this file instead of printing them.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
     /// Continuous mode: send the request again this often, to stay a client.
-    #[arg(long, value_name = "SECONDS", default_value_t = 2.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 2.0, value_parser = parse_renew, allow_negative_numbers = true)]
     renew: f64,
 }
 
@@ -265,19 +283,19 @@ struct LiveArgs {
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
     /// Polls per second per tape.
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 100.0, value_parser = parse_rate, allow_negative_numbers = true)]
     rate: f64,
     /// Interpolation sub-steps per region.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=64))]
     interval: u32,
     /// With hardware: capture homing this many seconds after start (stand in the pose).
-    #[arg(long, value_name = "SECONDS", default_value_t = 5.0)]
+    #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = parse_home_after, allow_negative_numbers = true)]
     home_after: f64,
     /// On the simulated suit: the motion to play after calibration.
     #[arg(long, default_value = "walk", value_parser = parse_motion)]
     motion: Motion,
     /// Stop after this many seconds (default: run until interrupted).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: Option<f64>,
     /// Record raw data from homing on into this new take folder (one .rsd per tape).
     #[arg(long, value_name = "DIR")]
@@ -286,6 +304,11 @@ struct LiveArgs {
     /// packets received on this address (e.g. 0.0.0.0:30000).
     #[arg(long, value_name = "ADDR:PORT")]
     remote_trigger: Option<std::net::SocketAddr>,
+    /// Take the remote trigger's packets only from this host or subnet (e.g.
+    /// 192.168.1.0/24); others are refused and counted. Default: loopback when bound to
+    /// loopback or to every address (0.0.0.0), else the bind address's /24.
+    #[arg(long, value_name = "ADDR[/PREFIX]", requires = "remote_trigger")]
+    remote_trigger_from: Option<AllowedSources>,
     /// Where remotely triggered takes go (each in a folder named by the packet).
     #[arg(long, value_name = "DIR", default_value = "takes")]
     takes_dir: PathBuf,
@@ -322,7 +345,9 @@ struct WindowArgs {
         long,
         value_name = "SECONDS",
         value_delimiter = ',',
-        default_value = "2,4"
+        default_value = "2,4",
+        value_parser = parse_screenshot_time,
+        allow_negative_numbers = true
     )]
     screenshot_at: Vec<f64>,
     /// First click this joint (e.g. LeftWrist) to inspect it in the screenshots.
@@ -373,22 +398,22 @@ struct SimulateArgs {
     #[arg(long, default_value = "walk", value_parser = parse_motion)]
     motion: Motion,
     /// Step through the whole motion library, this many seconds each.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_cycle, allow_negative_numbers = true)]
     cycle: Option<f64>,
     /// Which tapes to simulate (default: all eight).
     #[arg(long = "part", value_parser = parse_part)]
     parts: Vec<BodyPart>,
     /// Gaussian noise on every count (standard deviation, counts).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = parse_noise, allow_negative_numbers = true)]
     noise: f32,
     /// Probability that a response carries a burst of garbage bytes.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = parse_probability, allow_negative_numbers = true)]
     garbage: f64,
     /// Answer as fast as possible instead of at 115200 baud.
     #[arg(long)]
     no_pacing: bool,
     /// Also a trigger line (a pty linked as LINK_DIR/trigger) that sends a break this often.
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_trigger_every, allow_negative_numbers = true)]
     trigger_every: Option<f64>,
     /// Where to put the port links (default: a fresh folder under the temp dir).
     #[arg(long, value_name = "DIR")]
@@ -403,8 +428,80 @@ struct SimulateArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Stop after this many seconds (default: run until interrupted).
-    #[arg(long)]
+    #[arg(long, value_parser = parse_seconds, allow_negative_numbers = true)]
     seconds: Option<f64>,
+}
+
+/// The longest time any option takes (seconds, about 11.5 days): long enough for any
+/// session, short enough that every time on the command line is a valid `Duration` and
+/// `Instant` arithmetic cannot overflow.
+const MAX_SECONDS: f64 = 1.0e6;
+
+/// A number from the command line, refused unless it is finite and within
+/// `min..=max`; the message names the allowed range.
+fn number_in(text: &str, min: f64, max: f64, unit: &str) -> Result<f64, String> {
+    let value: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number ({min} to {max} {unit})"))?;
+    if value.is_finite() && (min..=max).contains(&value) {
+        Ok(value)
+    } else {
+        Err(format!("{text} is out of range ({min} to {max} {unit})"))
+    }
+}
+
+/// A duration in seconds: `--seconds`, `--until`.
+fn parse_seconds(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, MAX_SECONDS, "s")
+}
+
+/// A poll or sample rate: `--rate`, `--vmc-rate`, `listen --per-sample`.
+fn parse_rate(text: &str) -> Result<f64, String> {
+    number_in(text, 1.0, 1000.0, "Hz")
+}
+
+fn parse_home_after(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 3600.0, "s")
+}
+
+fn parse_screenshot_time(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 3600.0, "s")
+}
+
+/// `--stop-after-seconds`: a take of no time at all records nothing.
+fn parse_time_limit(text: &str) -> Result<f64, String> {
+    number_in(text, 0.01, MAX_SECONDS, "s")
+}
+
+fn parse_client_timeout(text: &str) -> Result<f64, String> {
+    number_in(text, 0.1, 86_400.0, "s")
+}
+
+fn parse_request_rate(text: &str) -> Result<f64, String> {
+    number_in(text, 1.0, 1.0e6, "requests per second")
+}
+
+fn parse_renew(text: &str) -> Result<f64, String> {
+    number_in(text, 0.05, 3600.0, "s")
+}
+
+fn parse_cycle(text: &str) -> Result<f64, String> {
+    number_in(text, 0.1, 3600.0, "s")
+}
+
+fn parse_trigger_every(text: &str) -> Result<f64, String> {
+    number_in(text, 0.01, 3600.0, "s")
+}
+
+/// `--noise`: a standard deviation in counts (a count is about 1e-4 rad).
+fn parse_noise(text: &str) -> Result<f32, String> {
+    number_in(text, 0.0, 1000.0, "counts").map(|v| v as f32)
+}
+
+/// `--garbage`: a probability.
+fn parse_probability(text: &str) -> Result<f64, String> {
+    number_in(text, 0.0, 1.0, "as a probability")
 }
 
 fn parse_port(text: &str) -> Result<PortConfig, String> {
@@ -470,6 +567,7 @@ fn main() -> Result<()> {
             seconds: None,
             take: None,
             remote_trigger: None,
+            remote_trigger_from: None,
             takes_dir: PathBuf::from("takes"),
             files: FileArgs::default(),
             window: WindowArgs::default(),
@@ -492,22 +590,12 @@ fn export(args: ExportArgs) -> Result<()> {
     if files.is_empty() {
         bail!("nothing to write: give --bvh, --c3d, --gpo, --mobu and/or --pbt with a file");
     }
-    if !(args.rate > 0.0 && args.rate <= 1000.0) {
-        bail!("--rate {} is not a sample rate (0 to 1000 Hz)", args.rate);
-    }
-    if !(args.seconds >= 0.0 && args.seconds.is_finite()) {
-        bail!("--seconds {} is not a duration", args.seconds);
-    }
     let Some(motion) = args.sim else {
         let take = args.take.expect("clap requires a take without --sim");
-        if let Some(until) = args.until {
-            if !(until >= 0.0 && until.is_finite()) {
-                bail!("--until {until} is not a time into the take");
-            }
-        }
         let job = TakeExport {
             take: take.clone(),
             files,
+            // in range: parse_seconds
             until: args.until.map(Duration::from_secs_f64),
             quiet: false,
         };
@@ -545,22 +633,17 @@ fn export(args: ExportArgs) -> Result<()> {
 }
 
 fn serve(args: ServeArgs) -> Result<()> {
-    if !(args.client_timeout > 0.0 && args.client_timeout.is_finite()) {
-        bail!("--client-timeout {} is not a time", args.client_timeout);
-    }
-    if !(args.max_request_rate > 0.0 && args.max_request_rate.is_finite()) {
-        bail!(
-            "--max-request-rate {} lets no request in",
-            args.max_request_rate
-        );
-    }
+    // the numbers are in range: their value parsers refuse the rest
     let stream = StreamOptions {
         server: ServerConfig {
             bind: args.bind,
             per_sample: args.per_sample,
             allow_forwarding: args.allow_forwarding,
             max_clients: args.max_clients,
+            max_clients_per_host: args.max_clients_per_host,
+            max_bytes_per_host: args.max_bytes_per_host,
             client_timeout: Duration::from_secs_f64(args.client_timeout),
+            trusted_network: args.trusted_network,
             requests_per_second: args.max_request_rate,
             request_burst: (args.max_request_rate / 5.0).max(10.0),
         },
@@ -568,9 +651,6 @@ fn serve(args: ServeArgs) -> Result<()> {
         delimiter: args.live.files.files().delimiter,
         vmc: args.vmc.map(|target| (target, args.vmc_rate)),
     };
-    if !(args.vmc_rate > 0.0 && args.vmc_rate <= 1000.0) {
-        bail!("--vmc-rate {} is not a rate (0 to 1000 Hz)", args.vmc_rate);
-    }
     if let Some(take) = args.play {
         return shapestudio::playback::serve_take(take, &stream);
     }
@@ -597,9 +677,9 @@ fn listen(args: ListenArgs) -> Result<()> {
     };
     eprintln!("asking {} for data at {own}", args.server);
     let every = match args.per_sample {
-        Some(hz) if hz > 0.0 && hz.is_finite() => Duration::from_secs_f64(1.0 / hz),
-        Some(hz) => bail!("--per-sample {hz} is not a rate"),
-        None => Duration::from_secs_f64(args.renew.max(0.05)),
+        // in range: parse_rate, parse_renew
+        Some(hz) => Duration::from_secs_f64(1.0 / hz),
+        None => Duration::from_secs_f64(args.renew),
     };
     let started = Instant::now();
     let mut next_request = started;
@@ -664,18 +744,29 @@ fn check(args: CheckArgs) -> Result<()> {
         println!(
             "{part:>10}  tape {serial}: {} intact records, {} damaged{}",
             scan.intact,
-            scan.damaged.len(),
+            scan.damaged.count(),
             if scan.trailing_bytes > 0 {
                 format!(", the last cut short ({} bytes)", scan.trailing_bytes)
             } else {
                 String::new()
             }
         );
-        for error in scan.damaged.iter().take(5) {
+        for error in scan.damaged.kept().iter().take(5) {
             println!("            {error}");
         }
-        damaged += scan.damaged.len();
+        if scan.damaged.count() > 5 {
+            println!("            and {} more", scan.damaged.count() - 5);
+        }
+        damaged += scan.damaged.count();
     }
+    // the take's frames and time, as the studio, `play` and the joint data count them
+    let player = takes::TakePlayer::new(take);
+    println!(
+        "{} frames, {:.3} s (frame 0, then one per sample at {} Hz)",
+        player.len(),
+        player.duration().as_secs_f64(),
+        player.take().meta.rate_hz
+    );
     if damaged > 0 {
         bail!("{damaged} damaged records");
     }
@@ -691,9 +782,7 @@ fn live(mut args: LiveArgs) -> Result<()> {
         Some(dir) => {
             let mut at = Vec::new();
             for seconds in window.screenshot_at {
-                if !(seconds.is_finite() && seconds >= 0.0) {
-                    bail!("--screenshot-at {seconds} is not a time");
-                }
+                // in range: parse_screenshot_time
                 at.push(Duration::from_secs_f64(seconds));
             }
             std::fs::create_dir_all(&dir)
@@ -719,14 +808,17 @@ fn trigger(args: TriggerArgs) -> Result<()> {
     if args.trigger_port.is_none() && !args.tape_trigger {
         bail!("no trigger source: give --trigger-port PATH and/or --tape-trigger");
     }
-    let stop = match (args.stop_after_samples, args.stop_after_seconds) {
-        (Some(_), Some(_)) => bail!("give one stop rule"),
-        (Some(0), None) => bail!("--stop-after-samples 0 would record nothing"),
-        (Some(n), None) => StopRule::Samples(n),
-        (None, Some(s)) if s > 0.0 && s.is_finite() => StopRule::Time(Duration::from_secs_f64(s)),
-        (None, Some(s)) => bail!("--stop-after-seconds {s} is not a time limit"),
-        (None, None) => StopRule::SecondPulse,
-    };
+    if args.stop_after_samples == Some(0) {
+        bail!("--stop-after-samples 0 would record nothing");
+    }
+    // every rule given applies, the first to come closes the take; none: the next trigger
+    let stop = StopRules {
+        samples: args.stop_after_samples,
+        // in range: parse_time_limit
+        time: args.stop_after_seconds.map(Duration::from_secs_f64),
+        second_pulse: args.stop_on_second_trigger,
+    }
+    .effective();
     if args.base.file_name().is_none() {
         bail!("--base {} has no name to number", args.base.display());
     }
@@ -764,7 +856,8 @@ fn live_options(args: LiveArgs) -> Result<LiveOptions> {
     } else {
         Source::Ports {
             ports: args.ports,
-            home_after: Duration::from_secs_f64(args.home_after.max(0.0)),
+            // in range: parse_home_after, parse_seconds
+            home_after: Duration::from_secs_f64(args.home_after),
         }
     };
     let options = LiveOptions {
@@ -777,6 +870,7 @@ fn live_options(args: LiveArgs) -> Result<LiveOptions> {
         record: args.files.files(),
         take: args.take,
         remote_trigger: args.remote_trigger,
+        remote_trigger_from: args.remote_trigger_from,
         takes_dir: args.takes_dir,
         trigger: None,
         stream: None,
@@ -798,13 +892,11 @@ fn simulate(args: SimulateArgs) -> Result<()> {
     if !args.parts.is_empty() {
         config.parts = args.parts;
     }
-    if let Some(dir) = args.link_dir {
-        config.link_dir = dir;
-    }
+    config.link_dir = args.link_dir;
+    let sim = SimSuit::start(config)?;
     let calibration_dir = args
         .calibration_dir
-        .unwrap_or_else(|| config.link_dir.join("calibration"));
-    let sim = SimSuit::start(config)?;
+        .unwrap_or_else(|| sim.link_dir().join("calibration"));
     sim.write_calibrations(&calibration_dir)
         .context("writing the simulated tapes' calibration files")?;
     println!(
@@ -818,7 +910,8 @@ fn simulate(args: SimulateArgs) -> Result<()> {
     }
     println!("calibration {}", calibration_dir.display());
     let mut trigger = match args.trigger_every {
-        Some(every) if every > 0.0 && every.is_finite() => {
+        // in range: parse_trigger_every
+        Some(every) => {
             let line =
                 SimTriggerLine::start(&sim.port_path(BodyPart::Back).with_file_name("trigger"))
                     .context("making the trigger pty")?;
@@ -828,7 +921,6 @@ fn simulate(args: SimulateArgs) -> Result<()> {
             );
             Some((line, Duration::from_secs_f64(every), Instant::now()))
         }
-        Some(every) => bail!("--trigger-every {every} is not an interval"),
         None => None,
     };
     let started = Instant::now();
@@ -847,7 +939,7 @@ fn simulate(args: SimulateArgs) -> Result<()> {
                 let motion = *library.next().expect("the library cycles");
                 sim.set_motion(motion);
                 println!("playing {motion}");
-                next_motion += Duration::from_secs_f64(cycle.max(0.1));
+                next_motion += Duration::from_secs_f64(cycle); // in range: parse_cycle
             }
         }
         if args

@@ -242,3 +242,214 @@ fn ctrl_c_completes_the_joint_data_files() {
     );
     let _ = std::fs::remove_file(bvh);
 }
+
+#[test]
+fn out_of_range_numbers_are_refused_by_the_parser_with_the_range() {
+    let out = std::env::temp_dir().join(format!("cli-range-{}.txt", std::process::id()));
+    let out = out.to_str().unwrap();
+    let shots = std::env::temp_dir().join(format!("cli-range-shots-{}", std::process::id()));
+    let shots = shots.to_str().unwrap();
+    // each would otherwise run (for a few seconds at most), panic or hang
+    let cases: &[(&[&str], &str)] = &[
+        (&["live", "--headless", "--seconds", "-1"], "--seconds"),
+        (&["live", "--headless", "--seconds", "1e300"], "--seconds"),
+        (
+            &[
+                "live",
+                "--headless",
+                "--seconds",
+                "3",
+                "--home-after",
+                "inf",
+            ],
+            "--home-after",
+        ),
+        (
+            &["live", "--headless", "--seconds", "3", "--rate", "1e-300"],
+            "--rate",
+        ),
+        (
+            &["live", "--screenshot", shots, "--screenshot-at", "2,inf"],
+            "--screenshot-at",
+        ),
+        (
+            &["serve", "--seconds", "3", "--client-timeout", "1e300"],
+            "--client-timeout",
+        ),
+        (
+            &["serve", "--seconds", "3", "--max-request-rate", "1e-300"],
+            "--max-request-rate",
+        ),
+        (
+            &["serve", "--seconds", "3", "--vmc-rate", "nan"],
+            "--vmc-rate",
+        ),
+        (
+            &["export", "/nonexistent", "--until", "1e300", "--gpo", out],
+            "--until",
+        ),
+        (
+            &["export", "--sim", "walk", "--seconds", "-5", "--gpo", out],
+            "--seconds",
+        ),
+        (
+            &["export", "--sim", "walk", "--rate", "1e-300", "--gpo", out],
+            "--rate",
+        ),
+        (&["listen", "--count", "0", "--renew", "inf"], "--renew"),
+        (
+            &["listen", "--count", "0", "--per-sample", "1e-300"],
+            "--per-sample",
+        ),
+        (&["listen", "--count", "0", "--seconds", "inf"], "--seconds"),
+        (
+            &[
+                "trigger",
+                "--tape-trigger",
+                "--seconds",
+                "3",
+                "--stop-after-seconds",
+                "1e300",
+            ],
+            "--stop-after-seconds",
+        ),
+        (
+            &["simulate", "--seconds", "1", "--trigger-every", "0"],
+            "--trigger-every",
+        ),
+        (&["simulate", "--seconds", "1", "--noise", "-3"], "--noise"),
+        (
+            &["simulate", "--seconds", "1", "--garbage", "2"],
+            "--garbage",
+        ),
+        (
+            &["simulate", "--seconds", "1", "--cycle", "1e300"],
+            "--cycle",
+        ),
+        (&["simulate", "--seconds", "-1"], "--seconds"),
+    ];
+    for (args, flag) in cases {
+        let (ok, stdout, stderr) = run(args);
+        assert!(!ok, "{args:?} was taken: {stdout}");
+        assert!(
+            stderr.contains(flag) && stderr.contains("out of range ("),
+            "{args:?}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    // the edges of a range are in it
+    let (ok, _, stderr) = run(&[
+        "simulate",
+        "--seconds",
+        "0",
+        "--garbage",
+        "1",
+        "--noise",
+        "0",
+    ]);
+    assert!(ok, "{stderr}");
+}
+
+#[test]
+fn a_settings_time_limit_out_of_range_is_refused_naming_the_file_and_key() {
+    let dir = common::scratch("settings-range");
+    let file = dir.join("output-settings.toml");
+    let path = common::text(&file);
+    let (ok, _, stderr) = run(&[
+        "settings",
+        "--file",
+        &path,
+        "trigger.stop_after_seconds=1e300",
+    ]);
+    assert!(!ok, "1e300 s was taken");
+    assert!(
+        stderr.contains("stop_after_seconds") && stderr.contains("not from 0.01 to 1000000"),
+        "{stderr}"
+    );
+    assert!(!file.exists(), "nothing is saved");
+    std::fs::write(&file, "[trigger]\nstop_after_seconds = 1e300\n").unwrap();
+    let (ok, _, stderr) = run(&["settings", "--file", &path]);
+    assert!(!ok, "the file was taken");
+    assert!(
+        stderr.contains(&file.display().to_string()) && stderr.contains("stop_after_seconds"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    std::fs::remove_file(&file).unwrap();
+    let (ok, stdout, stderr) = run(&["settings", "--file", &path, "trigger.stop_after_seconds=30"]);
+    assert!(ok && stdout.contains("stop_after_seconds = 30"), "{stderr}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_take_whose_tape_calibration_is_too_short_is_refused_naming_the_file() {
+    let dir = common::scratch("short-calibration");
+    let take = dir.join("take");
+    let take_path = common::text(&take);
+    let (ok, stdout, stderr) = run(&["live", "--headless", "--seconds", "4", "--take", &take_path]);
+    assert!(ok && take.exists(), "{stdout}{stderr}");
+    // one tape's file cut to half the regions its layout reads: valid on its own
+    let file = std::fs::read_dir(&take)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".toml") && p.to_string_lossy().contains("tape-"))
+        .expect("a tape's calibration in the take");
+    let mut calibration = shapewrap::TapeCalibration::load(&file).unwrap();
+    calibration.regions.truncate(8);
+    calibration.flat_offsets.truncate(16);
+    std::fs::write(&file, calibration.to_toml()).unwrap();
+    let gpo = common::text(&dir.join("out.txt"));
+    for args in [
+        vec!["export", take_path.as_str(), "--gpo", gpo.as_str()],
+        vec!["play", take_path.as_str()],
+        vec!["check", take_path.as_str()],
+    ] {
+        let out = shapestudio().args(&args).output().unwrap();
+        // `play` says why on its transport's output, then fails
+        let said = String::from_utf8_lossy(&out.stdout) + String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {said}");
+        assert!(
+            said.contains(&file.display().to_string())
+                && said.contains(&format!("(serial {})", calibration.serial))
+                && said.contains("has 8 regions"),
+            "{args:?}: {said}"
+        );
+        assert!(!said.contains("panicked"), "{args:?}: {said}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_capture_that_cannot_raise_its_priority_says_so_on_the_status_line() {
+    let bin = env!("CARGO_BIN_EXE_shapestudio");
+    let root = Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false);
+    // without CAP_SYS_NICE and with no real-time or nice allowance, as a user may run it
+    let mut command = Command::new("prlimit");
+    command.args(["--rtprio=0", "--nice=0", "--"]);
+    if root {
+        command.args(["setpriv", "--bounding-set=-sys_nice", "--"]);
+    }
+    let out = command
+        .arg(bin)
+        .args(["live", "--headless", "--seconds", "3"])
+        .output()
+        .expect("prlimit and setpriv (util-linux) run the capture");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("capture thread: normal priority")
+            && stdout.contains("reader threads of left-arm")
+            && stdout.contains("not permitted"),
+        "{stdout}"
+    );
+    let last = stdout.lines().rfind(|l| l.contains(" Hz ")).unwrap();
+    assert!(last.contains("normal priority"), "{last}");
+}

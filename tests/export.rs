@@ -115,7 +115,11 @@ fn export_errors_are_clear() {
     let (ok, said) = shapestudio(&["export", "--sim", "moonwalk", "--gpo", "a.txt"]);
     assert!(!ok && said.contains("`moonwalk` is not a motion"), "{said}");
     let (ok, said) = shapestudio(&["export", "--sim", "walk", "--rate", "0", "--gpo", "a.txt"]);
-    assert!(!ok && said.contains("not a sample rate"), "{said}");
+    // (refused by the parser, item 11 of issue 12)
+    assert!(
+        !ok && said.contains("--rate") && said.contains("0 is out of range"),
+        "{said}"
+    );
 }
 
 #[test]
@@ -239,4 +243,342 @@ fn pbt_export_has_five_columns_per_region() {
     assert_eq!(text.lines().count(), 30);
     assert!(text.lines().all(|l| l.split(',').count() == 5 * 16 + 1));
     let _ = std::fs::remove_file(path);
+}
+
+/// The numbers of one text line, split on `delimiter`.
+fn numbers(line: &str, delimiter: char) -> Vec<f64> {
+    line.split(delimiter)
+        .map(|v| v.parse().unwrap_or_else(|_| panic!("`{v}` in {line}")))
+        .collect()
+}
+
+#[test]
+fn comma_delimited_is_for_gpo_and_pbt_and_motionbuilder_stays_spaced() {
+    let (gpo, mobu, pbt) = (temp("c.gpo.txt"), temp("c.mobu.txt"), temp("c.pbt.txt"));
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "walk",
+        "--seconds",
+        "0.2",
+        "--comma",
+        "--gpo",
+        gpo.to_str().unwrap(),
+        "--mobu",
+        mobu.to_str().unwrap(),
+        "--pbt",
+        pbt.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let read = |path: &std::path::Path| std::fs::read_to_string(path).unwrap();
+    let gpo_columns = GpoLayout::full_suit().column_count();
+    let model = shapewrap::BodyModel::new(Subject::default(), 5);
+    let pbt_columns = export::PbtLayout::new(&model, &BodyPart::ALL).column_count();
+    for line in read(&gpo).lines() {
+        assert!(!line.contains(' '));
+        assert_eq!(numbers(line, ',').len(), gpo_columns);
+    }
+    for line in read(&pbt).lines() {
+        assert!(!line.contains(' '));
+        assert_eq!(numbers(line, ',').len(), pbt_columns);
+    }
+    let mobu_text = read(&mobu);
+    assert_eq!(mobu_text.lines().count(), 20);
+    for line in mobu_text.lines() {
+        assert!(!line.contains(','), "{line}");
+        assert_eq!(numbers(line, ' ').len(), 256);
+    }
+    for path in [gpo, mobu, pbt] {
+        let _ = std::fs::remove_file(path);
+    }
+}
+
+#[test]
+fn a_partial_suit_still_writes_all_256_motionbuilder_columns() {
+    use export::mobu::{MobuItem, MobuLayout};
+    use shapewrap::Joint;
+    let path = temp("legs.mobu.txt");
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "squat",
+        "--seconds",
+        "0.5",
+        "--part",
+        "left-leg",
+        "--part",
+        "right-leg",
+        "--part",
+        "back",
+        "--mobu",
+        path.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let layout = MobuLayout::full_suit();
+    let column = |item: MobuItem| {
+        let i = layout.items().iter().position(|x| *x == item).unwrap();
+        layout.items()[..i]
+            .iter()
+            .map(|x| match x {
+                MobuItem::Position(_) => 3,
+                MobuItem::Rotation(_) => 4,
+            })
+            .sum::<usize>()
+    };
+    let subject = Subject::default();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.lines().count(), 50);
+    let mut knee_turns = 0.0f64;
+    for line in text.lines() {
+        let v = numbers(line, ' ');
+        assert_eq!(v.len(), 256, "fixed columns for the plug-ins");
+        // the arms, the head and the gloves are not there: the base pose
+        for joint in [
+            Joint::LeftCollar,
+            Joint::LeftShoulder,
+            Joint::LeftElbow,
+            Joint::RightWrist,
+            Joint::RightKnuckle,
+            Joint::Head,
+            Joint::LeftIndexPip,
+            Joint::RightThumbIp,
+        ] {
+            let at = column(MobuItem::Rotation(joint));
+            assert_eq!(&v[at..at + 4], &[1.0, 0.0, 0.0, 0.0], "{joint}");
+        }
+        // arms hanging at the sides: each wrist straight below its shoulder
+        for (shoulder, wrist) in [
+            (Joint::LeftShoulder, Joint::LeftWrist),
+            (Joint::RightShoulder, Joint::RightWrist),
+        ] {
+            let (s, w) = (
+                column(MobuItem::Position(shoulder)),
+                column(MobuItem::Position(wrist)),
+            );
+            let reach = (subject.upper_arm + subject.forearm) as f64;
+            assert!((v[s] - v[w]).abs() < 0.002 && (v[s + 2] - v[w + 2]).abs() < 0.002);
+            assert!((v[s + 1] - v[w + 1] - reach).abs() < 0.003, "{line}");
+        }
+        // the legs are measured: the squat bends the knees
+        let knee = column(MobuItem::Rotation(Joint::LeftKnee));
+        knee_turns = knee_turns.max(2.0 * v[knee].min(1.0).acos().to_degrees());
+    }
+    assert!(knee_turns > 5.0, "the knees turned {knee_turns}°");
+    let _ = std::fs::remove_file(path);
+}
+
+#[test]
+fn c3d_points_of_tapes_not_in_the_suit_are_invalid() {
+    use shapewrap::Joint;
+    let path = temp("partial.c3d");
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "walk",
+        "--seconds",
+        "0.3",
+        "--part",
+        "left-leg",
+        "--part",
+        "right-leg",
+        "--part",
+        "back",
+        "--part",
+        "left-arm",
+        "--c3d",
+        path.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let c3d = c3dio::C3d::from_bytes(&std::fs::read(&path).unwrap()).expect("c3dio reads it");
+    assert_eq!(c3d.points.rows(), 30);
+    let residual = |frame: usize, joint: Joint, k: usize| {
+        c3d.points
+            .get(frame, 3 * joint.index() + k)
+            .unwrap()
+            .residual
+    };
+    for frame in 0..30 {
+        for k in 0..3 {
+            for joint in [
+                Joint::Hips,
+                Joint::Spine,
+                Joint::LeftWrist,
+                Joint::RightKnee,
+            ] {
+                assert_eq!(residual(frame, joint, k), 0.0, "{joint}");
+            }
+            for joint in [
+                Joint::Head,
+                Joint::RightShoulder,
+                Joint::RightFingerTip,
+                Joint::LeftThumbCmc,
+            ] {
+                assert!(residual(frame, joint, k) < 0.0, "{joint}: invalid");
+            }
+        }
+    }
+    let _ = std::fs::remove_file(path);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failing_file_does_not_stop_the_others() {
+    let dir = temp("failing-export");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (gpo, c3d) = (dir.join("walk.txt"), dir.join("walk.c3d"));
+    // /dev/full refuses every write with "no space left"; the folder does not exist
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "walk",
+        "--seconds",
+        "2",
+        "--bvh",
+        "/dev/full",
+        "--gpo",
+        gpo.to_str().unwrap(),
+        "--mobu",
+        "/nonexistent/dir/walk.mobu.txt",
+        "--c3d",
+        c3d.to_str().unwrap(),
+    ]);
+    assert!(!ok, "{said}");
+    assert!(
+        said.contains("/dev/full") && said.contains("No space left on device"),
+        "{said}"
+    );
+    assert!(
+        said.contains("cannot create /nonexistent/dir/walk.mobu.txt"),
+        "{said}"
+    );
+    assert!(
+        said.contains(&format!(
+            "completed all the same: {}, {}",
+            c3d.display(),
+            gpo.display()
+        )),
+        "{said}"
+    );
+    // the others are whole
+    let text = std::fs::read_to_string(&gpo).unwrap();
+    assert_eq!(text.lines().count(), 200);
+    let parsed = c3dio::C3d::from_bytes(&std::fs::read(&c3d).unwrap()).expect("c3dio reads it");
+    assert_eq!(parsed.points.rows(), 200);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A copy of `take` with the data clock stopped for `pause_ms` from its middle on: what
+/// a dropped stretch, or the pause between two appended segments, leaves in a take.
+fn take_with_a_pause(take: &std::path::Path, copy: &std::path::Path, pause_ms: u64) {
+    use takes::{RsdReader, RsdWriter};
+    std::fs::create_dir_all(copy).unwrap();
+    let mut mid = None;
+    for entry in std::fs::read_dir(take).unwrap() {
+        let path = entry.unwrap().path();
+        let to = copy.join(path.file_name().unwrap());
+        if path.extension().is_none_or(|e| e != "rsd") {
+            std::fs::copy(&path, &to).unwrap();
+            continue;
+        }
+        let mut reader = RsdReader::open(&path).unwrap();
+        let records = reader.len();
+        let last = reader.read(records - 1).unwrap().tick;
+        let mid = *mid.get_or_insert(last / 2);
+        let mut writer = RsdWriter::create(&to, *reader.header()).unwrap();
+        for index in 0..records {
+            let record = reader.read(index).unwrap();
+            let shift = if record.tick >= mid {
+                pause_ms * 1_000_000
+            } else {
+                0
+            };
+            writer
+                .append(record.tick, record.host_ns + shift, &record.frame)
+                .unwrap();
+        }
+    }
+}
+
+/// The time stamps (the last column) of a text file.
+fn time_stamps(path: &std::path::Path) -> Vec<f64> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit(' ').next().unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn time_stamps_keep_the_gaps_of_the_data_clock() {
+    let dir = temp("gap");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (take, paused) = (dir.join("take"), dir.join("paused"));
+    let (ok, said) = shapestudio(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "3",
+        "--take",
+        take.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    take_with_a_pause(&take, &paused, 2000);
+    let file = |name: &str| dir.join(name);
+    for (source, gpo, mobu) in [
+        (&take, "take.txt", "take.mobu"),
+        (&paused, "paused.txt", "paused.mobu"),
+    ] {
+        let (ok, said) = shapestudio(&[
+            "export",
+            source.to_str().unwrap(),
+            "--gpo",
+            file(gpo).to_str().unwrap(),
+            "--mobu",
+            file(mobu).to_str().unwrap(),
+        ]);
+        assert!(ok, "{said}");
+    }
+    let steps = |times: &[f64]| -> Vec<f64> { times.windows(2).map(|w| w[1] - w[0]).collect() };
+    let long =
+        |times: &[f64]| -> Vec<f64> { steps(times).into_iter().filter(|s| *s >= 1000.0).collect() };
+    let times = time_stamps(&file("take.txt"));
+    assert!(times.len() > 50, "{} samples", times.len());
+    assert_eq!(times[0], 0.0, "from the first sample");
+    assert!(steps(&times).iter().all(|s| *s > 0.0), "{times:?}");
+    assert!(long(&times).is_empty(), "{times:?}");
+    // with the pause: one step of the pause (and the frame's own spacing)
+    let paused_times = time_stamps(&file("paused.txt"));
+    let jumps = long(&paused_times);
+    assert_eq!(jumps.len(), 1, "{paused_times:?}");
+    assert!(
+        jumps[0] >= 2000.0 && jumps[0] < 2100.0,
+        "the time stamps jump by the pause: {} ms",
+        jumps[0]
+    );
+    let (end, paused_end) = (times.last().unwrap(), paused_times.last().unwrap());
+    assert!(
+        (paused_end - end - 2000.0).abs() < 25.0,
+        "{paused_end} ms against {end} ms"
+    );
+    // the MotionBuilder file (its column 256) says the same
+    assert_eq!(time_stamps(&file("paused.mobu")), paused_times);
+    // and a file that fails leaves the others of a take's export whole
+    #[cfg(target_os = "linux")]
+    {
+        let (ok, said) = shapestudio(&[
+            "export",
+            paused.to_str().unwrap(),
+            "--c3d",
+            "/dev/full",
+            "--gpo",
+            file("again.txt").to_str().unwrap(),
+        ]);
+        assert!(!ok && said.contains("/dev/full"), "{said}");
+        assert_eq!(
+            std::fs::read(file("again.txt")).unwrap(),
+            std::fs::read(file("paused.txt")).unwrap()
+        );
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -72,7 +72,8 @@ fn toggling_options_changes_the_stream_and_they_survive_a_restart() {
         .motionbuilder = true;
     app.update();
     let line = one_line(&mut app, server, 3).expect("a line");
-    assert_eq!(line.split(',').count(), 256, "MotionBuilder");
+    // (always spaced: "Comma delimited" names the GPO and PBT files only)
+    assert_eq!(line.split(' ').count(), 256, "MotionBuilder, spaces: {line}");
 
     // the server off: nothing
     app.world_mut()
@@ -95,9 +96,9 @@ fn toggling_options_changes_the_stream_and_they_survive_a_restart() {
     let mut app = studio(restored);
     let line = one_line(&mut app, server, 5).expect("a line");
     assert_eq!(
-        line.split(',').count(),
+        line.split(' ').count(),
         256,
-        "commas and MotionBuilder after the restart"
+        "MotionBuilder after the restart, spaces despite the commas"
     );
 
     // no file yet: the defaults; a damaged file: an error naming it
@@ -154,6 +155,73 @@ fn the_settings_command_shows_and_changes_the_file() {
         OutputSettings::load(&file).unwrap(),
         saved,
         "a refused change saves nothing"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_servers_caps_and_expiry_are_settings_the_server_follows() {
+    let server: SocketAddr = format!("127.0.0.1:{}", free_port()).parse().unwrap();
+    // one client per host, and a client timeout that loopback ignores
+    let mut app = studio(OutputSettings {
+        output_server: true,
+        server_address: server,
+        max_clients_per_host: Some(1),
+        client_timeout: 0.2,
+        ..OutputSettings::default()
+    });
+    assert!(one_line(&mut app, server, 1).is_some(), "the first client");
+    std::thread::sleep(Duration::from_millis(300));
+    // the first is still a client (on loopback none expires): the second is refused
+    assert!(one_line(&mut app, server, 2).is_none(), "a second client");
+    let stream = app.world().resource::<OutputStream>();
+    let counters = stream.server.counters();
+    assert_eq!(stream::ServerCounters::get(&counters.refused_host_full), 1);
+    assert_eq!(stream::ServerCounters::get(&counters.expired), 0);
+    let status = shapestudio::app::stream_status(&stream.server);
+    assert!(status.contains("1 requests refused (1 host full)"), "{status}");
+
+    // the settings command takes them, and refuses what the server cannot use
+    let dir = std::env::temp_dir().join(format!("settings-server-{}", std::process::id()));
+    let file = dir.join("output-settings.toml");
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+            .arg("settings")
+            .arg("--file")
+            .arg(&file)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "trusted_network=true",
+        "max_clients_per_host=2",
+        "max_bytes_per_host=500000",
+        "client_timeout=30",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let saved = OutputSettings::load(&file).unwrap();
+    assert!(saved.trusted_network);
+    assert_eq!(saved.max_clients_per_host, Some(2));
+    assert_eq!(saved.max_bytes_per_host, Some(500_000));
+    assert_eq!(saved.client_timeout, 30.0);
+    for (bad, says) in [
+        ("client_timeout=1e300", "client_timeout = 1e300"),
+        ("client_timeout=0", "client_timeout = 0"),
+        ("max_clients_per_host=0", "max_clients_per_host = 0"),
+        ("max_bytes_per_host=10", "max_bytes_per_host = 10"),
+    ] {
+        let out = run(&[bad]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(says), "{bad}: {stderr}");
+    }
+    assert_eq!(OutputSettings::load(&file).unwrap(), saved, "nothing saved");
+    // a file edited by hand is refused as clearly, naming the file
+    std::fs::write(&file, "client_timeout = inf\n").unwrap();
+    let error = format!("{:#}", OutputSettings::load(&file).unwrap_err());
+    assert!(
+        error.contains("output-settings.toml") && error.contains("client_timeout = inf"),
+        "{error}"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -64,3 +64,71 @@ fn per_sample_mode_and_motionbuilder_lines() {
     server.kill().unwrap();
     server.wait().unwrap();
 }
+
+/// The lines `listen ARGS` saves, into a file of its own (`name`).
+fn lines_from(port: u16, name: &str, args: &[&str]) -> Vec<String> {
+    let out = std::env::temp_dir().join(format!("listen-{port}-{name}.txt"));
+    let status = shapestudio()
+        .args(["listen", "--server"])
+        .arg(format!("127.0.0.1:{port}"))
+        .arg("--out")
+        .arg(&out)
+        .args(args)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let _ = std::fs::remove_file(out);
+    text.lines().map(str::to_owned).collect()
+}
+
+#[test]
+fn serve_caps_clients_per_host_and_says_so_on_the_status_line() {
+    // numbers the server cannot use are refused before it starts
+    for (flag, value) in [
+        ("--max-clients-per-host", "0"),
+        ("--max-bytes-per-host", "10"),
+    ] {
+        let (ok, _, stderr) = common::run(&["serve", flag, value]);
+        assert!(!ok && stderr.contains(flag) && stderr.contains(value), "{stderr}");
+    }
+    let port = free_port();
+    let bind = format!("127.0.0.1:{port}");
+    let (mut server, lines) = spawn_until(
+        &[
+            "serve",
+            "--headless",
+            "--seconds",
+            "20",
+            "--bind",
+            &bind,
+            "--max-clients-per-host",
+            "1",
+            "--client-timeout",
+            "0.5",
+        ],
+        "homing captured",
+    );
+    let (tx, status) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in lines.map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    // the first client stays (on loopback none expires, whatever the timeout): it
+    // renews only every 10 s, and gets lines all along
+    let first = std::thread::spawn(move || {
+        lines_from(port, "first", &["--count", "300", "--renew", "10", "--seconds", "15"])
+    });
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    let second = lines_from(port, "second", &["--seconds", "2"]);
+    assert!(second.is_empty(), "a second client of this host got lines");
+    assert_eq!(first.join().unwrap().len(), 300);
+    let refused = status
+        .iter()
+        .find(|l| l.contains("host full"))
+        .expect("a status line naming the refusals");
+    assert!(refused.contains("(") && refused.contains("host full"), "{refused}");
+    server.kill().unwrap();
+    server.wait().unwrap();
+}

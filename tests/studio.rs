@@ -18,6 +18,7 @@ use shapewrap::Subject;
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use stream::encode_request;
@@ -28,7 +29,8 @@ use common::{free_port, run, scratch, text};
 
 fn dialog_harness(path: PathBuf) -> Harness<'static, SettingsDialog> {
     let dialog = SettingsDialog::open(path).unwrap();
-    let mut harness = Harness::new_ui_state(
+    // tall enough for every option at once, as the studio's scrolled panel shows them
+    let mut harness = Harness::builder().with_size((800.0, 1600.0)).build_ui_state(
         |ui, dialog: &mut SettingsDialog| {
             dialog.show(ui);
         },
@@ -101,14 +103,17 @@ fn the_output_settings_dialog_changes_the_export_and_survives_a_restart() {
 
     harness.get_by_label("Comma delimited").click();
     harness.get_by_label("C3D").click();
+    harness.get_by_label("Position/Bend/Twist").click();
     harness.run();
     assert!(checked(&harness, "Comma delimited") && checked(&harness, "C3D"));
+    assert!(checked(&harness, "Position/Bend/Twist"));
     assert!(harness.state().error.is_none());
     drop(harness);
 
     // the next session finds the boxes as they were left, and exports with them
     let harness = dialog_harness(settings.clone());
     assert!(checked(&harness, "Comma delimited") && checked(&harness, "C3D"));
+    assert!(checked(&harness, "Position/Bend/Twist"));
     let samples = start_export(&after, &harness.state().settings)
         .join()
         .unwrap()
@@ -119,6 +124,56 @@ fn the_output_settings_dialog_changes_the_export_and_survives_a_restart() {
     let bytes = std::fs::read(after.join("after.c3d")).expect("the C3D box writes a C3D file");
     let c3d = c3dio::C3d::from_bytes(&bytes).expect("a C3D file c3dio reads");
     assert_eq!(c3d.points.rows() as u64, samples);
+    // the Position/Bend/Twist box writes its file too, one line a sample
+    let pbt = std::fs::read_to_string(after.join("after.pbt.txt"))
+        .expect("the Position/Bend/Twist box writes a PBT file");
+    assert_eq!(data_lines(&pbt), samples as usize);
+    assert!(!before.join("before.pbt.txt").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Lines of numbers in a joint-data text file (not its header).
+fn data_lines(text: &str) -> usize {
+    text.lines()
+        .filter(|l| {
+            l.split([' ', ','])
+                .next()
+                .is_some_and(|n| n.parse::<f64>().is_ok())
+        })
+        .count()
+}
+
+#[test]
+fn an_export_from_the_studio_stops_part_way_with_complete_files() {
+    let dir = scratch("studio-export-stop");
+    let take = dir.join("stopped");
+    record_take(&take);
+    let settings = OutputSettings::default();
+    assert!(settings.bvh && settings.global_position_and_orientation);
+    let export = start_export(&take, &settings);
+    // stopped soon after it starts (the Stop button beside its progress)
+    while export.progress.done.load(Ordering::Relaxed) < 200 && !export.is_finished() {
+        std::hint::spin_loop();
+    }
+    export.stop();
+    let progress = export.progress.clone();
+    let stopped = export.join().unwrap().unwrap();
+    let (done, frames) = (
+        progress.done.load(Ordering::Relaxed),
+        progress.frames.load(Ordering::Relaxed),
+    );
+    assert!(done < frames, "stopped at raw frame {done} of {frames}");
+    // complete files: the BVH reads, and each file has every sample written
+    let bvh = std::fs::read(take.join("stopped.bvh")).unwrap();
+    let bvh = bvh_anim::from_bytes(bvh).expect("a complete BVH");
+    assert_eq!(bvh.frames().len() as u64, stopped);
+    let gpo = std::fs::read_to_string(take.join("stopped.txt")).unwrap();
+    assert_eq!(data_lines(&gpo) as u64, stopped);
+    // shorter than the whole take's
+    let whole = start_export(&take, &settings).join().unwrap().unwrap();
+    assert!(stopped < whole, "{stopped} of {whole} samples");
+    let gpo = std::fs::read_to_string(take.join("stopped.txt")).unwrap();
+    assert_eq!(data_lines(&gpo) as u64, whole);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -201,6 +256,7 @@ fn linked_capture(
         record: JointFiles::default(),
         take: None,
         remote_trigger: None,
+        remote_trigger_from: None,
         takes_dir: dir.join("takes"),
         trigger: None,
         stream: None,
@@ -249,6 +305,7 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     harness.run();
     let settings = harness.state().settings.clone();
     assert!(settings.serial_port_triggered && settings.trigger.stop_on_second_transition);
+    assert!(settings.trigger.save_cartesian, "the Save Cartesian box was not ticked");
     assert_eq!(settings.trigger.port.as_deref(), Some(line.path()));
     commands.send(StudioCommand::Settings(settings)).unwrap();
     for _ in 0..50 {
@@ -307,10 +364,13 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     let recorded = takes::Take::open(&take).unwrap();
     assert_eq!(recorded.tapes.len(), 8);
 
-    // open it: the timeline shows its frames; play moves along it
-    send(StudioCommand::Take(TakeCommand::Open(take.clone())));
-    run_until(&mut capture, "take open", || {
-        view.lock().unwrap().status.transport.playing.is_some()
+    // stopped, the take just recorded is open (the manual: "a raw data file will be open
+    // if one has been recorded"), so the other buttons work: its timeline shows its
+    // frames; play moves along it
+    run_until(&mut capture, "the recorded take open", || {
+        let view = view.lock().unwrap();
+        let open = view.status.transport.playing.as_ref();
+        open.is_some_and(|p| p.take == take)
     });
     let frames = view
         .lock()
@@ -332,7 +392,42 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
             .and_then(|p| p.position)
             > Some(5)
     });
+    // record works with the take open (it is closed first), and its stop opens the new one
+    let second = dir.join("takes").join("take-2");
+    send(StudioCommand::Take(TakeCommand::StartRecording(
+        second.clone(),
+    )));
+    run_until(&mut capture, "recording the second take", || {
+        let view = view.lock().unwrap();
+        let transport = &view.status.transport;
+        transport.recording.as_deref() == Some(second.as_path()) && transport.playing.is_none()
+    });
+    for _ in 0..50 {
+        capture.update();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    send(StudioCommand::Take(TakeCommand::Stop));
+    run_until(&mut capture, "the second take open", || {
+        let view = view.lock().unwrap();
+        let open = view.status.transport.playing.as_ref();
+        open.is_some_and(|p| p.take == second)
+    });
     send(StudioCommand::Take(TakeCommand::Close));
+    // the notices about the take go with it
+    let about_take = |view: &CaptureView| {
+        let name = second.display().to_string();
+        view.status
+            .notices
+            .iter()
+            .filter(|n| n.contains(&name))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    assert!(!about_take(&view.lock().unwrap()).is_empty());
+    run_until(&mut capture, "the closed take's notices cleared", || {
+        let view = view.lock().unwrap();
+        view.status.transport.playing.is_none() && about_take(&view).is_empty()
+    });
 
     // "Home in 5 s": the countdown shows, homing is captured again at its end
     send(StudioCommand::HomeIn(Duration::from_secs(1)));
@@ -375,20 +470,93 @@ fn is_avatar(p: [u8; 3]) -> bool {
     r > 60 && r > b + 8
 }
 
-/// The avatar's pixels in the middle of the frame, below the Joint window (the panels
-/// are at its sides).
-fn avatar_mask(width: usize, height: usize, pixels: &[[u8; 3]]) -> Vec<bool> {
+/// Where the studio drew a screenshot's characters: its 3-D view (the window's area
+/// the panels leave free) and each character's joints on screen, as it wrote them beside
+/// the picture (`shot-N.places.txt`).
+struct Places {
+    /// Left, top, right, bottom (logical pixels).
+    view: [f32; 4],
+    /// (character, joint, x, y).
+    joints: Vec<(String, String, f32, f32)>,
+}
+
+fn places(path: &Path) -> Places {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut view = None;
+    let mut joints = Vec::new();
+    for line in text.lines() {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let number = |k: usize| -> f32 { words[k].parse().unwrap() };
+        match words.as_slice() {
+            ["viewport", ..] => {
+                let (x, y) = (number(1), number(2));
+                view = Some([x, y, x + number(3), y + number(4)]);
+            }
+            [who, joint, _, _] => {
+                joints.push((who.to_string(), joint.to_string(), number(2), number(3)))
+            }
+            _ => panic!("{}: {line}", path.display()),
+        }
+    }
+    Places {
+        view: view.expect("the 3-D view's place"),
+        joints,
+    }
+}
+
+/// The avatars' pixels in the 3-D view.
+fn avatar_mask(width: usize, pixels: &[[u8; 3]], view: [f32; 4]) -> Vec<bool> {
     (0..pixels.len())
         .map(|i| {
-            let (x, y) = (i % width, i / width);
-            let middle = x > width * 3 / 8 && x < width * 5 / 8 && y > height * 3 / 10;
-            middle && is_avatar(pixels[i])
+            let (x, y) = ((i % width) as f32, (i / width) as f32);
+            let inside = x >= view[0] && x < view[2] && y >= view[1] && y < view[3];
+            inside && is_avatar(pixels[i])
         })
         .collect()
 }
 
+/// Joints that must be seen on every character.
+const SEEN: [&str; 9] = [
+    "Head",
+    "Neck",
+    "Hips",
+    "LeftWrist",
+    "RightWrist",
+    "LeftElbow",
+    "RightElbow",
+    "LeftAnkle",
+    "RightAnkle",
+];
+
+/// No panel covers a character: each of its main joints is inside the 3-D view, and
+/// the character's pixels are drawn round it (a panel over it would hide them).
+fn assert_uncovered(shot: &str, width: usize, mask: &[bool], places: &Places) {
+    let [left, top, right, bottom] = places.view;
+    for (who, joint, x, y) in &places.joints {
+        if !SEEN.contains(&joint.as_str()) {
+            continue;
+        }
+        let inside = *x > left + 4.0 && *x < right - 4.0 && *y > top + 4.0 && *y < bottom - 4.0;
+        assert!(
+            inside,
+            "{shot}: {who}'s {joint} at {x} {y}, outside the 3-D view {:?}",
+            places.view
+        );
+        let (cx, cy) = (*x as i64, *y as i64);
+        let near = (-6..=6i64)
+            .flat_map(|dy| (-6..=6i64).map(move |dx| (cx + dx, cy + dy)))
+            .filter(|(px, py)| mask[*py as usize * width + *px as usize])
+            .count();
+        assert!(
+            near >= 8,
+            "{shot}: {who}'s {joint} at {x} {y} is hidden: {near} of its pixels"
+        );
+    }
+}
+
 /// Runs the studio under Xvfb on the simulated suit playing `motion`, with `extra`
-/// options; its standard output, and each screenshot's mask of avatar pixels.
+/// options; its standard output, and each screenshot's mask of avatar pixels (checked:
+/// a figure, in view and uncovered).
 fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Vec<bool>>) {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
@@ -406,6 +574,7 @@ fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Ve
     assert!(out.status.success(), "{stdout}\n{stderr}");
     let masks = (1..=at.split(',').count())
         .map(|k| {
+            let shot = format!("{motion} shot-{k}");
             let (width, height, pixels) = decode(&dir.join(format!("shot-{k}.png")));
             assert_eq!((width, height), (1280, 800));
             let colours: std::collections::HashSet<[u8; 3]> = pixels.iter().copied().collect();
@@ -414,18 +583,20 @@ fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Ve
                 "not a blank frame: {} colours",
                 colours.len()
             );
-            let mask = avatar_mask(width, height, &pixels);
+            let places = places(&dir.join(format!("shot-{k}.places.txt")));
+            let mask = avatar_mask(width, &pixels, places.view);
             let avatar = mask.iter().filter(|m| **m).count();
             assert!(
                 avatar > 3000,
-                "{motion}: the avatar is shown: {avatar} pixels"
+                "{shot}: the avatar is shown: {avatar} pixels"
             );
             let rows: Vec<usize> = (0..mask.len())
                 .filter(|i| mask[*i])
                 .map(|i| i / width)
                 .collect();
             let tall = rows.iter().max().unwrap() - rows.iter().min().unwrap();
-            assert!(tall > height / 5, "{motion}: a figure: {tall} px tall");
+            assert!(tall > height / 5, "{shot}: a figure: {tall} px tall");
+            assert_uncovered(&shot, width, &mask, &places);
             mask
         })
         .collect();
@@ -454,10 +625,25 @@ fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
         let _ = std::fs::remove_dir_all(dir);
         std::fs::create_dir_all(dir).unwrap();
     }
+    // the head clicked: the Joint panel is shown, and must not cover the head
     let (stdout, walk) = render(&walk_dir, "walk", "1,2.5", &["--screenshot-click", "Head"]);
     // the click on the head's proxy, picked by bevy_picking, reached the inspector
     assert!(stdout.contains("inspecting Head"), "{stdout}");
-    let (_, squat) = render(&squat_dir, "squat", "1.5", &[]);
+    // beside a user's character (Mixamo-named, made as `make-mannequin --mixamo` does),
+    // with its Character panel, in mirror mode: neither is covered
+    let mixamo = squat_dir.join("mixamo.glb");
+    let model = shapewrap::BodyModel::new(Subject::default(), 5);
+    std::fs::write(
+        &mixamo,
+        avatar::mannequin::Character::mixamo_test().glb(&model),
+    )
+    .unwrap();
+    let (_, squat) = render(
+        &squat_dir,
+        "squat",
+        "1.5",
+        &["--avatar", &text(&mixamo), "--mirror"],
+    );
     let moved = differing(&walk[0], &walk[1]);
     assert!(
         moved > 500,

@@ -255,3 +255,87 @@ fn play_takes_the_vcr_transport_on_standard_input() {
     assert!(stdout.contains("`bogus`: the commands are"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_takes_frames_and_times_are_its_joint_datas_samples_in_check_and_play() {
+    use std::io::Write;
+    let dir = scratch("frames");
+    let take = dir.join("walk");
+    let gpo = dir.join("live.txt");
+    // recorded live as a user does: the capture updates as each tape's frame arrives,
+    // several updates to a sample
+    let (ok, stdout, stderr) = run(&[
+        "live",
+        "--headless",
+        "--seconds",
+        "3",
+        "--take",
+        &text(&take),
+        "--gpo",
+        &text(&gpo),
+    ]);
+    assert!(ok, "{stdout}\n{stderr}");
+    let stamps: Vec<f64> = std::fs::read_to_string(&gpo)
+        .unwrap()
+        .lines()
+        .map(|l| l.split_whitespace().last().unwrap().parse().unwrap())
+        .collect();
+    let samples = stamps.len();
+    assert!(samples > 50, "{samples} samples");
+    let last_ms = *stamps.last().unwrap();
+
+    // `check`: frame 0, then one per sample (and at most one after the last), over the
+    // GPO's last time stamp (within one period)
+    let (ok, stdout, _) = run(&["check", &text(&take)]);
+    assert!(ok, "{stdout}");
+    let (frames, seconds): (usize, f64) = stdout
+        .lines()
+        .find_map(|l| {
+            let (frames, rest) = l.split_once(" frames, ")?;
+            Some((frames.parse().ok()?, rest.split(" s").next()?.parse().ok()?))
+        })
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        frames == samples + 1 || frames == samples + 2,
+        "{frames} frames, {samples} samples"
+    );
+    assert!(
+        seconds * 1000.0 >= last_ms - 0.5 && seconds * 1000.0 < last_ms + 10.0,
+        "{seconds} s, the last sample at {last_ms} ms"
+    );
+
+    // `play`: the same count; a frame's time is its sample's time stamp; Step moves one
+    let mut child = shapestudio()
+        .args(["play", &text(&take), "--paused"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    write!(stdin, "seek 10\nfwd\nseek {samples}\n").unwrap();
+    drop(stdin);
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    let landed: Vec<(usize, usize, f64)> = stdout
+        .lines()
+        .filter_map(|l| {
+            let rest = l.strip_prefix("frame ")?;
+            let (frame, rest) = rest.split_once('/')?;
+            let mut words = rest.split_whitespace();
+            let of = words.next()?.parse().ok()?;
+            Some((frame.parse().ok()?, of, words.next()?.parse().ok()?))
+        })
+        .collect();
+    let shown: Vec<usize> = landed.iter().map(|l| l.0).collect();
+    assert_eq!(shown, [0, 10, 11, samples], "{stdout}");
+    for (frame, of, seconds) in landed.into_iter().skip(1) {
+        assert_eq!(of, frames, "{stdout}");
+        let stamp = stamps[frame - 1];
+        assert!(
+            (seconds * 1000.0 - stamp).abs() <= 0.5 + 1e-6,
+            "frame {frame} at {seconds} s, its sample's time stamp {stamp} ms"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,10 +1,14 @@
 //! `shapestudio trigger` as a user runs it: breaks on a trigger pty make numbered takes
 //! of N samples each, and each take's joint data is written into its folder once it
-//! closes.
+//! closes, by one export thread for them all; stop rules given together close a take
+//! at whichever comes first.
 
+use std::collections::BTreeSet;
 use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
-use std::sync::mpsc;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 
 fn wait_for(lines: &mpsc::Receiver<String>, seen: &mut Vec<String>, what: &str) {
@@ -86,5 +90,206 @@ fn triggers_make_numbered_takes_with_their_joint_data() {
         assert!(opened.tapes.iter().any(|t| t.len() == 61));
     }
     assert!(!dir.join("shot3").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `shapestudio trigger` on a fresh trigger pty, its output lines coming in.
+struct Session {
+    child: Child,
+    line: shapewrap::sim::SimTriggerLine,
+    lines: mpsc::Receiver<String>,
+    seen: Vec<String>,
+    dir: PathBuf,
+    last_pulse: Option<Instant>,
+}
+
+impl Session {
+    fn start(name: &str, args: &[&str]) -> Session {
+        let dir = std::env::temp_dir().join(format!("shapestudio-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let line = shapewrap::sim::SimTriggerLine::start(&dir.join("trigger")).unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+            .args(["trigger", "--trigger-port"])
+            .arg(line.path())
+            .args(args)
+            .arg("--base")
+            .arg(dir.join("shot"))
+            .args(["--headless", "--seconds", "60"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let (tx, lines) = mpsc::channel();
+        let stdout = child.stdout.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                let _ = tx.send(line);
+            }
+        });
+        let mut session = Session {
+            child,
+            line,
+            lines,
+            seen: Vec::new(),
+            dir,
+            last_pulse: None,
+        };
+        session.wait_for("trigger armed");
+        session
+    }
+
+    fn wait_for(&mut self, what: &str) {
+        wait_for(&self.lines, &mut self.seen, what);
+    }
+
+    /// A break, past the debounce gap after the last one.
+    fn pulse(&mut self) {
+        if let Some(last) = self.last_pulse {
+            let gap = takes::trigger::DEBOUNCE + Duration::from_millis(20);
+            std::thread::sleep(gap.saturating_sub(last.elapsed()));
+        }
+        self.line.pulse().unwrap();
+        self.last_pulse = Some(Instant::now());
+    }
+
+    fn take(&self, n: u32) -> PathBuf {
+        self.dir.join(format!("shot{n}"))
+    }
+
+    /// The take's notice once it closed ("take DIR: N raw frames").
+    fn closed(&mut self, n: u32) -> String {
+        let what = format!("take {}:", self.take(n).display());
+        self.wait_for(&what);
+        self.seen
+            .iter()
+            .find(|l| l.contains(&what))
+            .unwrap()
+            .clone()
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The ids of a process's threads named `name`, sampled every millisecond until stopped.
+fn watch_threads(pid: u32, name: &'static str) -> (Arc<AtomicBool>, Arc<Mutex<BTreeSet<u64>>>) {
+    let stop = Arc::new(AtomicBool::new(false));
+    let seen = Arc::new(Mutex::new(BTreeSet::new()));
+    let (stop_, seen_) = (stop.clone(), seen.clone());
+    std::thread::spawn(move || {
+        let tasks = PathBuf::from(format!("/proc/{pid}/task"));
+        while !stop_.load(Ordering::Relaxed) {
+            for task in std::fs::read_dir(&tasks).into_iter().flatten().flatten() {
+                let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
+                if comm.trim_end() == name {
+                    let tid = task.file_name().to_string_lossy().parse().unwrap_or(0);
+                    seen_.lock().unwrap().insert(tid);
+                }
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    });
+    (stop, seen)
+}
+
+fn records(take: &Path) -> Vec<u64> {
+    let opened = takes::Take::open(take).unwrap();
+    opened.tapes.iter().map(|t| t.len()).collect()
+}
+
+#[test]
+fn closed_takes_are_exported_by_one_worker_thread() {
+    // samples and a time limit together: the samples come first
+    let args = ["--stop-after-samples", "10", "--stop-after-seconds", "3600"];
+    let mut session = Session::start("trigger-queue", &[&args[..], &["--export", "gpo"]].concat());
+    let (stop, workers) = watch_threads(session.child.id(), "take export");
+    let takes = 4;
+    for n in 1..=takes {
+        session.pulse();
+        session.closed(n);
+    }
+    for n in 1..=takes {
+        let what = format!("joint data of {}:", session.take(n).display());
+        session.wait_for(&what);
+    }
+    // the worker waits for more, so it is still there to be seen
+    std::thread::sleep(Duration::from_millis(50));
+    stop.store(true, Ordering::Relaxed);
+    let workers = workers.lock().unwrap().clone();
+    assert_eq!(workers.len(), 1, "export threads: {workers:?}");
+    for n in 1..=takes {
+        let take = session.take(n);
+        let gpo = take.join(format!("shot{n}.txt"));
+        let gpo = std::fs::read_to_string(&gpo).unwrap_or_else(|e| panic!("{gpo:?}: {e}"));
+        assert!(gpo.lines().count() > 0, "shot{n}");
+        // 10 samples of a tape after frame 0, long before the hour
+        assert!(
+            records(&take).iter().all(|n| *n <= 11),
+            "{:?}",
+            records(&take)
+        );
+        assert!(records(&take).contains(&11));
+    }
+}
+
+#[test]
+fn the_second_trigger_closes_a_take_before_its_samples() {
+    let args = ["--stop-after-samples", "100000", "--stop-on-second-trigger"];
+    let mut session = Session::start("trigger-either", &args);
+    session.pulse();
+    session.wait_for("recording raw data to");
+    session.pulse();
+    let closed = session.closed(1);
+    let frames = records(&session.take(1));
+    assert!(frames.iter().all(|n| *n < 100_001), "{closed}: {frames:?}");
+    // line noise is no trigger: 64 NULs start no take
+    session.line.noise(&[0; 64]).unwrap();
+    session.pulse();
+    session.wait_for(&format!(
+        "recording raw data to {}",
+        session.take(2).display()
+    ));
+    assert!(!session.take(3).exists());
+}
+
+#[test]
+fn a_bad_remote_trigger_source_is_refused_by_name() {
+    let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+        .args(["live", "--headless", "--remote-trigger", "127.0.0.1:0"])
+        .args(["--remote-trigger-from", "10.0.0.1/33"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--remote-trigger-from")
+            && stderr.contains("/33 is longer than the 32 bits"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn no_take_number_left_is_a_clear_error() {
+    let dir = std::env::temp_dir().join(format!("shapestudio-last-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("take4294967295")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+        .args(["trigger", "--tape-trigger", "--base"])
+        .arg(dir.join("take"))
+        .args(["--headless", "--seconds", "5"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("take: the highest take number there is 4294967295"),
+        "{stderr}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

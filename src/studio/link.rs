@@ -10,8 +10,11 @@ use avatar::{InspectPlugin, JointInspector};
 use bevy::prelude::*;
 use console::panels::{CalibrationPhase, PlaybackView, TransportView};
 use crossbeam_channel::{Receiver, Sender};
-use shapewrap::{BodyPart, BodyPose, Joint, SuitCommand, SuitInput, SuitNotice, TapeStatuses};
+use shapewrap::{
+    BodyModel, BodyPart, BodyPose, Joint, SuitCommand, SuitInput, SuitNotice, TapeStatuses,
+};
 use std::collections::VecDeque;
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -84,11 +87,13 @@ impl Plugin for CaptureLinkPlugin {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn carry_out_studio_commands(
     link: Res<CaptureLink>,
     mut settings: Option<ResMut<OutputSettings>>,
     mut session: ResMut<Session>,
     mut takes: MessageWriter<TakeCommand>,
+    recording: Res<Takes>,
     mut suit: MessageWriter<SuitCommand>,
     mut inspector: ResMut<JointInspector>,
     mut exit: MessageWriter<AppExit>,
@@ -101,7 +106,25 @@ fn carry_out_studio_commands(
                 }
             }
             StudioCommand::Take(command) => {
+                // stopped, the take just recorded is opened (the manual: "a raw data
+                // file will be open if one has been recorded"), so that the other
+                // transport buttons work at once
+                let recorded = match (&command, &recording.recorder) {
+                    (TakeCommand::Stop, Some(recorder)) => Some(recorder.dir().to_path_buf()),
+                    _ => None,
+                };
+                // and record works with a take open, as after the manual's stop: the
+                // take is closed first
+                let recording_over_a_take = matches!(command, TakeCommand::StartRecording(_))
+                    && recording.recorder.is_none()
+                    && recording.player.is_some();
+                if recording_over_a_take {
+                    takes.write(TakeCommand::Close);
+                }
                 takes.write(command);
+                if let Some(take) = recorded {
+                    takes.write(TakeCommand::Open(take));
+                }
             }
             StudioCommand::Suit(command) => {
                 suit.write(command);
@@ -127,10 +150,12 @@ fn publish_view(
     input: Res<SuitInput>,
     statuses: Res<TapeStatuses>,
     session: Res<Session>,
+    model: Res<BodyModel>,
     takes: Res<Takes>,
     stream: Option<Res<OutputStream>>,
     inspector: Res<JointInspector>,
     mut published: Local<Option<(Joint, f32)>>,
+    mut open_take: Local<Option<PathBuf>>,
     mut status_at: Local<Option<Instant>>,
     mut suit_notices: MessageReader<SuitNotice>,
     mut take_notices: MessageReader<TakeNotice>,
@@ -154,6 +179,15 @@ fn publish_view(
         }
         shown.notices.push_back(notice);
     }
+    // a closed take's notices (opened, damaged records, …) go with it
+    let now_open = takes.player.as_ref().map(|p| p.take().dir.clone());
+    if *open_take != now_open {
+        if let Some(closed) = open_take.take() {
+            let name = closed.display().to_string();
+            shown.notices.retain(|n| !mentions(n, &name));
+        }
+        *open_take = now_open;
+    }
     let now = Instant::now();
     if status_at.is_none_or(|at| now - at >= STATUS_EVERY) {
         *status_at = Some(now);
@@ -166,6 +200,10 @@ fn publish_view(
             stream.as_deref(),
             now,
         );
+        if model.homing_stale() && shown.phase == CalibrationPhase::Live {
+            // homed with flat offsets that have changed since
+            shown.phase = CalibrationPhase::HomingStale;
+        }
     }
     if let Some(joint) = inspector.joint() {
         let after = match *published {
@@ -180,6 +218,17 @@ fn publish_view(
         let over = view.inspected.len().saturating_sub(INSPECTED);
         view.inspected.drain(..over);
     }
+}
+
+/// Whether `notice` names the folder `name` (not just one whose name starts so:
+/// `take-1` is not `take-10`).
+fn mentions(notice: &str, name: &str) -> bool {
+    notice.match_indices(name).any(|(at, _)| {
+        notice[at + name.len()..]
+            .chars()
+            .next()
+            .is_none_or(|c| !(c.is_alphanumeric() || c == '-' || c == '_' || c == '.'))
+    })
 }
 
 /// The panels' state, from the capture's resources.
@@ -211,7 +260,8 @@ fn publish_status(
             take: p.take().dir.clone(),
             position: p.position(),
             frames: p.len(),
-            rate_hz: p.take().meta.rate_hz,
+            time: p.frame_time(p.position().unwrap_or(0)),
+            duration: p.duration(),
             playing: matches!(p.transport(), takes::player::Transport::Playing { .. }),
         }),
     };

@@ -13,10 +13,11 @@ use avatar::mannequin::Character;
 use avatar::retarget::{BoneMap, Retarget, Rig};
 use avatar::{AvatarPlugin, JointInspector};
 use bevy::asset::UnapprovedPathMode;
+use bevy::camera::visibility::VisibilitySystems;
 use bevy::prelude::*;
 use bevy::render::RenderPlugin;
 use bevy::winit::WinitSettings;
-use bevy_egui::{EguiPlugin, EguiPrimaryContextPass};
+use bevy_egui::{EguiGlobalSettings, EguiPlugin, EguiPrimaryContextPass};
 use console::dialog::SettingsDialog;
 use link::{CaptureLink, CaptureLinkPlugin, CaptureView, StudioLink};
 use scene::{CharacterToShow, Characters, View};
@@ -45,8 +46,11 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     let dialog = SettingsDialog::open(options.settings_path.clone())?;
     options.live.output_settings = Some(dialog.settings.clone());
     let model = BodyModel::new(options.live.subject.clone(), options.live.interval);
-    let scratch = std::env::temp_dir().join(format!("shapestudio-{}", std::process::id()));
-    let characters = characters(&options, &model, &scratch)?;
+    // the mannequin's file, in a folder of the studio's own (unique, owner-only, removed
+    // when dropped) where no other user can plant files or links
+    let scratch = shapewrap::sim::device::private_temp_dir("shapestudio-")
+        .context("cannot make the studio's scratch folder")?;
+    let characters = characters(&options, &model, scratch.path())?;
     let takes_dir = options.live.takes_dir.clone();
     // the Character panel over the user's character: its map saved where it was loaded
     // from, or next to the character
@@ -69,7 +73,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     // checked once the capture's own options were found good, so those errors come first
     // (the window is X11's: XWayland serves it under Wayland)
     if std::env::var_os("DISPLAY").is_none() {
-        let _ = std::fs::remove_dir_all(&scratch);
+        drop(scratch);
         capture.stop()?;
         bail!("no X display to open the studio on (DISPLAY is not set); `shapestudio live --headless` captures without a window");
     }
@@ -99,9 +103,20 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     // the window keeps drawing when it is not focused: it is watched, not used
     .insert_resource(WinitSettings::continuous())
     .add_plugins((EguiPlugin::default(), MeshPickingPlugin, AvatarPlugin))
+    // the panels get a camera of their own (`scene::spawn_scene`), over the whole window
+    .insert_resource(EguiGlobalSettings {
+        auto_create_primary_context: false,
+        ..default()
+    })
+    // the pick spheres are placed on this frame's pose before they are culled and drawn
+    .configure_sets(
+        PostUpdate,
+        avatar::AvatarSystems::Follow.before(VisibilitySystems::CheckVisibility),
+    )
     .init_resource::<JointInspector>()
     .insert_resource(scene::picking_settings())
     .init_gizmo_group::<scene::OverlayGizmos>()
+    .init_gizmo_group::<scene::TapeGizmos>()
     .insert_resource(model)
     .init_resource::<shapewrap::BodyPose>()
     .insert_resource(StudioLink {
@@ -125,28 +140,25 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
         (
             scene::orbit_camera.run_if(not(bevy_egui::input::egui_wants_any_pointer_input)),
             scene::apply_mirror,
-            scene::follow_joints,
             scene::draw_gizmos,
             ui::watch_takes,
             stop_with_the_capture,
         ),
     )
-    .add_systems(
-        EguiPrimaryContextPass,
-        (
-            ui::panels,
-            ui::character_panel.run_if(resource_exists::<scene::CharacterEditor>),
-        ),
-    );
+    .add_systems(EguiPrimaryContextPass, ui::panels);
     if let Some(editor) = editor {
         app.insert_resource(editor);
     }
     if let Some(script) = options.screenshots.take() {
         app.insert_resource(script)
-            .add_systems(Update, screenshots::take_screenshots);
+            .add_systems(Update, screenshots::take_screenshots)
+            .add_systems(
+                PostUpdate,
+                screenshots::write_places.after(avatar::AvatarSystems::Follow),
+            );
     }
     let exit = app.run();
-    let _ = std::fs::remove_dir_all(&scratch);
+    drop(scratch);
     capture.stop()?;
     match exit {
         AppExit::Success => Ok(()),

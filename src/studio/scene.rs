@@ -3,11 +3,16 @@
 //! drawn over the mannequin, and a pick proxy on each joint.
 
 use super::link::{StudioCommand, StudioLink};
-use avatar::mannequin::gltf_point;
+use avatar::mannequin::{gltf_point, tape_lines};
+use avatar::plugin::mirror_point;
 use avatar::retarget::{BoneMap, Retarget, Rig};
-use avatar::{Avatar, AvatarBones, JointInspector};
+use avatar::{Avatar, JointInspector, OnJoint};
+use bevy::camera::visibility::RenderLayers;
+use bevy::camera::CameraOutputMode;
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
+use bevy::render::render_resource::BlendState;
+use bevy_egui::PrimaryEguiContext;
 use shapewrap::{BodyPart, BodyPose, Joint};
 use std::path::PathBuf;
 
@@ -112,7 +117,24 @@ pub fn spawn_scene(
         Mesh3d(meshes.add(Plane3d::default().mesh().size(12.0, 12.0))),
         MeshMaterial3d(materials.add(Color::srgb(0.16, 0.17, 0.2))),
     ));
+    // the panels' own camera, over the whole window after the 3-D one (which draws in
+    // the area the panels leave free): nothing but them on it
+    commands.spawn((
+        PrimaryEguiContext,
+        Camera2d,
+        RenderLayers::none(),
+        Camera {
+            order: 1,
+            output_mode: CameraOutputMode::Write {
+                blend_state: Some(BlendState::ALPHA_BLENDING),
+                clear_color: ClearColorConfig::None,
+            },
+            clear_color: ClearColorConfig::Custom(Color::NONE),
+            ..default()
+        },
+    ));
     let height = characters.our_hips_height_m;
+    let mut mannequin = None;
     for (k, character) in characters.list.drain(..).enumerate() {
         let mut avatar = Avatar::new(character.retarget, height);
         avatar.mirror = view.mirror;
@@ -124,6 +146,7 @@ pub fn spawn_scene(
         ));
         if k == 0 {
             entity.insert(Mannequin);
+            mannequin = Some(entity.id());
         } else {
             entity.insert(UserCharacter);
         }
@@ -135,10 +158,18 @@ pub fn spawn_scene(
         unlit: true,
         ..default()
     });
+    let Some(mannequin) = mannequin else {
+        return;
+    };
     for joint in Joint::ALL {
         commands
             .spawn((
                 JointProxy(*joint),
+                // on the mannequin's joint as drawn in the same frame (mirrored too)
+                OnJoint {
+                    avatar: mannequin,
+                    joint: *joint,
+                },
                 // only the proxies are picked (see `picking_settings`)
                 Pickable::default(),
                 Mesh3d(proxy_mesh.clone()),
@@ -169,34 +200,24 @@ pub fn picking_settings() -> MeshPickingSettings {
     }
 }
 
-/// Drawn over everything: the tapes lie on the body's surface, the selected joint inside.
+/// Drawn over everything: the selected joint, inside the body.
 #[derive(Default, Reflect, GizmoConfigGroup)]
 pub struct OverlayGizmos;
+
+/// The tapes: they lie on the body's surface or beside it, so they are drawn a little in
+/// front of what is at their depth (the body they lie on) but hidden behind what is well
+/// in front of them (the other character).
+#[derive(Default, Reflect, GizmoConfigGroup)]
+pub struct TapeGizmos;
 
 pub fn configure_gizmos(mut store: ResMut<GizmoConfigStore>) {
     let (config, _) = store.config_mut::<OverlayGizmos>();
     config.depth_bias = -1.0;
     config.line.width = 3.0;
-}
-
-/// Each proxy at its joint of the mannequin, as last drawn.
-pub fn follow_joints(
-    mannequin: Query<(&Avatar, &AvatarBones), With<Mannequin>>,
-    bones: Query<&GlobalTransform>,
-    mut proxies: Query<(&JointProxy, &mut Transform)>,
-) {
-    let Ok((avatar, found)) = mannequin.single() else {
-        return;
-    };
-    let mut at = [None; shapewrap::skeleton::JOINT_COUNT];
-    for (bone, joint) in avatar.retarget.mapped() {
-        at[joint.index()] = bones.get(found.0[bone]).ok().map(|t| t.translation());
-    }
-    for (proxy, mut transform) in &mut proxies {
-        if let Some(position) = at[proxy.0.index()] {
-            transform.translation = position;
-        }
-    }
+    let (config, _) = store.config_mut::<TapeGizmos>();
+    // a tape 4 m away shows through up to about 30 cm of body in front of it
+    config.depth_bias = -0.02;
+    config.line.width = 3.0;
 }
 
 /// The floor grid and, on request, each tape's solved shape over the mannequin: the
@@ -205,11 +226,11 @@ pub fn follow_joints(
 pub fn draw_gizmos(
     mut gizmos: Gizmos,
     mut overlay: Gizmos<OverlayGizmos>,
+    mut tapes: Gizmos<TapeGizmos>,
     view: Res<View>,
     pose: Res<BodyPose>,
     mannequin: Query<&Transform, With<Mannequin>>,
     inspector: Res<JointInspector>,
-    proxies: Query<(&JointProxy, &Transform), Without<Mannequin>>,
 ) {
     if view.grid {
         gizmos.grid(
@@ -219,29 +240,26 @@ pub fn draw_gizmos(
             LinearRgba::gray(0.4),
         );
     }
-    if let Some(joint) = inspector.joint() {
-        if let Some((_, at)) = proxies.iter().find(|(p, _)| p.0 == joint) {
-            overlay.sphere(at.translation, 0.06, Color::srgb(1.0, 0.85, 0.2));
-        }
-    }
     let Ok(root) = mannequin.single() else {
         return;
     };
-    if !view.tapes || view.mirror {
-        // the tapes are the performer's own shape; mirrored they would not overlay
+    if let Some(joint) = inspector.joint() {
+        // where this frame's pose puts it (mirrored, on the other side), as the
+        // mannequin is drawn
+        let p = pose.position(joint);
+        let p = if view.mirror { mirror_point(p) } else { p };
+        overlay.sphere(
+            root.translation + gltf_point(p),
+            0.06,
+            Color::srgb(1.0, 0.85, 0.2),
+        );
+    }
+    if !view.tapes {
         return;
     }
-    for part in BodyPart::ALL {
-        if !pose.present[part.index()] {
-            continue;
-        }
-        let shape = &pose.tapes[part.index()];
-        for chain in &shape.chains {
-            let points = chain
-                .iter()
-                .map(|p| root.translation + gltf_point(shape.origin + *p));
-            overlay.linestrip(points, tape_colour(part));
-        }
+    for (part, line) in tape_lines(&pose, view.mirror) {
+        let points = line.into_iter().map(|p| root.translation + p);
+        tapes.linestrip(points, tape_colour(part));
     }
 }
 

@@ -4,10 +4,10 @@
 //! `bevy_picking` as a real click goes), so that the pictures show it inspected. What the README's picture and the
 //! rendering tests use.
 
-use super::scene::{JointProxy, Mannequin};
+use super::scene::{JointProxy, Mannequin, OrbitCamera};
 use super::ui::Shown;
-use avatar::AvatarBones;
 use avatar::JointInspector;
+use avatar::{Avatar, AvatarBones};
 use bevy::camera::NormalizedRenderTarget;
 use bevy::diagnostic::FrameCount;
 use bevy::picking::pointer::{Location, PointerAction, PointerButton, PointerId, PointerInput};
@@ -32,6 +32,8 @@ pub struct ScreenshotScript {
     clicked: u8,
     tries: u8,
     taken: usize,
+    /// Where the characters' places are written once this frame is posed.
+    places: Option<PathBuf>,
     saved: Arc<AtomicUsize>,
     /// When the performer was homed and the mannequin on screen, and the frame then.
     ready: Option<(Instant, u32)>,
@@ -46,14 +48,16 @@ impl ScreenshotScript {
             clicked: 0,
             tries: 0,
             taken: 0,
+            places: None,
             saved: Arc::new(AtomicUsize::new(0)),
             ready: None,
         }
     }
 }
 
-/// A scripted click's steps: move, press, release, and a frame for the panel to show it.
-const CLICK_STEPS: u8 = 4;
+/// A scripted click's steps: move, press, release, and two frames for the panel to show
+/// it (the first draws its new text's glyphs blank, before the font atlas has them).
+const CLICK_STEPS: u8 = 5;
 /// Clicks tried before the screenshot is taken anyway.
 const CLICK_TRIES: u8 = 20;
 
@@ -65,7 +69,7 @@ const SETTLE_FRAMES: u32 = 10;
 pub fn take_screenshots(
     mut commands: Commands,
     proxies: Query<(&JointProxy, &GlobalTransform)>,
-    camera: Query<(&Camera, &GlobalTransform)>,
+    camera: Query<(&Camera, &GlobalTransform), With<OrbitCamera>>,
     window: Query<Entity, With<PrimaryWindow>>,
     mut pointer: MessageWriter<PointerInput>,
     inspector: Res<JointInspector>,
@@ -131,6 +135,7 @@ pub fn take_screenshots(
     }
     script.taken += 1;
     let path = script.dir.join(format!("shot-{}.png", script.taken));
+    script.places = Some(script.dir.join(format!("shot-{}.places.txt", script.taken)));
     let mut save = save_to_disk(path);
     let saved = script.saved.clone();
     commands.spawn(Screenshot::primary_window()).observe(
@@ -140,4 +145,42 @@ pub fn take_screenshots(
             saved.fetch_add(1, Ordering::Release);
         },
     );
+}
+
+/// Beside each screenshot, `shot-N.places.txt`: the 3-D view's place in the window
+/// (`viewport X Y WIDTH HEIGHT`) and each character's joints on screen (`mannequin Head
+/// X Y`, `character Head X Y`), in logical pixels, as posed in the frame the screenshot
+/// shows (so, after transform propagation): what the rendering test checks the panels
+/// against.
+pub fn write_places(
+    mut script: ResMut<ScreenshotScript>,
+    camera: Query<(&Camera, &GlobalTransform), With<OrbitCamera>>,
+    avatars: Query<(&Avatar, &AvatarBones, Has<Mannequin>)>,
+    bones: Query<&GlobalTransform>,
+) {
+    let Some(path) = script.places.take() else {
+        return;
+    };
+    let Ok((camera, eye)) = camera.single() else {
+        return;
+    };
+    let mut text = String::new();
+    if let Some(view) = camera.logical_viewport_rect() {
+        let (at, size) = (view.min, view.size());
+        text += &format!("viewport {} {} {} {}\n", at.x, at.y, size.x, size.y);
+    }
+    for (avatar, found, mannequin) in &avatars {
+        let who = if mannequin { "mannequin" } else { "character" };
+        for (bone, joint) in avatar.retarget.mapped() {
+            let Ok(at) = bones.get(found.0[bone]) else {
+                continue;
+            };
+            if let Ok(p) = camera.world_to_viewport(eye, at.translation()) {
+                text += &format!("{who} {} {:.1} {:.1}\n", joint.name(), p.x, p.y);
+            }
+        }
+    }
+    if let Err(e) = std::fs::write(&path, text) {
+        eprintln!("cannot write {}: {e}", path.display());
+    }
 }

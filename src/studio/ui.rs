@@ -1,9 +1,9 @@
-//! The console's panels in egui windows over the scene: the systems that hand them the
-//! studio's resources and carry out what they return.
+//! The console's panels, docked round the 3-D view (never over it): the systems that
+//! hand them the studio's resources and carry out what they return.
 
 use super::link::{CaptureStatus, StudioCommand, StudioLink};
-use super::scene::{CharacterEditor, UserCharacter, View};
-use crate::offline::export_in_background;
+use super::scene::{CharacterEditor, OrbitCamera, UserCharacter, View};
+use crate::offline::{export_stoppable, RunningExport};
 use crate::settings::take_export;
 use avatar::retarget::Retarget;
 use avatar::Avatar;
@@ -12,11 +12,11 @@ use bevy::prelude::*;
 use bevy_egui::{egui, EguiContexts};
 use console::dialog::SettingsDialog;
 use console::panels::BoneMapAction;
-use console::panels::{self, CalibrationAction, TakeEntry, TakesAction};
+use console::panels::{self, CalibrationAction, ExportShown, TakeEntry, TakesAction};
 use shapewrap::BodyModel;
 use shapewrap::SuitCommand;
 use std::path::{Path, PathBuf};
-use std::thread::JoinHandle;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use takes::TakeCommand;
 
@@ -34,7 +34,7 @@ pub struct TakesFolder {
     pub dir: PathBuf,
     pub takes: Vec<TakeEntry>,
     pub new_take: String,
-    pub exports: Vec<(PathBuf, JoinHandle<anyhow::Result<u64>>)>,
+    pub exports: Vec<(PathBuf, RunningExport)>,
     pub last_message: Option<String>,
     scanned: Option<Instant>,
 }
@@ -100,7 +100,16 @@ pub fn watch_takes(mut folder: ResMut<TakesFolder>) {
             folder.exports.push((take, handle));
             continue;
         }
+        let (done, frames) = (
+            handle.progress.done.load(Ordering::Relaxed),
+            handle.progress.frames.load(Ordering::Relaxed),
+        );
+        let stopped = handle.progress.stop.load(Ordering::Relaxed) && done < frames;
         let message = match handle.join() {
+            Ok(Ok(samples)) if stopped => format!(
+                "export of {} stopped at raw frame {done} of {frames}: {samples} samples, files complete",
+                take.display()
+            ),
             Ok(Ok(samples)) => format!("exported {}: {samples} samples", take.display()),
             Ok(Err(e)) => format!("export of {} failed: {e:#}", take.display()),
             Err(_) => format!("export of {} failed", take.display()),
@@ -110,6 +119,25 @@ pub fn watch_takes(mut folder: ResMut<TakesFolder>) {
     }
 }
 
+/// The panels' widths at the window's sides, and the Transport's height below the 3-D
+/// view (points): fixed, so that no button moves under the pointer as what the panels
+/// show changes.
+pub const SUIT_WIDTH: f32 = 350.0;
+pub const STUDIO_WIDTH: f32 = 320.0;
+pub const TRANSPORT_HEIGHT: f32 = 190.0;
+
+/// The user's character and its bone map, for the Character section.
+#[derive(bevy::ecs::system::SystemParam)]
+pub struct CharacterEditing<'w, 's> {
+    editor: Option<ResMut<'w, CharacterEditor>>,
+    model: Res<'w, BodyModel>,
+    characters: Query<'w, 's, &'static mut Avatar, With<UserCharacter>>,
+}
+
+/// The console's panels docked round the 3-D view (the suit and the inspected joint on
+/// the left, the settings, view and character on the right, the transport and takes
+/// below), and the 3-D camera drawn in the area they leave free, so that no panel ever
+/// covers the characters.
 #[allow(clippy::too_many_arguments)]
 pub fn panels(
     mut contexts: EguiContexts,
@@ -119,122 +147,207 @@ pub fn panels(
     mut view: ResMut<View>,
     mut folder: ResMut<TakesFolder>,
     mut inspector: ResMut<JointInspector>,
+    mut editing: CharacterEditing,
+    mut cameras: Query<&mut Camera, With<OrbitCamera>>,
 ) -> Result {
-    let ctx = contexts.ctx_mut()?;
+    let ctx = contexts.ctx_mut()?.clone();
     let capture = &shown.0;
-    egui::Window::new("Suit")
-        .default_pos([8.0, 8.0])
-        .show(ctx, |ui| {
-            panels::tapes_panel(ui, &capture.parts, &capture.statuses);
-            ui.separator();
-            match panels::calibration_panel(ui, &capture.phase) {
-                Some(CalibrationAction::CaptureFlat) => {
-                    link.send(StudioCommand::Suit(SuitCommand::CaptureFlat {
-                        frames: 100,
-                    }))
-                }
-                Some(CalibrationAction::HomeIn(s)) => {
-                    link.send(StudioCommand::HomeIn(Duration::from_secs(s)))
-                }
-                Some(CalibrationAction::ClearHoming) => {
-                    link.send(StudioCommand::Suit(SuitCommand::ClearHoming))
-                }
-                None => {}
-            }
-            if let Some(stream) = &capture.stream {
-                ui.label(format!("output server:{stream}"));
-            }
-            for notice in &capture.notices {
-                ui.small(notice);
-            }
-        });
-    egui::Window::new("Transport")
-        .anchor(egui::Align2::LEFT_BOTTOM, [8.0, -8.0])
-        .show(ctx, |ui| {
-            let mut name = folder.new_take.clone();
-            let command = panels::transport_panel(ui, &capture.transport, &mut name);
-            folder.new_take = name;
-            match command {
-                Some(TakeCommand::StartRecording(name)) => {
-                    let take = folder.dir.join(name);
-                    link.send(StudioCommand::Take(TakeCommand::StartRecording(take)));
-                    folder.new_take = next_take_name(&folder.new_take);
-                    folder.scanned = None;
-                }
-                Some(command) => link.send(StudioCommand::Take(command)),
-                None => {}
-            }
-            ui.separator();
-            let busy: Vec<PathBuf> = folder.exports.iter().map(|(t, _)| t.clone()).collect();
-            match panels::takes_panel(ui, &folder.takes, &busy) {
-                Some(TakesAction::Open(take)) => {
-                    link.send(StudioCommand::Take(TakeCommand::Open(take)))
-                }
-                Some(TakesAction::Export(take)) => {
-                    let handle = start_export(&take, &dialog.0.settings);
-                    folder.exports.push((take, handle));
-                }
-                None => {}
-            }
-            if let Some(message) = &folder.last_message {
-                ui.small(message);
-            }
-        });
-    // one column on the right, growing downwards as sections open
-    egui::Window::new("Studio")
-        .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+    let mirrored = view.mirror;
+    let mut root = egui::Ui::new(
+        ctx.clone(),
+        "studio".into(),
+        egui::UiBuilder::new()
+            .layer_id(egui::LayerId::background())
+            .max_rect(ctx.viewport_rect()),
+    );
+    // added first, the side panels run the window's full height
+    egui::Panel::left("suit")
         .resizable(false)
-        .default_width(320.0)
-        .show(ctx, |ui| {
-            egui::CollapsingHeader::new("Output Settings")
-                .default_open(true)
-                .show(ui, |ui| {
-                    if dialog.0.show(ui) {
-                        link.send(StudioCommand::Settings(dialog.0.settings.clone()));
-                    }
-                });
-            egui::CollapsingHeader::new("View")
-                .default_open(true)
-                .show(ui, |ui| {
-                    // written back only when changed: the mirror system follows changes
-                    let mut v = view.clone();
-                    ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
-                    ui.checkbox(&mut v.tapes, "Tapes");
-                    ui.checkbox(&mut v.grid, "Grid");
-                    if v != *view {
-                        *view = v;
-                    }
-                });
+        .exact_size(SUIT_WIDTH)
+        .show(&mut root, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                ui.heading("Suit");
+                suit_section(ui, capture, &link, &mut inspector, mirrored);
+            });
         });
-    if inspector.joint().is_some() {
-        let mut open = true;
-        egui::Window::new("Joint")
-            .default_pos([360.0, 8.0])
-            .resizable(false)
-            .open(&mut open)
-            .show(ctx, |ui| panels::joint_panel(ui, &inspector));
-        if !open {
-            inspector.select(None);
-            link.send(StudioCommand::Inspect(None));
+    egui::Panel::right("studio")
+        .resizable(false)
+        .exact_size(STUDIO_WIDTH)
+        .show(&mut root, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                egui::CollapsingHeader::new("Output Settings")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        if dialog.0.show(ui) {
+                            link.send(StudioCommand::Settings(dialog.0.settings.clone()));
+                        }
+                    });
+                egui::CollapsingHeader::new("View")
+                    .default_open(true)
+                    .show(ui, |ui| {
+                        // written back only when changed: the mirror system follows changes
+                        let mut v = view.clone();
+                        ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
+                        ui.checkbox(&mut v.tapes, "Tapes");
+                        ui.checkbox(&mut v.grid, "Grid");
+                        if v != *view {
+                            *view = v;
+                        }
+                    });
+                character_section(ui, &mut editing);
+            });
+        });
+    egui::Panel::bottom("transport")
+        .resizable(false)
+        .exact_size(TRANSPORT_HEIGHT)
+        .show(&mut root, |ui| {
+            ui.heading("Transport");
+            transport_section(ui, capture, &link, &mut folder, &dialog);
+        });
+    // the 3-D view: what the panels leave
+    let free = root.available_rect_before_wrap();
+    let scale = ctx.pixels_per_point();
+    let position = (free.min.to_vec2() * scale).round();
+    let size = (free.size() * scale).round().max(egui::Vec2::splat(1.0));
+    let viewport = bevy::camera::Viewport {
+        physical_position: UVec2::new(position.x as u32, position.y as u32),
+        physical_size: UVec2::new(size.x as u32, size.y as u32),
+        ..default()
+    };
+    for mut camera in &mut cameras {
+        let now = camera
+            .viewport
+            .as_ref()
+            .map(|v| (v.physical_position, v.physical_size));
+        if now != Some((viewport.physical_position, viewport.physical_size)) {
+            camera.viewport = Some(viewport.clone());
         }
     }
     Ok(())
 }
 
-/// The user's character's bone map, edited: each change retargets the character at
-/// once; Save map writes the file `--bone-map` reads.
-pub fn character_panel(
-    mut contexts: EguiContexts,
-    mut editor: ResMut<CharacterEditor>,
-    model: Res<BodyModel>,
-    mut characters: Query<&mut Avatar, With<UserCharacter>>,
-) -> Result {
-    let ctx = contexts.ctx_mut()?;
-    let editor = &mut *editor;
-    egui::Window::new("Character")
-        .default_pos([690.0, 8.0])
+/// The Suit panel: the tapes, the calibration, the inspected joint, the output server
+/// and the notices.
+fn suit_section(
+    ui: &mut egui::Ui,
+    capture: &CaptureStatus,
+    link: &StudioLink,
+    inspector: &mut JointInspector,
+    mirrored: bool,
+) {
+    panels::tapes_panel(ui, &capture.parts, &capture.statuses);
+    ui.separator();
+    match panels::calibration_panel(ui, &capture.phase) {
+        Some(CalibrationAction::CaptureFlat) => {
+            link.send(StudioCommand::Suit(SuitCommand::CaptureFlat {
+                frames: 100,
+            }))
+        }
+        Some(CalibrationAction::HomeIn(s)) => {
+            link.send(StudioCommand::HomeIn(Duration::from_secs(s)))
+        }
+        Some(CalibrationAction::ClearHoming) => {
+            link.send(StudioCommand::Suit(SuitCommand::ClearHoming))
+        }
+        Some(CalibrationAction::RestorePreviousFlat) => {
+            link.send(StudioCommand::Suit(SuitCommand::RestorePreviousFlat))
+        }
+        None => {}
+    }
+    if inspector.joint().is_some() {
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.strong("Joint");
+            if ui.small_button("Close").clicked() {
+                inspector.select(None);
+                link.send(StudioCommand::Inspect(None));
+            }
+        });
+        if mirrored {
+            // the sphere clicked sits where the mirror shows this joint: its own side's
+            ui.weak("mirrored: the performer's joint, shown on the other side");
+        }
+        panels::joint_panel(ui, inspector);
+    }
+    if let Some(stream) = &capture.stream {
+        ui.label(format!("output server:{stream}"));
+    }
+    ui.separator();
+    for notice in &capture.notices {
+        ui.small(notice);
+    }
+}
+
+/// The Transport panel: the VCR buttons first (they stay where they are), then the open
+/// take or the new take's name, then the takes with their exports.
+fn transport_section(
+    ui: &mut egui::Ui,
+    capture: &CaptureStatus,
+    link: &StudioLink,
+    folder: &mut TakesFolder,
+    dialog: &Dialog,
+) {
+    let mut name = folder.new_take.clone();
+    let command = panels::transport_panel(ui, &capture.transport, &mut name);
+    folder.new_take = name;
+    match command {
+        Some(TakeCommand::StartRecording(name)) => {
+            let take = folder.dir.join(name);
+            link.send(StudioCommand::Take(TakeCommand::StartRecording(take)));
+            folder.new_take = next_take_name(&folder.new_take);
+            folder.scanned = None;
+        }
+        Some(command) => link.send(StudioCommand::Take(command)),
+        None => {}
+    }
+    ui.separator();
+    egui::ScrollArea::vertical().show(ui, |ui| takes_list(ui, link, folder, dialog));
+}
+
+/// The takes, each with Open and Export (or its export's progress and Stop).
+fn takes_list(ui: &mut egui::Ui, link: &StudioLink, folder: &mut TakesFolder, dialog: &Dialog) {
+    let running: Vec<ExportShown> = folder
+        .exports
+        .iter()
+        .map(|(take, export)| ExportShown {
+            take: take.clone(),
+            done: export.progress.done.load(Ordering::Relaxed),
+            frames: export.progress.frames.load(Ordering::Relaxed),
+        })
+        .collect();
+    match panels::takes_panel(ui, &folder.takes, &running) {
+        Some(TakesAction::Open(take)) => link.send(StudioCommand::Take(TakeCommand::Open(take))),
+        Some(TakesAction::Export(take)) => {
+            let handle = start_export(&take, &dialog.0.settings);
+            folder.exports.push((take, handle));
+        }
+        Some(TakesAction::StopExport(take)) => {
+            for (_, export) in folder.exports.iter().filter(|(t, _)| *t == take) {
+                export.stop();
+            }
+        }
+        None => {}
+    }
+    if let Some(message) = &folder.last_message {
+        ui.small(message);
+    }
+}
+
+/// The Character section (with `--avatar`): the user's character's bone map, edited;
+/// each change retargets the character at once; Save map writes the file `--bone-map`
+/// reads.
+fn character_section(ui: &mut egui::Ui, editing: &mut CharacterEditing) {
+    let CharacterEditing {
+        editor,
+        model,
+        characters,
+    } = editing;
+    let Some(editor) = editor.as_deref_mut() else {
+        return;
+    };
+    egui::CollapsingHeader::new("Character")
         .default_open(false)
-        .show(ctx, |ui| {
+        .show(ui, |ui| {
             ui.label("Each of our joints drives the character's bone chosen here.");
             match panels::bone_map_panel(
                 ui,
@@ -243,8 +356,8 @@ pub fn character_panel(
                 &mut editor.save_to,
             ) {
                 Some(BoneMapAction::Changed) => {
-                    for mut avatar in &mut characters {
-                        avatar.retarget = Retarget::new(editor.rig.clone(), &editor.map, &model);
+                    for mut avatar in characters.iter_mut() {
+                        avatar.retarget = Retarget::new(editor.rig.clone(), &editor.map, model);
                     }
                     editor.message = None;
                 }
@@ -260,15 +373,12 @@ pub fn character_panel(
                 ui.small(message);
             }
         });
-    Ok(())
 }
 
-/// Records joint data from `take` in the formats the settings check, beside the take.
-pub fn start_export(
-    take: &Path,
-    settings: &crate::settings::OutputSettings,
-) -> JoinHandle<anyhow::Result<u64>> {
-    export_in_background(take, take_export(settings).files_for(take))
+/// Records joint data from `take` in the formats the settings check, beside the take;
+/// it can be stopped part-way with its files complete.
+pub fn start_export(take: &Path, settings: &crate::settings::OutputSettings) -> RunningExport {
+    export_stoppable(take, take_export(settings).files_for(take))
 }
 
 /// `take-1` → `take-2`; a name without a number gets `-2`.

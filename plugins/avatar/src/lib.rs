@@ -10,4 +10,4 @@ pub mod plugin;
 pub mod retarget;
 
 pub use inspect::{InspectPlugin, JointInspector};
-pub use plugin::{Avatar, AvatarBones, AvatarPlugin};
+pub use plugin::{Avatar, AvatarBones, AvatarPlugin, AvatarSystems, OnJoint};

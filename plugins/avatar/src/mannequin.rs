@@ -12,12 +12,13 @@
 //! joint; near the joint its vertices share their weight with the parent bone, so that
 //! elbows and knees bend smoothly.
 
+use crate::plugin::mirror_point;
 use export::bvh::t_pose;
 use glam::{Mat4, Quat, Vec3};
 use serde_json::json;
 use shapewrap::body::forward_kinematics;
 use shapewrap::skeleton::JOINT_COUNT;
-use shapewrap::{BodyModel, Joint};
+use shapewrap::{BodyModel, BodyPart, BodyPose, Joint};
 
 /// Sides of each bone's tube.
 const SIDES: usize = 8;
@@ -25,6 +26,27 @@ const SIDES: usize = 8;
 /// A point from our frame (mm: X forward, Y up, Z right) to glTF's (m).
 pub fn gltf_point(p: Vec3) -> Vec3 {
     Vec3::new(-p.z, p.y, p.x) / 1000.0
+}
+
+/// Each present tape's fibre, as drawn over a character standing at the origin (glTF's
+/// frame, m): the solved shape from the joint it is clamped to, beside the bones it
+/// measures. In mirror mode reflected as the character is, so that each tape stays on
+/// the limb that shows it.
+pub fn tape_lines(pose: &BodyPose, mirror: bool) -> Vec<(BodyPart, Vec<Vec3>)> {
+    let mut lines = Vec::new();
+    for part in BodyPart::ALL {
+        if !pose.present[part.index()] {
+            continue;
+        }
+        for chain in pose.tapes[part.index()].world_chains() {
+            let points = chain.map(|p| {
+                let p = if mirror { mirror_point(p) } else { p };
+                gltf_point(p)
+            });
+            lines.push((part, points.collect()));
+        }
+    }
+    lines
 }
 
 /// Each joint's T-pose position in glTF's frame.

@@ -40,6 +40,26 @@ impl Avatar {
     }
 }
 
+/// Sits on one of an avatar's joints as the avatar shows it (the studio's pick spheres):
+/// placed once the avatars are posed and their transforms propagated, in the same
+/// update, so that it is where the joint is drawn in that frame. In mirror mode the
+/// performer's `joint` is shown by its counterpart's bone, and it sits there. A root
+/// entity (its global transform is set with its transform).
+#[derive(Component, Clone, Copy, Debug)]
+#[require(Transform)]
+pub struct OnJoint {
+    pub avatar: Entity,
+    pub joint: Joint,
+}
+
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AvatarSystems {
+    /// The bones found and posed, before transform propagation.
+    Drive,
+    /// [`OnJoint`] entities placed, after it (before anything culls or draws them).
+    Follow,
+}
+
 /// The entity of each of an avatar's rig bones, once all are found.
 #[derive(Component)]
 pub struct AvatarBones(pub Vec<Entity>);
@@ -48,12 +68,51 @@ pub struct AvatarPlugin;
 
 impl Plugin for AvatarPlugin {
     fn build(&self, app: &mut App) {
-        app.add_systems(
+        app.configure_sets(
             PostUpdate,
-            (find_bones, drive_avatars)
-                .chain()
-                .before(TransformSystems::Propagate),
+            (
+                AvatarSystems::Drive.before(TransformSystems::Propagate),
+                AvatarSystems::Follow.after(TransformSystems::Propagate),
+            ),
+        )
+        .add_systems(
+            PostUpdate,
+            (
+                (find_bones, drive_avatars)
+                    .chain()
+                    .in_set(AvatarSystems::Drive),
+                follow_joints.in_set(AvatarSystems::Follow),
+            ),
         );
+    }
+}
+
+/// Each [`OnJoint`] on the bone that shows its joint, as posed in this update (placed
+/// before, on the previous update's bones, the pick spheres trailed a moving body by a
+/// frame: 30 cm at the head in a squat).
+fn follow_joints(
+    avatars: Query<(&Avatar, &AvatarBones)>,
+    bones: Query<&GlobalTransform, Without<OnJoint>>,
+    mut followers: Query<(&OnJoint, &mut Transform, &mut GlobalTransform)>,
+) {
+    for (on, mut transform, mut global) in &mut followers {
+        let Ok((avatar, found)) = avatars.get(on.avatar) else {
+            continue;
+        };
+        // mirrored, the performer's left wrist is drawn by the character's right one
+        let shown_by = if avatar.mirror {
+            counterpart(on.joint)
+        } else {
+            on.joint
+        };
+        let Some((bone, _)) = avatar.retarget.mapped().find(|(_, j)| *j == shown_by) else {
+            continue;
+        };
+        if let Ok(at) = bones.get(found.0[bone]) {
+            transform.translation = at.translation();
+            // propagation has run: the global transform too, for this frame's drawing
+            *global = GlobalTransform::from(*transform);
+        }
     }
 }
 
@@ -144,13 +203,18 @@ pub fn mirror(pose: &BodyPose) -> BodyPose {
     let mut out = pose.clone();
     for joint in Joint::ALL {
         let other = counterpart(*joint).index();
-        let p: Vec3 = pose.positions[other];
         let q: Quat = pose.rotations[other];
-        out.positions[joint.index()] = Vec3::new(p.x, p.y, -p.z);
+        out.positions[joint.index()] = mirror_point(pose.positions[other]);
         // a reflection through the XY plane turns a rotation's axis by −M and keeps its angle
         out.rotations[joint.index()] = Quat::from_xyzw(-q.x, -q.y, q.z, q.w);
     }
     out
+}
+
+/// A point (our frame) reflected through the performer's plane of symmetry, as mirror
+/// mode shows it.
+pub fn mirror_point(p: Vec3) -> Vec3 {
+    Vec3::new(p.x, p.y, -p.z)
 }
 
 /// The same joint on the other side (itself on the midline).

@@ -206,18 +206,20 @@ impl Rig {
         let skin = gltf.skins().next().ok_or("the file has no skin")?;
         let joints: Vec<gltf::Node> = skin.joints().collect();
         let nodes: Vec<gltf::Node> = gltf.nodes().collect();
-        let parent_node = |index: usize| {
-            nodes
-                .iter()
-                .find(|n| n.children().any(|c| c.index() == index))
-        };
+        // checked once here, so that the walks up the tree below always end
+        let parent_node = node_parents(&nodes)?;
         let local =
             |node: &gltf::Node| -> Mat4 { Mat4::from_cols_array_2d(&node.transform().matrix()) };
+        // a node listed twice in the skin is the first of its bones
+        let mut bone_of = std::collections::HashMap::new();
+        for (bone, joint) in joints.iter().enumerate() {
+            bone_of.entry(joint.index()).or_insert(bone);
+        }
         let parents = joints
             .iter()
             .map(|joint| {
-                let parent = parent_node(joint.index())?;
-                joints.iter().position(|j| j.index() == parent.index())
+                let parent = parent_node[joint.index()]?;
+                bone_of.get(&parent).copied()
             })
             .collect::<Vec<_>>();
         let rest = joints
@@ -233,21 +235,35 @@ impl Rig {
             .position(Option::is_none)
             .ok_or("the skin has no root")?;
         let mut above = Mat4::IDENTITY;
-        let mut at = parent_node(joints[root].index());
+        let mut at = parent_node[joints[root].index()];
         while let Some(node) = at {
-            above = local(node) * above;
-            at = parent_node(node.index());
+            above = local(&nodes[node]) * above;
+            at = parent_node[node];
         }
-        let depth = |mut bone: usize| {
-            let mut depth = 0;
-            while let Some(parent) = parents[bone] {
-                bone = parent;
-                depth += 1;
+        // each bone's depth, remembered so that a long chain costs its length once (the
+        // walks end: the nodes form no cycle)
+        let mut depths: Vec<Option<usize>> = vec![None; joints.len()];
+        for start in 0..joints.len() {
+            let mut path = Vec::new();
+            let mut bone = start;
+            let mut above_depth = loop {
+                if let Some(depth) = depths[bone] {
+                    break Some(depth);
+                }
+                path.push(bone);
+                match parents[bone] {
+                    Some(parent) => bone = parent,
+                    None => break None,
+                }
+            };
+            for &b in path.iter().rev() {
+                let depth = above_depth.map_or(0, |d| d + 1);
+                depths[b] = Some(depth);
+                above_depth = Some(depth);
             }
-            depth
-        };
+        }
         let mut order: Vec<usize> = (0..joints.len()).collect();
-        order.sort_by_key(|&b| depth(b));
+        order.sort_by_key(|&b| depths[b]);
         Ok(Rig {
             names: joints
                 .iter()
@@ -283,6 +299,70 @@ impl Rig {
         }
         world.into_iter().map(|w| w.expect("every bone")).collect()
     }
+}
+
+/// Each node's parent node. The glTF spec makes the nodes disjoint trees, but the `gltf`
+/// crate does not check it, and a cycle would make every walk up the tree endless: a node
+/// with two parents, or nodes whose children lead back to themselves, are refused.
+fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
+    let label = |index: usize| match nodes.get(index).and_then(|n| n.name()) {
+        Some(name) => format!("node {index} (`{name}`)"),
+        None => format!("node {index}"),
+    };
+    let mut parents: Vec<Option<usize>> = vec![None; nodes.len()];
+    for node in nodes {
+        for child in node.children() {
+            let slot = parents.get_mut(child.index()).ok_or_else(|| {
+                format!(
+                    "{} has a child {} that is not a node",
+                    label(node.index()),
+                    child.index()
+                )
+            })?;
+            if let Some(first) = *slot {
+                return Err(format!(
+                    "{} has two parents, {} and {}: glTF nodes must form trees",
+                    label(child.index()),
+                    label(first),
+                    label(node.index())
+                ));
+            }
+            *slot = Some(node.index());
+        }
+    }
+    // with one parent each, a walk up from a node either reaches a root or comes back to a
+    // node of its own walk; each node is walked once
+    #[derive(Clone, Copy, PartialEq)]
+    enum Seen {
+        Not,
+        OnThisWalk,
+        Done,
+    }
+    let mut seen = vec![Seen::Not; nodes.len()];
+    for start in 0..nodes.len() {
+        let mut walk = Vec::new();
+        let mut at = Some(start);
+        while let Some(node) = at {
+            match seen[node] {
+                Seen::Done => break,
+                Seen::OnThisWalk => {
+                    return Err(format!(
+                        "the glTF nodes' children form a cycle through {}: nodes must form trees",
+                        label(node)
+                    ))
+                }
+                Seen::Not => {
+                    seen[node] = Seen::OnThisWalk;
+                    walk.push(node);
+                    at = parents[node];
+                }
+            }
+        }
+        for node in walk {
+            seen[node] = Seen::Done;
+        }
+    }
+    Ok(parents)
 }
 
 /// The performer's pose onto one character.

@@ -85,3 +85,67 @@ fn a_bone_map_survives_a_file_and_bad_ones_are_refused() {
     assert!(BoneMap::load(&path).unwrap_err().contains("character.toml"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A hand-made glTF (JSON) with these nodes' children and one skin over `joints`.
+fn gltf_with(children: &[&[usize]], joints: &[usize]) -> Vec<u8> {
+    let nodes: Vec<String> = children
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let list: Vec<String> = c.iter().map(|k| k.to_string()).collect();
+            format!(r#"{{"name":"n{i}","children":[{}]}}"#, list.join(","))
+        })
+        .collect();
+    let joints: Vec<String> = joints.iter().map(|k| k.to_string()).collect();
+    format!(
+        r#"{{"asset":{{"version":"2.0"}},"nodes":[{}],"skins":[{{"joints":[{}]}}]}}"#,
+        nodes.join(","),
+        joints.join(",")
+    )
+    .into_bytes()
+}
+
+/// `Rig::from_gltf` on another thread, so that a hang fails the test instead of
+/// stalling it (the deadline is only a hang detector; parsing takes microseconds).
+fn rig_of(bytes: Vec<u8>) -> Result<Rig, String> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(Rig::from_gltf(&bytes));
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(20)) {
+        Ok(rig) => rig,
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("Rig::from_gltf hangs"),
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => panic!("Rig::from_gltf panicked"),
+    }
+}
+
+#[test]
+fn a_rig_whose_nodes_form_a_cycle_is_refused() {
+    // joints 1 → 2 → 3 → 1 below a root 0 (the depth loop)
+    let error = rig_of(gltf_with(&[&[], &[2], &[3], &[1]], &[0, 1, 2, 3])).unwrap_err();
+    assert!(error.contains("cycle"), "{error}");
+    // the root joint 0 under armature nodes 1 ⇄ 2 (the loop above the root)
+    let error = rig_of(gltf_with(&[&[], &[0, 2], &[1]], &[0])).unwrap_err();
+    assert!(error.contains("cycle"), "{error}");
+    // a node that is its own child
+    let error = rig_of(gltf_with(&[&[], &[1]], &[0, 1])).unwrap_err();
+    assert!(error.contains("cycle"), "{error}");
+    // the same tree without the cycle is a rig
+    let rig = rig_of(gltf_with(&[&[1], &[2], &[3], &[]], &[0, 1, 2, 3])).unwrap();
+    assert_eq!(rig.parents, vec![None, Some(0), Some(1), Some(2)]);
+    assert_eq!(rig.parents_first(), &[0, 1, 2, 3]);
+}
+
+#[test]
+fn a_rig_with_a_node_of_two_parents_or_a_child_out_of_range_is_refused() {
+    // node 2 is a child of both 0 and 1
+    let error = rig_of(gltf_with(&[&[2], &[2], &[]], &[0, 1, 2])).unwrap_err();
+    assert!(error.contains("two parents"), "{error}");
+    // node 0 listing node 2 twice is also two parents for it
+    let error = rig_of(gltf_with(&[&[2, 2], &[], &[]], &[0, 2])).unwrap_err();
+    assert!(error.contains("two parents"), "{error}");
+    let error = rig_of(gltf_with(&[&[1], &[7]], &[0, 1])).unwrap_err();
+    assert!(error.contains("nodes[1].children[0]"), "{error}");
+    let error = rig_of(gltf_with(&[&[1], &[]], &[0, 5])).unwrap_err();
+    assert!(error.contains("skins[0].joints[1]"), "{error}");
+}

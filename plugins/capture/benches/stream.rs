@@ -152,6 +152,7 @@ fn main() {
         record: Default::default(),
         take: None,
         remote_trigger: None,
+        remote_trigger_from: None,
         takes_dir: "takes".into(),
         trigger: None,
         stream: Some(StreamOptions {

@@ -1,9 +1,10 @@
 //! Plugin assembly: the headless live app (`MinimalPlugins` + the suit pipeline + a
 //! status line), and the calibration session that starts every capture.
 
-use crate::offline::{export_in_background, AutoExport, JointFiles};
+use crate::offline::{AutoExport, ExportQueue, JointFiles};
 use crate::settings::{
-    follow_trigger_settings, OutputSettings, OutputSettingsPlugin, StreamedSuit,
+    follow_remote_trigger_settings, follow_trigger_settings, OutputSettings, OutputSettingsPlugin,
+    StreamedSuit,
 };
 use anyhow::{bail, Context, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
@@ -23,7 +24,7 @@ use stream::{
     OutputServer, OutputStream, ServerConfig, ServerCounters, StreamFormat, StreamNotice,
     StreamPlugin, VmcOutput,
 };
-use takes::remote::RemoteTrigger;
+use takes::remote::{AllowedSources, RemoteTrigger};
 use takes::trigger::{TriggerLine, TriggerSettings, TriggeredTakes};
 use takes::{
     RemoteTakes, SerialTrigger, TakeClosed, TakeCommand, TakeNotice, TakeSystems, Takes,
@@ -58,6 +59,10 @@ pub struct LiveOptions {
     /// Takes started and stopped by an optical system's UDP packets received here,
     /// recorded into `takes_dir/<Name>`.
     pub remote_trigger: Option<std::net::SocketAddr>,
+    /// The sources the remote trigger takes packets from (`--remote-trigger-from`); none:
+    /// the Output Settings' `remote_trigger_from` when the capture follows them, else
+    /// the bind address's host or subnet ([`AllowedSources::default_for`]).
+    pub remote_trigger_from: Option<AllowedSources>,
     pub takes_dir: PathBuf,
     /// Serial-port triggered recording, armed once homing is captured.
     pub trigger: Option<TriggerOptions>,
@@ -248,24 +253,35 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
         recording.add(writer, path);
     }
     if let Some(address) = options.remote_trigger {
-        let trigger = RemoteTrigger::start(address)
+        let allowed = options.remote_trigger_from.or_else(|| {
+            let settings = options.output_settings.as_ref()?;
+            settings.remote_trigger_from
+        });
+        let trigger = RemoteTrigger::start(address, allowed)
             .with_context(|| format!("cannot listen for capture packets on {address}"))?;
         println!(
-            "listening for CaptureStart/CaptureStop on {}; takes go to {}",
+            "listening for CaptureStart/CaptureStop on {} from {}; takes go to {}",
             trigger.address(),
+            trigger.allowed(),
             options.takes_dir.display()
         );
         app.insert_resource(RemoteTakes::new(trigger, options.takes_dir.clone()));
+        if options.remote_trigger_from.is_none() && options.output_settings.is_some() {
+            // the command line's choice stands; otherwise the dialog's field is followed
+            app.add_systems(Update, follow_remote_trigger_settings);
+        }
     }
     if let Some(trigger) = &options.trigger {
+        let machine = TriggeredTakes::new(trigger.settings.clone())
+            .context("cannot arm the serial-port trigger")?;
         app.insert_resource(SerialTrigger {
             line: trigger.port.clone().map(TriggerLine::start),
-            machine: TriggeredTakes::new(trigger.settings.clone()),
+            machine,
             armed: false,
         })
         .insert_resource(ExportsAfterTakes {
             export: trigger.export.clone(),
-            running: Vec::new(),
+            queue: ExportQueue::default(),
         })
         .add_systems(Last, export_closed_takes.after(TakeSystems::Finish));
     }
@@ -281,7 +297,7 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
             .add_plugins((StreamPlugin, OutputSettingsPlugin))
             .insert_resource(ExportsAfterTakes {
                 export: AutoExport::default(),
-                running: Vec::new(),
+                queue: ExportQueue::default(),
             })
             .add_systems(Update, follow_trigger_settings)
             .add_systems(Last, export_closed_takes.after(TakeSystems::Finish));
@@ -315,6 +331,10 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     Ok(app)
 }
 
+/// Whether the capture's thread runs at a raised priority (`Err`: why not).
+#[derive(Resource, Clone, Debug)]
+pub struct CapturePriority(pub Result<shapewrap::reader::Raised, String>);
+
 /// Longest wait between updates when no frame comes.
 const IDLE_WAIT: Duration = Duration::from_millis(5);
 
@@ -322,6 +342,13 @@ const IDLE_WAIT: Duration = Duration::from_millis(5);
 /// without one), so that a frame reaches the solve, the files and the network within a
 /// fraction of a millisecond rather than after a fixed sleep.
 fn run_on_frames(mut app: App) -> AppExit {
+    // the thread that updates: each frame is solved, recorded and sent from here
+    let priority = shapewrap::reader::raise_thread_priority();
+    if let Err(why) = &priority {
+        app.world_mut()
+            .write_message(SuitNotice(format!("capture thread: {why}")));
+    }
+    app.insert_resource(CapturePriority(priority));
     while app.plugins_state() == bevy::app::PluginsState::Adding {
         bevy::tasks::tick_global_task_pools_on_main_thread();
     }
@@ -479,12 +506,15 @@ fn print_notices(
 }
 
 /// One line a second: tapes, rate, drops, a few joints.
+#[allow(clippy::too_many_arguments)] // a system: each is a resource it reads
 fn print_status(
     options: Res<RunOptions>,
     statuses: Res<TapeStatuses>,
     pose: Res<BodyPose>,
     model: Res<BodyModel>,
     stream: Option<Res<OutputStream>>,
+    remote: Option<Res<RemoteTakes>>,
+    priority: Option<Res<CapturePriority>>,
     mut next: Local<Option<Instant>>,
 ) {
     let now = Instant::now();
@@ -497,28 +527,49 @@ fn print_status(
         options.started.elapsed(),
         &statuses,
         &pose,
-        model.is_homed(),
+        &model,
+        priority.as_deref().map(|p| &p.0),
     );
     if let Some(stream) = stream {
         line += &stream_status(&stream.server);
     }
+    if let Some(remote) = remote {
+        line += &format!("  | remote trigger {} refused", remote.refused());
+    }
     println!("{line}");
 }
 
-/// The output server's part of the status line.
+/// The output server's part of the status line: clients, datagrams sent, requests
+/// refused (with the reasons that occurred), datagrams held back by a byte cap, and
+/// clients dropped because their address was unreachable.
 pub fn stream_status(server: &OutputServer) -> String {
     let c = server.counters();
     let get = ServerCounters::get;
-    let refused = get(&c.malformed)
-        + get(&c.refused_forwarding)
-        + get(&c.rate_limited)
-        + get(&c.refused_full);
-    format!(
+    let refusals = c.refusals();
+    let refused: u64 = refusals.iter().map(|(_, n)| n).sum();
+    let mut line = format!(
         "  | stream {} clients, {} sent, {} requests refused",
         server.clients(),
         get(&c.datagrams),
         refused
-    )
+    );
+    let reasons: Vec<String> = refusals
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(reason, n)| format!("{n} {reason}"))
+        .collect();
+    if !reasons.is_empty() {
+        line += &format!(" ({})", reasons.join(", "));
+    }
+    for (n, what) in [
+        (get(&c.throttled), "held back by the byte cap"),
+        (get(&c.unreachable), "dropped as unreachable"),
+    ] {
+        if n > 0 {
+            line += &format!(", {n} {what}");
+        }
+    }
+    line
 }
 
 /// The status line: what a performer or operator glances at.
@@ -526,7 +577,8 @@ pub fn status_line(
     elapsed: Duration,
     statuses: &TapeStatuses,
     pose: &BodyPose,
-    homed: bool,
+    model: &BodyModel,
+    capture_priority: Option<&Result<shapewrap::reader::Raised, String>>,
 ) -> String {
     let connected: Vec<_> = statuses.0.iter().filter(|s| s.connected).collect();
     let rate = if connected.is_empty() {
@@ -547,10 +599,20 @@ pub fn status_line(
             .count(),
         rate,
         dropped,
-        if homed { "homed" } else { "not homed" },
+        match (model.is_homed(), model.homing_stale()) {
+            (true, false) => "homed",
+            (true, true) => "homing stale (flat offsets changed: home again)",
+            (false, _) => "not homed",
+        },
     );
     if problems > 0 {
         line += &format!("  problems {problems}");
+    }
+    // polls may come late under load: say so while it lasts (the notice said why)
+    let normal_priority = statuses.0.iter().any(|s| matches!(s.priority, Some(Err(_))))
+        || capture_priority.is_some_and(|p| p.is_err());
+    if normal_priority {
+        line += "  normal priority";
     }
     line + &joints_glance(pose)
 }
@@ -591,12 +653,13 @@ fn stop_when_done(
     }
 }
 
-/// Joint data written from each triggered take once it closes, each on its own thread
-/// so that capture goes on meanwhile.
+/// Joint data written from each triggered take once it closes, by one export thread
+/// for them all (a burst of triggers queues takes, never threads), so that capture goes
+/// on meanwhile.
 #[derive(Resource)]
 pub(crate) struct ExportsAfterTakes {
     pub(crate) export: AutoExport,
-    running: Vec<(PathBuf, std::thread::JoinHandle<Result<u64>>)>,
+    queue: ExportQueue,
 }
 
 fn export_closed_takes(
@@ -609,22 +672,20 @@ fn export_closed_takes(
         if files.is_empty() {
             continue;
         }
-        exports
-            .running
-            .push((take.clone(), export_in_background(take, files)));
+        if let Err(e) = exports.queue.push(take, files) {
+            println!("joint data of {}: {e:#}", take.display());
+        }
     }
     // finished ones are reported; at exit, every one is waited for
-    let exiting = exits.read().next().is_some();
-    let running = std::mem::take(&mut exports.running);
-    for (take, handle) in running {
-        if !exiting && !handle.is_finished() {
-            exports.running.push((take, handle));
-            continue;
-        }
-        match handle.join() {
-            Ok(Ok(samples)) => println!("joint data of {}: {samples} samples", take.display()),
-            Ok(Err(e)) => println!("joint data of {}: {e:#}", take.display()),
-            Err(_) => println!("joint data of {}: the export failed", take.display()),
+    let done = if exits.read().next().is_some() {
+        exports.queue.finish()
+    } else {
+        exports.queue.finished()
+    };
+    for (take, result) in done {
+        match result {
+            Ok(samples) => println!("joint data of {}: {samples} samples", take.display()),
+            Err(e) => println!("joint data of {}: {e:#}", take.display()),
         }
     }
 }

@@ -168,8 +168,9 @@ fn say_where(takes: Res<Takes>, pose: Res<BodyPose>, mut state: ResMut<PlayState
     }
     state.last_said = Some((frame, playing));
     state.next_status = now + Duration::from_millis(250);
+    // the frame's time: its sample's time stamp in the joint data
     let line = format!(
-        "frame {frame}/{}  {:7.2} s  {}",
+        "frame {frame}/{}  {:8.3} s  {}",
         player.len(),
         player.frame_time(frame).as_secs_f64(),
         match player.transport() {

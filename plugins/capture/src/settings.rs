@@ -8,8 +8,9 @@ use bevy::prelude::*;
 pub use console::settings::{OutputSettings, TriggeredOutput};
 use shapewrap::{BodyModel, BodyPart};
 use stream::{OutputStream, ServerConfig, StreamFormat};
-use takes::trigger::{StopRule, TriggerLine, TriggerSettings, TriggeredTakes};
-use takes::{SerialTrigger, TakeCommand, TakeNotice, Takes};
+use takes::remote::AllowedSources;
+use takes::trigger::{StopRules, TriggerLine, TriggerSettings, TriggeredTakes};
+use takes::{RemoteTakes, SerialTrigger, TakeCommand, TakeNotice, Takes};
 
 /// The output server's options, when it is on.
 pub fn stream_options(settings: &OutputSettings) -> Option<StreamOptions> {
@@ -17,6 +18,10 @@ pub fn stream_options(settings: &OutputSettings) -> Option<StreamOptions> {
         server: ServerConfig {
             bind: settings.server_address,
             per_sample: settings.request_per_sample,
+            max_clients_per_host: settings.max_clients_per_host,
+            max_bytes_per_host: settings.max_bytes_per_host,
+            client_timeout: client_timeout(settings.client_timeout),
+            trusted_network: settings.trusted_network,
             ..ServerConfig::default()
         },
         format: if settings.motionbuilder {
@@ -29,6 +34,19 @@ pub fn stream_options(settings: &OutputSettings) -> Option<StreamOptions> {
     })
 }
 
+/// The client timeout: in range when read from the file or the dialog, and kept there
+/// all the same (a settings resource can be made in code), since a Duration cannot hold
+/// every f64.
+fn client_timeout(seconds: f64) -> std::time::Duration {
+    let range = console::settings::CLIENT_TIMEOUT_SECONDS;
+    let seconds = if seconds.is_nan() {
+        OutputSettings::default().client_timeout
+    } else {
+        seconds.clamp(*range.start(), *range.end())
+    };
+    std::time::Duration::from_secs_f64(seconds)
+}
+
 /// What exporting a take writes: the formats checked, with their toes and delimiter.
 pub fn take_export(settings: &OutputSettings) -> AutoExport {
     checked_formats(
@@ -38,6 +56,7 @@ pub fn take_export(settings: &OutputSettings) -> AutoExport {
             (settings.c3d, JointFormat::C3d),
             (settings.bvh, JointFormat::Bvh),
             (settings.motionbuilder, JointFormat::Mobu),
+            (settings.position_bend_twist, JointFormat::Pbt),
         ],
     )
 }
@@ -71,19 +90,23 @@ fn checked_formats<const N: usize>(
     }
 }
 
-/// The Triggered Output Properties as the trigger's state machine takes them. Of the
-/// stop rules checked, the first in the dialog's order counts; none checked: the second
-/// trigger stops the take. With no trigger port, the tapes' external-trigger input
-/// triggers.
+/// The Triggered Output Properties as the trigger's state machine takes them. Every
+/// stop rule checked applies, and the first to come closes the take (N samples, the
+/// time limit, the 2nd transition); none checked: the second trigger closes it. With no
+/// trigger port, the tapes' external-trigger input triggers.
 pub fn trigger_settings(settings: &OutputSettings) -> TriggerSettings {
     let t = &settings.trigger;
-    let stop = match (t.stop_after_samples, t.stop_after_seconds) {
-        (Some(n), _) if n > 0 => StopRule::Samples(n),
-        (_, Some(s)) if s > 0.0 && s.is_finite() => {
-            StopRule::Time(std::time::Duration::from_secs_f64(s))
-        }
-        _ => StopRule::SecondPulse,
-    };
+    let stop = StopRules {
+        samples: t.stop_after_samples.filter(|n| *n > 0),
+        // in the file's range only: the resource can be made in code, and
+        // Duration::from_secs_f64(1e300) panics
+        time: t
+            .stop_after_seconds
+            .filter(|s| *s > 0.0 && *s <= *console::settings::STOP_AFTER_SECONDS.end())
+            .map(std::time::Duration::from_secs_f64),
+        second_pulse: t.stop_on_second_transition,
+    }
+    .effective();
     TriggerSettings {
         stop,
         append: t.append,
@@ -130,6 +153,13 @@ pub(crate) fn follow_trigger_settings(
         return;
     }
     let trigger = trigger_settings(&settings);
+    let machine = match TriggeredTakes::new(trigger.clone()) {
+        Ok(machine) => machine,
+        Err(e) => {
+            notices.write(TakeNotice(format!("serial-port triggered: {e}")));
+            return;
+        }
+    };
     let port = settings.trigger.port.clone();
     notices.write(TakeNotice(format!(
         "serial-port triggered: takes go to {}, triggered by {}",
@@ -141,10 +171,37 @@ pub(crate) fn follow_trigger_settings(
     )));
     commands.insert_resource(SerialTrigger {
         line: port.map(TriggerLine::start),
-        machine: TriggeredTakes::new(trigger),
+        machine,
         // armed by the session once homing is captured
         armed: false,
     });
+}
+
+/// The remote trigger takes packets from the sources the settings name (none: the
+/// default for its bind address), changed as they change.
+pub(crate) fn follow_remote_trigger_settings(
+    settings: Res<OutputSettings>,
+    remote: Option<Res<RemoteTakes>>,
+    mut applied: Local<Option<AllowedSources>>,
+    mut notices: MessageWriter<TakeNotice>,
+) {
+    let Some(remote) = remote else {
+        return;
+    };
+    let trigger = &remote.trigger;
+    let wanted = settings
+        .remote_trigger_from
+        .unwrap_or_else(|| AllowedSources::default_for(trigger.address()));
+    if *applied == Some(wanted) {
+        return;
+    }
+    if applied.is_some() || trigger.allowed() != wanted {
+        trigger.set_allowed(wanted);
+        notices.write(TakeNotice(format!(
+            "remote trigger: capture packets taken from {wanted}"
+        )));
+    }
+    *applied = Some(wanted);
 }
 
 /// Applies the settings as they change: the output server is (re)started or stopped.
@@ -189,4 +246,77 @@ fn apply_output_settings(world: &mut World) {
         }
     }
     world.resource_mut::<Applied>().0 = Some(wanted);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn the_remote_trigger_follows_the_settings_field() {
+        let trigger =
+            takes::remote::RemoteTrigger::start("127.0.0.1:0".parse().unwrap(), None).unwrap();
+        let mut app = App::new();
+        app.add_message::<TakeNotice>()
+            .insert_resource(OutputSettings::default())
+            .insert_resource(RemoteTakes::new(trigger, "takes".into()))
+            .add_systems(Update, follow_remote_trigger_settings);
+        app.update();
+        let allowed = |app: &App| app.world().resource::<RemoteTakes>().trigger.allowed();
+        assert_eq!(allowed(&app), AllowedSources::loopback());
+        let one: AllowedSources = "127.0.0.1".parse().unwrap();
+        app.world_mut()
+            .resource_mut::<OutputSettings>()
+            .remote_trigger_from = Some(one);
+        app.update();
+        assert_eq!(allowed(&app), one);
+        // emptied: the default for the bind address again
+        app.world_mut()
+            .resource_mut::<OutputSettings>()
+            .remote_trigger_from = None;
+        app.update();
+        assert_eq!(allowed(&app), AllowedSources::loopback());
+    }
+
+    #[test]
+    fn every_checked_stop_rule_applies() {
+        let mut settings = OutputSettings::default();
+        assert_eq!(trigger_settings(&settings).stop, StopRules::SECOND_PULSE);
+        let t = &mut settings.trigger;
+        t.stop_after_samples = Some(500);
+        t.stop_after_seconds = Some(2.5);
+        t.stop_on_second_transition = true;
+        assert_eq!(
+            trigger_settings(&settings).stop,
+            StopRules {
+                samples: Some(500),
+                time: Some(Duration::from_millis(2500)),
+                second_pulse: true,
+            }
+        );
+        settings.trigger.stop_on_second_transition = false;
+        settings.trigger.stop_after_seconds = None;
+        assert_eq!(
+            trigger_settings(&settings).stop,
+            StopRules {
+                samples: Some(500),
+                time: None,
+                second_pulse: false,
+            }
+        );
+        // none checked: the second trigger, or a take would never close
+        settings.trigger.stop_after_samples = None;
+        assert_eq!(trigger_settings(&settings).stop, StopRules::SECOND_PULSE);
+    }
+
+    #[test]
+    fn a_time_limit_no_duration_holds_does_not_crash_the_capture() {
+        // the file refuses these; a resource made in code must not panic either
+        for seconds in [1e300, f64::INFINITY, f64::NAN, -1.0] {
+            let mut settings = OutputSettings::default();
+            settings.trigger.stop_after_seconds = Some(seconds);
+            assert_eq!(trigger_settings(&settings).stop.time, None, "{seconds}");
+        }
+    }
 }

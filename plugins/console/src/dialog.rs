@@ -6,6 +6,7 @@ use crate::settings::OutputSettings;
 use egui::{Color32, DragValue, Ui};
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use takes::remote::AllowedSources;
 
 /// The settings being edited and the file they live in.
 pub struct SettingsDialog {
@@ -54,6 +55,7 @@ pub fn output_settings_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         changed |= ui
             .checkbox(&mut s.request_per_sample, "Client must request each sample")
             .changed();
+        changed |= server_limits_form(ui, s);
     });
     ui.separator();
     ui.heading("Joint data files");
@@ -72,6 +74,9 @@ pub fn output_settings_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
     });
     changed |= ui.checkbox(&mut s.motionbuilder, "MotionBuilder").changed();
     changed |= ui
+        .checkbox(&mut s.position_bend_twist, "Position/Bend/Twist")
+        .changed();
+    changed |= ui
         .checkbox(&mut s.comma_delimited, "Comma delimited")
         .changed();
     ui.separator();
@@ -83,6 +88,43 @@ pub fn output_settings_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
             .default_open(false)
             .show(ui, |ui| changed |= triggered_output_form(ui, s));
     });
+    ui.separator();
+    changed |= remote_trigger_from_field(ui, &mut s.remote_trigger_from);
+    changed
+}
+
+/// Where the remote trigger (`--remote-trigger`) takes capture packets from, as
+/// `ADDR[/PREFIX]` text, taken once it parses; empty is the default.
+fn remote_trigger_from_field(ui: &mut Ui, allowed: &mut Option<AllowedSources>) -> bool {
+    let id = ui.id().with("remote trigger from");
+    let mut text = ui
+        .data(|d| d.get_temp::<String>(id))
+        .unwrap_or_else(|| allowed.map(|a| a.to_string()).unwrap_or_default());
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let label = ui.label("Remote trigger accepted from");
+        ui.text_edit_singleline(&mut text).labelled_by(label.id);
+        let parsed = match text.trim() {
+            "" => Ok(None),
+            text => text.parse::<AllowedSources>().map(Some),
+        };
+        match parsed {
+            Ok(parsed) if parsed != *allowed => {
+                *allowed = parsed;
+                changed = true;
+            }
+            Ok(_) => {}
+            Err(e) => {
+                ui.colored_label(Color32::LIGHT_RED, e);
+            }
+        }
+    });
+    ui.label(
+        "CaptureStart / CaptureStop packets from other sources are refused and counted. \
+         Empty: the listener's own host or /24 (loopback only when it listens on every \
+         address). ADDR or ADDR/PREFIX, e.g. 192.168.1.0/24.",
+    );
+    ui.data_mut(|d| d.insert_temp(id, text));
     changed
 }
 
@@ -111,6 +153,7 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         "Stop collecting data after",
         "samples",
         1000,
+        0..=u64::MAX,
     );
     changed |= optional_number(
         ui,
@@ -118,6 +161,8 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         "Stop collecting data after time limit",
         "s",
         10.0,
+        // typed or dragged, the time stays one a take can run for
+        crate::settings::STOP_AFTER_SECONDS,
     );
     changed |= ui
         .checkbox(
@@ -125,6 +170,7 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
             "Stop collecting data after 2nd high to low transition on RX line",
         )
         .changed();
+    ui.label("The first checked rule to come closes the take; none checked: the 2nd transition.");
     changed |= ui
         .checkbox(&mut t.append, "Append data to current file")
         .changed();
@@ -143,6 +189,89 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
     changed |= ui
         .checkbox(&mut t.save_joint_data, "Save joint data after each file")
         .changed();
+    changed
+}
+
+/// What keeps the server from being turned on a third party (a request's source
+/// address can be forged): caps per target address, and the client timeout.
+fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
+    let mut changed = false;
+    let loopback = s.server_address.ip().to_canonical().is_loopback();
+    changed |= optional_cap(
+        ui,
+        &mut s.max_clients_per_host,
+        "Clients per host at most",
+        "",
+        stream::server::DEFAULT_CLIENTS_PER_HOST,
+        1,
+    );
+    changed |= optional_cap(
+        ui,
+        &mut s.max_bytes_per_host,
+        "Bytes per second per host at most",
+        "B/s",
+        stream::server::DEFAULT_BYTES_PER_HOST,
+        crate::settings::MIN_BYTES_PER_HOST,
+    );
+    if s.max_clients_per_host.is_none() || s.max_bytes_per_host.is_none() {
+        ui.weak(format!(
+            "Unchecked: {} clients and {} B/s per host bound off loopback, no cap on loopback.",
+            stream::server::DEFAULT_CLIENTS_PER_HOST,
+            stream::server::DEFAULT_BYTES_PER_HOST
+        ));
+    }
+    changed |= ui
+        .checkbox(&mut s.trusted_network, "Trusted network")
+        .changed();
+    ui.weak(
+        "Continuous clients stream until the server stops when it is bound to loopback \
+         (only this computer can ask). Bound to a network address they are dropped unless \
+         they renew their request, since anyone who can send this computer a packet can \
+         forge a request naming another machine. Tick \"Trusted network\" only where \
+         nobody would: clients then stream until the server stops there too.",
+    );
+    ui.add_enabled_ui(!loopback && !s.trusted_network, |ui| {
+        ui.horizontal(|ui| {
+            let label = ui.label("Drop clients that stop renewing after");
+            let range = crate::settings::CLIENT_TIMEOUT_SECONDS;
+            changed |= ui
+                .add(
+                    DragValue::new(&mut s.client_timeout)
+                        .range(*range.start()..=*range.end())
+                        .speed(0.1),
+                )
+                .labelled_by(label.id)
+                .changed();
+            ui.label("s");
+        });
+    });
+    changed
+}
+
+/// A cap that is off (the default for the bind address) or a number from `min` up.
+fn optional_cap<T>(
+    ui: &mut Ui,
+    value: &mut Option<T>,
+    label: &str,
+    unit: &str,
+    default: T,
+    min: T,
+) -> bool
+where
+    T: egui::emath::Numeric,
+{
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let mut on = value.is_some();
+        if ui.checkbox(&mut on, label).changed() {
+            *value = on.then_some(value.unwrap_or(default));
+            changed = true;
+        }
+        if let Some(number) = value {
+            changed |= ui.add(DragValue::new(number).range(min..=T::MAX)).changed();
+            ui.label(unit);
+        }
+    });
     changed
 }
 
@@ -178,6 +307,7 @@ fn optional_number<T>(
     label: &str,
     unit: &str,
     default: T,
+    range: std::ops::RangeInclusive<T>,
 ) -> bool
 where
     T: egui::emath::Numeric,
@@ -190,11 +320,57 @@ where
             changed = true;
         }
         if let Some(number) = value {
-            changed |= ui
-                .add(DragValue::new(number).range(T::from_f64(0.0)..=T::MAX))
-                .changed();
+            changed |= ui.add(DragValue::new(number).range(range)).changed();
             ui.label(unit);
         }
     });
     changed
+}
+
+#[cfg(test)]
+mod remote_trigger_tests {
+    use super::*;
+    use egui::accesskit::Role;
+    use egui_kittest::kittest::Queryable;
+    use egui_kittest::Harness;
+
+    #[test]
+    fn the_remote_trigger_sources_field_refuses_bad_text_and_saves_good() {
+        let dir = std::env::temp_dir().join(format!("dialog-remote-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let path = dir.join("output-settings.toml");
+        // tall enough for the whole form: what is scrolled off is not in the tree
+        let mut harness = Harness::builder()
+            .with_size(egui::vec2(900.0, 2000.0))
+            .build_ui_state(
+                |ui, dialog: &mut SettingsDialog| {
+                    dialog.show(ui);
+                },
+                SettingsDialog::open(path.clone()).unwrap(),
+            );
+        harness.run();
+        let label = "Remote trigger accepted from";
+        harness
+            .get_by_role_and_label(Role::TextInput, label)
+            .focus();
+        harness.run();
+        harness
+            .get_by_role_and_label(Role::TextInput, label)
+            .type_text("10.0.0.1/33");
+        harness.run();
+        harness.get_by_label("`10.0.0.1/33`: /33 is longer than the 32 bits of 10.0.0.1");
+        assert_eq!(harness.state().settings.remote_trigger_from, None);
+        harness.key_press(egui::Key::Backspace);
+        harness.key_press(egui::Key::Backspace);
+        harness
+            .get_by_role_and_label(Role::TextInput, label)
+            .type_text("24");
+        harness.run();
+        let saved = OutputSettings::load(&path).unwrap();
+        assert_eq!(
+            saved.remote_trigger_from.map(|a| a.to_string()).as_deref(),
+            Some("10.0.0.0/24")
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

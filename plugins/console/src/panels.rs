@@ -48,13 +48,18 @@ pub enum CalibrationPhase {
         seconds_left: u64,
     },
     Live,
+    /// Homed, but the flat offsets changed since: the pose is off until homing is
+    /// captured again.
+    HomingStale,
 }
 
 /// What the calibration panel asks for.
 #[derive(Clone, Debug, PartialEq)]
 pub enum CalibrationAction {
-    /// The tapes lie flat: capture their flat offsets.
+    /// The tapes lie flat: capture their flat offsets (asked only once confirmed).
     CaptureFlat,
+    /// Put back the flat offsets the last capture replaced.
+    RestorePreviousFlat,
     /// Count down this many seconds, then capture homing.
     HomeIn(u64),
     ClearHoming,
@@ -71,18 +76,57 @@ pub fn calibration_panel(ui: &mut Ui, phase: &CalibrationPhase) -> Option<Calibr
             format!("homing in {seconds_left}… stand arms forward, palms down"),
         ),
         CalibrationPhase::Live => ui.colored_label(Color32::LIGHT_GREEN, "homed: live"),
+        CalibrationPhase::HomingStale => ui.colored_label(
+            Color32::YELLOW,
+            "homing stale: the flat offsets changed; home again",
+        ),
     };
-    ui.horizontal(|ui| {
-        if ui.button("Capture flat offsets").clicked() {
-            action = Some(CalibrationAction::CaptureFlat);
+    // a flat capture overwrites every tape's calibration: asked for twice, the second
+    // time knowing what it does
+    let confirming_id = ui.id().with("confirm flat capture");
+    let mut confirming = ui.data(|d| d.get_temp::<bool>(confirming_id)).unwrap_or(false);
+    if confirming {
+        ui.colored_label(
+            Color32::YELLOW,
+            "Capture flat offsets? Lay every tape flat and straight on a table, still. \
+             This replaces the flat offsets in every connected tape's calibration file \
+             (the old ones are kept: Restore previous puts them back), and homing must be \
+             captured again after. Refused if a tape moves.",
+        );
+        // Cancel where the capture button was, so that a double click cancels; ids of
+        // their own, so that no click meant for the panel's buttons lands on these
+        ui.push_id("confirm flat capture", |ui| {
+            ui.horizontal(|ui| {
+                if ui.button("Cancel").clicked() {
+                    confirming = false;
+                }
+                if ui.button("Capture: the tapes lie flat and still").clicked() {
+                    action = Some(CalibrationAction::CaptureFlat);
+                    confirming = false;
+                }
+            });
+        });
+    } else {
+        ui.horizontal(|ui| {
+            if ui.button("Capture flat offsets").clicked() {
+                confirming = true;
+            }
+            if ui.button("Home in 5 s").clicked() {
+                action = Some(CalibrationAction::HomeIn(5));
+            }
+            if ui.button("Clear homing").clicked() {
+                action = Some(CalibrationAction::ClearHoming);
+            }
+        });
+        if ui.button("Restore previous flat offsets").clicked() {
+            action = Some(CalibrationAction::RestorePreviousFlat);
         }
-        if ui.button("Home in 5 s").clicked() {
-            action = Some(CalibrationAction::HomeIn(5));
-        }
-        if ui.button("Clear homing").clicked() {
-            action = Some(CalibrationAction::ClearHoming);
-        }
-    });
+    }
+    if ui.data(|d| d.get_temp::<bool>(confirming_id)).unwrap_or(false) != confirming {
+        // the question shows (or goes) at once, not at the next input
+        ui.ctx().request_repaint();
+    }
+    ui.data_mut(|d| d.insert_temp(confirming_id, confirming));
     action
 }
 
@@ -96,10 +140,14 @@ pub struct TransportView {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlaybackView {
     pub take: PathBuf,
-    /// The frame shown, of `frames`.
+    /// The frame shown, of `frames` (a take's frames are its samples: see
+    /// `takes::player`).
     pub position: Option<usize>,
     pub frames: usize,
-    pub rate_hz: f64,
+    /// The time of the frame shown and of the last frame: the time stamps their samples
+    /// have in the joint data.
+    pub time: std::time::Duration,
+    pub duration: std::time::Duration,
     pub playing: bool,
 }
 
@@ -124,9 +172,11 @@ pub fn transport_panel(
                 command = Some(c);
             }
         };
+        // glyphs that egui's default fonts have (▶, ⏩ and ● would be drawn as boxes)
         button(ui, can_move, "⏮", "Rewind", TakeCommand::Rewind);
-        button(ui, can_move, "⏴", "Step back", TakeCommand::StepBack);
-        let record = view.recording.is_none() && playing.is_none() && !new_take.trim().is_empty();
+        button(ui, can_move, "|⏴", "Step back", TakeCommand::StepBack);
+        // with a take open too, as after the manual's stop (it is closed for recording)
+        let record = view.recording.is_none() && !new_take.trim().is_empty();
         button(
             ui,
             record,
@@ -134,18 +184,18 @@ pub fn transport_panel(
             "Record",
             TakeCommand::StartRecording(PathBuf::from(new_take.trim())),
         );
-        button(ui, can_move, "⏵", "Step forward", TakeCommand::StepForward);
-        button(ui, can_move, "▶", "Play", TakeCommand::Play);
-        button(ui, can_move, "⏩", "Fast forward", TakeCommand::FastForward);
+        button(ui, can_move, "⏵|", "Step forward", TakeCommand::StepForward);
+        button(ui, can_move, "⏵", "Play", TakeCommand::Play);
+        button(ui, can_move, "⏵⏵", "Fast forward", TakeCommand::FastForward);
         let stop = view.recording.is_some() || playing.is_some_and(|p| p.playing);
         button(ui, stop, "⏹", "Stop", TakeCommand::Stop);
     });
     if let Some(recording) = &view.recording {
         ui.colored_label(
             Color32::LIGHT_RED,
-            format!("● recording {}", recording.display()),
+            format!("⏺ recording {}", recording.display()),
         );
-    } else if playing.is_none() {
+    } else {
         ui.horizontal(|ui| {
             ui.label("new take");
             ui.text_edit_singleline(new_take);
@@ -155,7 +205,11 @@ pub fn transport_panel(
         ui.label(p.take.display().to_string());
         let mut frame = p.position.unwrap_or(0);
         let last = p.frames.saturating_sub(1);
-        let time = format!("{:.2} s", frame as f64 / p.rate_hz.max(1.0));
+        let time = format!(
+            "{:.2} s of {:.2} s",
+            p.time.as_secs_f64(),
+            p.duration.as_secs_f64()
+        );
         let slider = egui::Slider::new(&mut frame, 0..=last).text(time);
         if ui.add_enabled(view.recording.is_none(), slider).changed() {
             command = Some(TakeCommand::Seek(frame));
@@ -180,10 +234,27 @@ pub enum TakesAction {
     Open(PathBuf),
     /// Record joint data from the take, in the formats the Output Settings check.
     Export(PathBuf),
+    /// Stop that take's export where it is, its files completed (the manual's "Stop
+    /// Recording").
+    StopExport(PathBuf),
 }
 
-/// The takes, each with Open (for playback) and Export (joint data).
-pub fn takes_panel(ui: &mut Ui, takes: &[TakeEntry], busy: &[PathBuf]) -> Option<TakesAction> {
+/// An export running: how far it has got.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExportShown {
+    pub take: PathBuf,
+    /// Raw frames replayed, of `frames`.
+    pub done: usize,
+    pub frames: usize,
+}
+
+/// The takes, each with Open (for playback) and Export (joint data); an export running
+/// shows its progress and a button that stops it.
+pub fn takes_panel(
+    ui: &mut Ui,
+    takes: &[TakeEntry],
+    running: &[ExportShown],
+) -> Option<TakesAction> {
     let mut action = None;
     if takes.is_empty() {
         ui.label("no takes yet");
@@ -199,8 +270,20 @@ pub fn takes_panel(ui: &mut Ui, takes: &[TakeEntry], busy: &[PathBuf]) -> Option
             if ui.button("Open").clicked() {
                 action = Some(TakesAction::Open(take.folder.clone()));
             }
-            if busy.contains(&take.folder) {
-                ui.spinner();
+            if let Some(export) = running.iter().find(|e| e.take == take.folder) {
+                let fraction = export.done as f32 / export.frames.max(1) as f32;
+                ui.add(
+                    egui::ProgressBar::new(fraction)
+                        .desired_width(110.0)
+                        .text(format!("{}/{} frames", export.done, export.frames)),
+                );
+                if ui
+                    .button("Stop export")
+                    .on_hover_text("Stop Recording: the joint data so far is kept, complete")
+                    .clicked()
+                {
+                    action = Some(TakesAction::StopExport(take.folder.clone()));
+                }
             } else if ui.button("Export").clicked() {
                 action = Some(TakesAction::Export(take.folder.clone()));
             }
@@ -221,10 +304,11 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
     ui.strong(joint.name());
     if let Some(now) = inspector.current() {
         let [x, y, z] = now.position;
-        let [yaw, pitch, roll] = now.angles;
+        // in the order `roll_pitch_yaw` gives them, as the GPO file writes them
+        let [roll, pitch, yaw] = now.angles;
         ui.monospace(format!("x {x:8.1}  y {y:8.1}  z {z:8.1} mm"));
         ui.monospace(format!(
-            "yaw {yaw:6.1}°  pitch {pitch:6.1}°  roll {roll:6.1}°"
+            "roll {roll:6.1}°  pitch {pitch:6.1}°  yaw {yaw:6.1}°"
         ));
     }
     let samples: Vec<(f32, [f32; 3])> = inspector
@@ -234,31 +318,40 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
     plot(ui, &samples, inspector.span.as_secs_f32());
 }
 
-/// The plot's width (points): fixed, so that a window sized to its content stays put.
+/// The plot's width (points): fixed, so that a panel sized to its content stays put.
 const PLOT_WIDTH: f32 = 300.0;
+const PLOT_HEIGHT: f32 = 120.0;
+/// Below the plot: the time axis's ticks and their seconds.
+const AXIS_HEIGHT: f32 = 16.0;
 
 /// The least range an axis of the plot spans.
 const MIN_RANGE_MM: f32 = 50.0;
 
-/// x, y and z against time, each in its own colour and scaled to its own range (at
-/// least [`MIN_RANGE_MM`]).
+/// The axes' names and colours, in the legend and the plot.
+const AXES: [(&str, Color32); 3] = [
+    ("x", Color32::LIGHT_RED),
+    ("y", Color32::LIGHT_GREEN),
+    ("z", Color32::LIGHT_BLUE),
+];
+
+/// x, y and z against time (seconds since the joint was clicked, on the axis below),
+/// each in its own colour and scaled to its own range (at least [`MIN_RANGE_MM`]); the
+/// legend under it names each line and the range it spans, bottom to top.
 fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
-    let (response, painter) = ui.allocate_painter(Vec2::new(PLOT_WIDTH, 120.0), Sense::hover());
-    let rect = response.rect;
-    painter.rect_filled(rect, 2.0, Color32::from_gray(24));
+    let size = Vec2::new(PLOT_WIDTH, PLOT_HEIGHT + AXIS_HEIGHT);
+    let (response, painter) = ui.allocate_painter(size, Sense::hover());
+    let area = egui::Rect::from_min_size(response.rect.min, Vec2::new(PLOT_WIDTH, PLOT_HEIGHT));
+    painter.rect_filled(area, 2.0, Color32::from_gray(24));
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         return;
     };
     // a margin, so that the extremes are drawn whole
-    let rect = rect.shrink(4.0);
+    let rect = area.shrink(4.0);
     let start = first.0.max(last.0 - span_s);
     let x = |t: f32| rect.left() + (t - start) / span_s * rect.width();
-    let colours = [
-        Color32::LIGHT_RED,
-        Color32::LIGHT_GREEN,
-        Color32::LIGHT_BLUE,
-    ];
-    for (axis, colour) in colours.iter().enumerate() {
+    time_axis(&painter, rect, area.bottom(), start, span_s);
+    let mut ranges = [(0.0, 0.0); 3];
+    for (axis, (_, colour)) in AXES.iter().enumerate() {
         // each axis over its own range, so that a small motion still shows its shape
         let (low, high) = samples
             .iter()
@@ -267,6 +360,7 @@ fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
         // at least MIN_RANGE_MM tall, centred, so that a still axis draws flat
         let height = (high - low).max(MIN_RANGE_MM);
         let low = (low + high - height) / 2.0;
+        ranges[axis] = (low, low + height);
         let y = |v: f32| rect.bottom() - (v - low) / height * rect.height();
         // two points a pixel at the most
         let step = samples.len().div_ceil(2 * PLOT_WIDTH as usize).max(1);
@@ -277,6 +371,47 @@ fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
             .map(|(t, p)| Pos2::new(x(*t), y(p[axis])))
             .collect();
         painter.add(egui::Shape::line(line, Stroke::new(2.0, *colour)));
+    }
+    ui.horizontal_wrapped(|ui| {
+        for ((name, colour), (low, high)) in AXES.iter().zip(ranges) {
+            // rounded outwards, so that the range shown holds the whole line
+            let (low, high) = (low.floor(), high.ceil());
+            let text = egui::RichText::new(format!("{name}: {low:.0} to {high:.0} mm"));
+            // an entry wraps whole, not in the middle of a number
+            ui.add(egui::Label::new(text.color(*colour)).extend());
+        }
+    });
+}
+
+/// Ticks along the plot's bottom edge (`rect` is the plotted area), labelled in whole
+/// seconds since inspection began, about five of them over the span.
+fn time_axis(painter: &egui::Painter, rect: egui::Rect, bottom: f32, start: f32, span_s: f32) {
+    let colour = Color32::GRAY;
+    let x = |t: f32| rect.left() + (t - start) / span_s * rect.width();
+    let every = (span_s / 5.0).ceil().max(1.0);
+    let mut tick = (start / every).ceil() * every;
+    while tick <= start + span_s + 1e-3 {
+        let at = x(tick);
+        painter.line_segment(
+            [Pos2::new(at, bottom - 3.0), Pos2::new(at, bottom + 2.0)],
+            Stroke::new(1.0, colour),
+        );
+        // the end labels kept within the plot's width
+        let align = if at - rect.left() < 8.0 {
+            egui::Align2::LEFT_TOP
+        } else if rect.right() - at < 8.0 {
+            egui::Align2::RIGHT_TOP
+        } else {
+            egui::Align2::CENTER_TOP
+        };
+        painter.text(
+            Pos2::new(at, bottom + 2.0),
+            align,
+            format!("{tick:.0} s"),
+            egui::FontId::proportional(10.0),
+            colour,
+        );
+        tick += every;
     }
 }
 

@@ -18,6 +18,22 @@ pub struct OutputSettings {
     pub server_address: SocketAddr,
     /// "Client must request each sample".
     pub request_per_sample: bool,
+    /// Continuous clients one target IP address may have; none: 4 bound off loopback,
+    /// no cap on loopback.
+    #[serde(deserialize_with = "clients_per_host_in_range")]
+    pub max_clients_per_host: Option<usize>,
+    /// Bytes a second sent to one target IP address; none: 2,000,000 bound off
+    /// loopback, no cap on loopback.
+    #[serde(deserialize_with = "bytes_per_host_in_range")]
+    pub max_bytes_per_host: Option<u64>,
+    /// Seconds a continuous client is kept without renewing its request, bound off
+    /// loopback (on loopback, or on a trusted network, clients stay until the server
+    /// stops).
+    #[serde(deserialize_with = "client_timeout_in_range")]
+    pub client_timeout: f64,
+    /// "Trusted network": nobody on it forges requests, so continuous clients stay
+    /// until the server stops, off loopback too.
+    pub trusted_network: bool,
     /// The joint-data formats: Global Position and Orientation, C3D, BVH (with toes),
     /// MotionBuilder. The output server sends MotionBuilder lines when that box is
     /// checked and GPO otherwise, as the manual allows those two.
@@ -26,11 +42,17 @@ pub struct OutputSettings {
     pub bvh: bool,
     pub bvh_toes: bool,
     pub motionbuilder: bool,
+    /// "Position / Bend / Twist": each tape's regions as the solve read them.
+    pub position_bend_twist: bool,
     /// "Comma delimited".
     pub comma_delimited: bool,
     /// "Serial Port Triggered" and its Triggered Output Properties.
     pub serial_port_triggered: bool,
     pub trigger: TriggeredOutput,
+    /// The remote trigger (`--remote-trigger`) takes capture packets only from these
+    /// sources (`ADDR[/PREFIX]`); none: the bind address's host or subnet (see
+    /// `takes::remote::AllowedSources::default_for`). `--remote-trigger-from` overrides it.
+    pub remote_trigger_from: Option<takes::remote::AllowedSources>,
 }
 
 /// The Triggered Output Properties.
@@ -40,7 +62,8 @@ pub struct TriggeredOutput {
     pub port: Option<PathBuf>,
     /// "Stop collecting data after N samples".
     pub stop_after_samples: Option<u64>,
-    /// "Stop collecting data after time limit" (seconds).
+    /// "Stop collecting data after time limit" (seconds, in [`STOP_AFTER_SECONDS`]).
+    #[serde(deserialize_with = "stop_after_seconds_in_range")]
     pub stop_after_seconds: Option<f64>,
     /// "Stop collecting data after 2nd high to low transition on RX line".
     pub stop_on_second_transition: bool,
@@ -69,20 +92,86 @@ impl Default for TriggeredOutput {
     }
 }
 
+/// The triggered take's time limit, as the CLI's `--stop-after-seconds` takes it: a
+/// take of no time records nothing, and a `Duration` cannot hold every f64 (1e300 in
+/// the file once crashed the capture at every launch).
+pub const STOP_AFTER_SECONDS: std::ops::RangeInclusive<f64> = 0.01..=1.0e6;
+
+fn stop_after_seconds_in_range<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<f64>, D::Error> {
+    match Option::<f64>::deserialize(d)? {
+        Some(seconds) if !STOP_AFTER_SECONDS.contains(&seconds) => {
+            Err(serde::de::Error::custom(format!(
+                "stop_after_seconds = {seconds}: not from {} to {} seconds",
+                STOP_AFTER_SECONDS.start(),
+                STOP_AFTER_SECONDS.end()
+            )))
+        }
+        seconds => Ok(seconds),
+    }
+}
+
+/// The output server's client timeout, as the CLI's `--client-timeout` takes it.
+pub const CLIENT_TIMEOUT_SECONDS: std::ops::RangeInclusive<f64> = 0.1..=86_400.0;
+
+fn client_timeout_in_range<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    let seconds = f64::deserialize(d)?;
+    if !CLIENT_TIMEOUT_SECONDS.contains(&seconds) {
+        return Err(serde::de::Error::custom(format!(
+            "client_timeout = {seconds:?}: not from {} to {} seconds",
+            CLIENT_TIMEOUT_SECONDS.start(),
+            CLIENT_TIMEOUT_SECONDS.end()
+        )));
+    }
+    Ok(seconds)
+}
+
+/// The least a byte cap per host may be, as the CLI's `--max-bytes-per-host` takes it.
+pub const MIN_BYTES_PER_HOST: u64 = 1_000;
+
+fn clients_per_host_in_range<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<usize>, D::Error> {
+    match Option::<usize>::deserialize(d)? {
+        Some(0) => Err(serde::de::Error::custom(
+            "max_clients_per_host = 0 would refuse every client (at least 1)",
+        )),
+        n => Ok(n),
+    }
+}
+
+fn bytes_per_host_in_range<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<u64>, D::Error> {
+    match Option::<u64>::deserialize(d)? {
+        Some(n) if n < MIN_BYTES_PER_HOST => Err(serde::de::Error::custom(format!(
+            "max_bytes_per_host = {n}: at least {MIN_BYTES_PER_HOST} bytes a second"
+        ))),
+        n => Ok(n),
+    }
+}
+
 impl Default for OutputSettings {
     fn default() -> Self {
         OutputSettings {
             output_server: false,
             server_address: SocketAddr::from(([127, 0, 0, 1], stream::server::DEFAULT_PORT)),
             request_per_sample: false,
+            max_clients_per_host: None,
+            max_bytes_per_host: None,
+            client_timeout: 10.0,
+            trusted_network: false,
             global_position_and_orientation: true,
             c3d: false,
             bvh: true,
             bvh_toes: false,
             motionbuilder: false,
+            position_bend_twist: false,
             comma_delimited: false,
             serial_port_triggered: false,
             trigger: TriggeredOutput::default(),
+            remote_trigger_from: None,
         }
     }
 }
@@ -107,16 +196,15 @@ impl OutputSettings {
         }
     }
 
-    /// Saves through a temporary file, so that a crash never leaves half a file.
+    /// Saves through a temporary file forced to disk before it is renamed (and the
+    /// folder after), so that a crash or power cut never leaves half a file.
     pub fn save(&self, path: &Path) -> Result<()> {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create {}", dir.display()))?;
         }
         let text = toml::to_string(self).expect("settings always serialise");
-        let temporary = path.with_extension("toml.new");
-        std::fs::write(&temporary, text)
-            .and_then(|_| std::fs::rename(&temporary, path))
+        shapewrap::durable::replace_file(path, text.as_bytes())
             .with_context(|| format!("cannot save {}", path.display()))
     }
 
@@ -163,7 +251,10 @@ impl OutputSettings {
         let mut all = Self::default();
         all.trigger.port = Some(PathBuf::new());
         all.trigger.stop_after_samples = Some(0);
-        all.trigger.stop_after_seconds = Some(0.0);
+        all.trigger.stop_after_seconds = Some(*STOP_AFTER_SECONDS.start());
+        all.remote_trigger_from = Some(takes::remote::AllowedSources::loopback());
+        all.max_clients_per_host = Some(1);
+        all.max_bytes_per_host = Some(MIN_BYTES_PER_HOST);
         all
     }
 
@@ -173,5 +264,29 @@ impl OutputSettings {
         } else {
             Delimiter::Space
         }
+    }
+}
+
+#[cfg(test)]
+mod remote_trigger_tests {
+    use super::*;
+
+    #[test]
+    fn remote_trigger_sources_are_set_by_name_and_checked() {
+        let settings = OutputSettings::default()
+            .with("remote_trigger_from=192.168.7.9/24")
+            .unwrap();
+        let allowed = settings.remote_trigger_from.unwrap();
+        assert_eq!(allowed.to_string(), "192.168.7.0/24");
+        let text = toml::to_string(&settings).unwrap();
+        assert!(
+            text.contains("remote_trigger_from = \"192.168.7.0/24\""),
+            "{text}"
+        );
+        assert_eq!(toml::from_str::<OutputSettings>(&text).unwrap(), settings);
+        let error = OutputSettings::default()
+            .with("remote_trigger_from=192.168.7.9/40")
+            .unwrap_err();
+        assert!(format!("{error:#}").contains("/40"), "{error:#}");
     }
 }

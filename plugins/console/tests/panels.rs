@@ -43,7 +43,9 @@ fn enabled(harness: &Harness<'_, Transport>, button: &str) -> bool {
         .is_disabled()
 }
 
-const BUTTONS: [&str; 7] = ["⏮", "⏴", "⏺", "⏵", "▶", "⏩", "⏹"];
+/// Rewind, step back, record, step forward, play, fast forward, stop: glyphs egui's
+/// default fonts have.
+const BUTTONS: [&str; 7] = ["⏮", "|⏴", "⏺", "⏵|", "⏵", "⏵⏵", "⏹"];
 
 #[test]
 fn with_no_take_open_only_record_works_and_it_records_the_named_take() {
@@ -86,18 +88,23 @@ fn an_open_take_plays_steps_and_closes() {
             take: PathBuf::from("takes/walk-01"),
             position: Some(50),
             frames: 300,
-            rate_hz: 100.0,
+            time: std::time::Duration::from_millis(500),
+            duration: std::time::Duration::from_millis(2990),
             playing: false,
         }),
     };
     let mut harness = transport(view);
-    assert!(!enabled(&harness, "⏺"), "no recording over an open take");
+    // the manual: after stop, every button but stop is enabled, record too (the open
+    // take is closed for it)
+    assert!(enabled(&harness, "⏺"), "recording works with a take open");
     assert!(!enabled(&harness, "⏹"), "stopped already");
-    for button in ["⏮", "⏴", "⏵", "▶", "⏩"] {
+    for button in ["⏮", "|⏴", "⏵|", "⏵", "⏵⏵"] {
         harness.get_by_role_and_label(Role::Button, button).click();
         harness.run();
     }
     harness.get_by_label("Close take").click();
+    harness.run();
+    harness.get_by_role_and_label(Role::Button, "⏺").click();
     harness.run();
     assert_eq!(
         harness.state().asked,
@@ -108,11 +115,15 @@ fn an_open_take_plays_steps_and_closes() {
             TakeCommand::Play,
             TakeCommand::FastForward,
             TakeCommand::Close,
+            TakeCommand::StartRecording(PathBuf::from("walk-01")),
         ]
     );
     assert!(
-        harness.get_all_by_label_contains("0.50 s").next().is_some(),
-        "the timeline at frame 50 of 100 Hz"
+        harness
+            .get_all_by_label_contains("0.50 s of 2.99 s")
+            .next()
+            .is_some(),
+        "the timeline at frame 50: its time and the take's"
     );
 }
 
@@ -127,7 +138,13 @@ fn calibration_buttons_and_the_homing_countdown() {
     );
     harness.run();
     harness.get_by_label_contains("homing in 3");
-    for button in ["Capture flat offsets", "Home in 5 s", "Clear homing"] {
+    for button in [
+        "Capture flat offsets",
+        "Capture: the tapes lie flat and still",
+        "Home in 5 s",
+        "Clear homing",
+        "Restore previous flat offsets",
+    ] {
         harness.get_by_label(button).click();
         harness.run();
     }
@@ -136,7 +153,8 @@ fn calibration_buttons_and_the_homing_countdown() {
         &[
             CalibrationAction::CaptureFlat,
             CalibrationAction::HomeIn(5),
-            CalibrationAction::ClearHoming
+            CalibrationAction::ClearHoming,
+            CalibrationAction::RestorePreviousFlat,
         ]
     );
 }
@@ -155,12 +173,17 @@ fn a_takes_export_button_asks_for_that_take() {
     ];
     let mut harness = Harness::new_ui_state(
         move |ui, asked: &mut Vec<TakesAction>| {
-            asked.extend(takes_panel(ui, &takes, &[PathBuf::from("takes/a")]));
+            let running = [console::panels::ExportShown {
+                take: PathBuf::from("takes/a"),
+                done: 10,
+                frames: 100,
+            }];
+            asked.extend(takes_panel(ui, &takes, &running));
         },
         Vec::new(),
     );
     harness.run_steps(3);
-    // take a is exporting already: its button is a spinner
+    // take a is exporting already: its button is its progress
     let exports: Vec<_> = harness.get_all_by_label("Export").collect();
     assert_eq!(exports.len(), 1);
     exports[0].click();
@@ -311,4 +334,330 @@ fn a_bone_is_remapped_and_the_map_saved() {
             BoneMapAction::Save(PathBuf::from("character.bonemap.toml"))
         ]
     );
+}
+
+/// Every piece of text the last frame painted (labels, buttons, painted axis labels).
+fn painted_texts(output: &egui::FullOutput) -> Vec<String> {
+    fn collect(shape: &egui::Shape, out: &mut Vec<String>) {
+        match shape {
+            egui::Shape::Text(text) => out.push(text.galley.text().to_string()),
+            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| collect(s, out)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for clipped in &output.shapes {
+        collect(&clipped.shape, &mut out);
+    }
+    out
+}
+
+/// The characters of `texts` that egui's default fonts cannot draw (they would show as
+/// a box).
+fn missing_glyphs(ctx: &egui::Context, texts: &[String]) -> Vec<char> {
+    let font = egui::FontId::proportional(14.0);
+    let mut missing: Vec<char> = texts
+        .iter()
+        .flat_map(|t| t.chars())
+        .filter(|c| !c.is_whitespace())
+        .filter(|c| !ctx.fonts_mut(|f| f.has_glyph(&font, *c)))
+        .collect();
+    missing.sort();
+    missing.dedup();
+    missing
+}
+
+#[test]
+fn the_transport_draws_every_glyph_it_uses() {
+    for view in [
+        TransportView {
+            recording: Some(PathBuf::from("takes/walk-01")),
+            playing: None,
+        },
+        TransportView::default(),
+    ] {
+        let harness = transport(view);
+        let texts = painted_texts(harness.output());
+        assert!(
+            texts.iter().any(|t| t.contains("⏹")),
+            "the buttons are painted: {texts:?}"
+        );
+        assert_eq!(
+            missing_glyphs(&harness.ctx, &texts),
+            Vec::<char>::new(),
+            "drawn as boxes: {texts:?}"
+        );
+    }
+}
+
+fn inspecting(joint: shapewrap::Joint, pose: &shapewrap::BodyPose) -> avatar::JointInspector {
+    let mut inspector = avatar::JointInspector::default();
+    inspector.select(Some(joint));
+    inspector.record(pose, std::time::Instant::now());
+    inspector
+}
+
+/// The number after `name` in `text`: "roll   10.0°" → 10.0.
+fn number_after(text: &str, name: &str) -> f32 {
+    let rest = &text[text
+        .find(name)
+        .unwrap_or_else(|| panic!("{name} in {text}"))
+        + name.len()..];
+    let number: String = rest
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-')
+        .collect();
+    number
+        .parse()
+        .unwrap_or_else(|_| panic!("{name} in {text}"))
+}
+
+#[test]
+fn the_joint_window_names_roll_pitch_and_yaw_as_the_gpo_file_does() {
+    use shapewrap::Joint;
+    let mut pose = shapewrap::BodyPose::default();
+    pose.rotations[Joint::LeftElbow.index()] = export::gpo::from_roll_pitch_yaw([10.0, 20.0, 30.0]);
+    let inspector = inspecting(Joint::LeftElbow, &pose);
+    let harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
+    let texts = painted_texts(harness.output());
+    let angles = texts
+        .iter()
+        .find(|t| t.contains("pitch"))
+        .unwrap_or_else(|| panic!("the angles in {texts:?}"))
+        .clone();
+    assert!(
+        (number_after(&angles, "roll") - 10.0).abs() < 0.05,
+        "{angles}"
+    );
+    assert!(
+        (number_after(&angles, "pitch") - 20.0).abs() < 0.05,
+        "{angles}"
+    );
+    assert!(
+        (number_after(&angles, "yaw") - 30.0).abs() < 0.05,
+        "{angles}"
+    );
+}
+
+#[test]
+fn the_joint_plot_has_a_legend_and_a_time_axis() {
+    use shapewrap::sim::{Motion, SimPerformer};
+    use shapewrap::Joint;
+    let performer = SimPerformer::new(shapewrap::Subject::default(), 1);
+    let mut inspector = avatar::JointInspector::default();
+    inspector.select(Some(Joint::LeftWrist));
+    let start = std::time::Instant::now();
+    for k in 0..100 {
+        let pose = performer.truth(Motion::Walk, k as f32 / 10.0);
+        inspector.record(&pose, start + std::time::Duration::from_millis(100 * k));
+    }
+    let (low, high) = inspector
+        .history()
+        .map(|s| s.position[1])
+        .fold((f32::MAX, f32::MIN), |(l, h), v| (l.min(v), h.max(v)));
+    let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
+    harness.run();
+    // the legend: each line's axis and the range it spans (its scale), in its colour
+    let texts = painted_texts(harness.output());
+    let legend = |axis: &str| -> String {
+        texts
+            .iter()
+            .find(|t| t.starts_with(&format!("{axis}:")) && t.ends_with("mm"))
+            .unwrap_or_else(|| panic!("a legend for {axis} in {texts:?}"))
+            .clone()
+    };
+    for axis in ["x", "y", "z"] {
+        legend(axis);
+    }
+    let y = legend("y");
+    let shown_low = number_after(&y, "y:");
+    assert!(shown_low <= low + 0.5, "{y}: from {low}");
+    let shown_high = number_after(&y, "to");
+    assert!(shown_high >= high - 0.5, "{y}: to {high}");
+    // the time axis: seconds since the joint was clicked, 0 to 10 s
+    for tick in ["0 s", "4 s", "8 s"] {
+        assert!(texts.iter().any(|t| t == tick), "{tick} in {texts:?}");
+    }
+    assert_eq!(
+        missing_glyphs(&harness.ctx, &texts),
+        Vec::<char>::new(),
+        "drawn as boxes: {texts:?}"
+    );
+}
+
+#[test]
+fn a_running_export_shows_its_progress_and_can_be_stopped() {
+    use console::panels::ExportShown;
+    let takes = vec![TakeEntry {
+        folder: PathBuf::from("takes/a"),
+        exported: Vec::new(),
+    }];
+    let running = vec![ExportShown {
+        take: PathBuf::from("takes/a"),
+        done: 250,
+        frames: 1000,
+    }];
+    let mut harness = Harness::new_ui_state(
+        move |ui, asked: &mut Vec<TakesAction>| {
+            asked.extend(takes_panel(ui, &takes, &running));
+        },
+        Vec::new(),
+    );
+    harness.run_steps(3);
+    assert!(
+        harness.query_by_label("Export").is_none(),
+        "exporting already"
+    );
+    harness.get_by_label_contains("250/1000");
+    harness.get_by_label("Stop export").click();
+    harness.run_steps(3);
+    assert_eq!(
+        harness.state(),
+        &[TakesAction::StopExport(PathBuf::from("takes/a"))]
+    );
+}
+
+#[test]
+fn the_dialogs_position_bend_twist_box_is_saved() {
+    let dir = scratch("dialog-pbt");
+    let path = dir.join("output-settings.toml");
+    let mut harness = Harness::new_ui_state(
+        |ui, dialog: &mut SettingsDialog| {
+            dialog.show(ui);
+        },
+        SettingsDialog::open(path.clone()).unwrap(),
+    );
+    harness.run();
+    assert!(
+        !console::settings::OutputSettings::load(&path)
+            .unwrap()
+            .position_bend_twist
+    );
+    harness.get_by_label("Position/Bend/Twist").click();
+    harness.run();
+    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    assert!(saved.position_bend_twist);
+    // and back off again
+    harness.get_by_label("Position/Bend/Twist").click();
+    harness.run();
+    assert!(
+        !console::settings::OutputSettings::load(&path)
+            .unwrap()
+            .position_bend_twist
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn capturing_flat_offsets_asks_first_and_can_be_cancelled() {
+    let mut harness = Harness::new_ui_state(
+        |ui, asked: &mut Vec<CalibrationAction>| {
+            asked.extend(calibration_panel(ui, &CalibrationPhase::Live));
+        },
+        Vec::new(),
+    );
+    harness.run();
+    harness.get_by_label("Capture flat offsets").click();
+    harness.run();
+    assert!(harness.state().is_empty(), "one click overwrites nothing");
+    harness.get_by_label_contains("replaces the flat offsets in every connected tape");
+    harness.get_by_label("Cancel").click();
+    harness.run();
+    assert!(harness.state().is_empty());
+    harness.get_by_label("Capture flat offsets").click();
+    harness.run();
+    harness
+        .get_by_label("Capture: the tapes lie flat and still")
+        .click();
+    harness.run();
+    assert_eq!(harness.state(), &[CalibrationAction::CaptureFlat]);
+    // asked once, and the question is gone
+    assert!(harness
+        .query_by_label("Capture: the tapes lie flat and still")
+        .is_none());
+}
+
+#[test]
+fn stale_homing_is_shown() {
+    let harness = Harness::new_ui(|ui| {
+        calibration_panel(ui, &CalibrationPhase::HomingStale);
+    });
+    harness.get_by_label_contains("homing stale");
+}
+
+#[test]
+fn the_dialogs_time_limit_stays_one_a_take_can_run_for() {
+    let dir = scratch("dialog-time-limit");
+    let path = dir.join("output-settings.toml");
+    let mut dialog = SettingsDialog::open(path.clone()).unwrap();
+    dialog.settings.serial_port_triggered = true;
+    // what typing 1e300 into the field gives it
+    dialog.settings.trigger.stop_after_seconds = Some(1e300);
+    let mut harness = Harness::new_ui_state(
+        |ui, dialog: &mut SettingsDialog| {
+            dialog.show(ui);
+        },
+        dialog,
+    );
+    harness.run();
+    harness.get_by_label("Triggered Output Properties").click();
+    harness.run();
+    let limit = harness.state().settings.trigger.stop_after_seconds.unwrap();
+    assert!(
+        console::settings::STOP_AFTER_SECONDS.contains(&limit),
+        "{limit} s"
+    );
+    // what the field saved, the next launch reads
+    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    assert_eq!(saved.trigger.stop_after_seconds, Some(limit));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_dialog_keeps_the_servers_caps_and_explains_the_trusted_network() {
+    let dir = scratch("dialog-server");
+    let path = dir.join("output-settings.toml");
+    let mut harness = Harness::new_ui_state(
+        |ui, dialog: &mut SettingsDialog| {
+            dialog.show(ui);
+        },
+        SettingsDialog::open(path.clone()).unwrap(),
+    );
+    harness.run();
+    harness.get_by_label("Implement output server").click();
+    harness.run();
+    harness.get_by_label_contains("can forge a request naming another machine");
+    // the client timeout: greyed out on loopback, where clients never expire
+    let timeout_off = |h: &Harness<'_, SettingsDialog>| {
+        h.get_by_role(Role::SpinButton)
+            .accesskit_node()
+            .is_disabled()
+    };
+    assert!(timeout_off(&harness));
+    let address = harness
+        .get_all_by_role(Role::TextInput)
+        .find(|n| n.value().as_deref() == Some("127.0.0.1:7000"))
+        .unwrap()
+        .accesskit_node()
+        .id();
+    harness.get_by(|n| n.id() == address).focus();
+    harness.run();
+    harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    harness.get_by(|n| n.id() == address).type_text("0.0.0.0:7000");
+    harness.run();
+    assert!(!timeout_off(&harness), "bound to every address, it applies");
+    harness.get_by_label("Trusted network").click();
+    harness.run();
+    assert!(timeout_off(&harness), "a trusted network keeps its clients");
+    harness.get_by_label("Clients per host at most").click();
+    harness.get_by_label("Bytes per second per host at most").click();
+    harness.run();
+    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    assert_eq!(saved.server_address.to_string(), "0.0.0.0:7000");
+    assert!(saved.trusted_network);
+    assert_eq!(saved.max_clients_per_host, Some(4));
+    assert_eq!(saved.max_bytes_per_host, Some(2_000_000));
+    assert_eq!(saved.client_timeout, 10.0);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,15 +3,21 @@
 //! [`AXIS_MM`] along its bone's local X (`Hips_X`) and Y (`Hips_Y`). Axes and units are the
 //! internal frame's (X forward at homing, Y up, Z right; POINT:UNITS `mm`).
 //!
+//! A joint whose bone is measured by a tape that did not feed the sample (not in the
+//! suit, or disconnected) is not measured: its three points get a residual of -1, which
+//! C3D readers take as "invalid" (their coordinates are the homing pose's, which the
+//! body model holds there). The hips, which no tape measures, are always valid.
+//!
 //! The header stores the last frame in 16 bits (65,535 frames: 10 min 55 s at 100 Hz).
 //! Longer takes are written whole: the 16-bit counts then say 65,535, and
 //! POINT:LONG_FRAMES (float) and TRIAL:ACTUAL_END_FIELD (32 bits in two words) carry the
 //! true count, as readers of long trials expect. Past 2²⁴ frames (46 hours at 100 Hz) the
 //! writer refuses a frame with [`C3dError::TooManyFrames`]; what it wrote stays valid.
 
+use crate::tape_of;
 use glam::Vec3;
 use shapewrap::skeleton::Joint;
-use shapewrap::BodyPose;
+use shapewrap::{BodyPart, BodyPose};
 use std::io::{self, Seek, SeekFrom, Write};
 
 /// How far along the bone axes the two orientation points sit.
@@ -22,6 +28,10 @@ pub const SHORT_FRAMES: u64 = 65_535;
 /// The most frames this writer writes: POINT:LONG_FRAMES is a float, exact to 2²⁴
 /// (46 hours at 100 Hz).
 pub const MAX_FRAMES: u64 = 1 << 24;
+/// The fourth word of a point that was measured: residual 0, no camera bits.
+pub const VALID: f32 = 0.0;
+/// The fourth word of a point that was not: negative, the C3D mark of an invalid point.
+pub const INVALID: f32 = -1.0;
 
 const BLOCK: usize = 512;
 const LABEL_LEN: u8 = 24;
@@ -47,6 +57,8 @@ pub enum C3dError {
 pub struct C3dWriter<W: Write + Seek> {
     out: W,
     joints: Vec<Joint>,
+    /// The tape that measures each joint's bone ([`tape_of`]).
+    tapes: Vec<Option<BodyPart>>,
     rate_hz: f32,
     frames: u64,
     frames_at_header: u64,
@@ -82,6 +94,7 @@ impl<W: Write + Seek> C3dWriter<W> {
         out.write_all(&parameters)?;
         Ok(C3dWriter {
             out,
+            tapes: joints.iter().map(|j| tape_of(*j)).collect(),
             joints,
             rate_hz,
             frames: 0,
@@ -105,9 +118,13 @@ impl<W: Write + Seek> C3dWriter<W> {
             )));
         }
         self.buffer.clear();
-        for joint in &self.joints {
+        for (joint, tape) in self.joints.iter().zip(&self.tapes) {
             let at = pose.position(*joint);
             let rotation = pose.rotation(*joint);
+            let residual = match tape {
+                Some(part) if !pose.is_present(*part) => INVALID,
+                _ => VALID,
+            };
             for point in [
                 at,
                 at + rotation * (Vec3::X * AXIS_MM),
@@ -116,8 +133,7 @@ impl<W: Write + Seek> C3dWriter<W> {
                 for v in point.to_array() {
                     self.buffer.extend_from_slice(&v.to_le_bytes());
                 }
-                // residual 0 and no camera bits: a valid, measured point
-                self.buffer.extend_from_slice(&0f32.to_le_bytes());
+                self.buffer.extend_from_slice(&residual.to_le_bytes());
             }
         }
         self.out.write_all(&self.buffer)?;

@@ -4,10 +4,16 @@
 //! Axes: X to the performer's left, Y up, Z forward; positions in millimetres (as every
 //! other format here). Each quaternion `w x y z` is the bone's turn from the base pose,
 //! standing straight with the arms at the sides (palms to the thighs) and the head up,
-//! in world axes: the base pose is all `1 0 0 0`. A missing tape's columns are left out,
-//! as in the Global Position and Orientation format: an arm tape's 32, a leg's 21, the
-//! head's and the back's (chest) 7, a ShapeHand's 64.
+//! in world axes: the base pose is all `1 0 0 0`.
+//!
+//! The table has no presence footnotes: Measurand's plug-ins read fixed positions, so
+//! every line has all 256 columns, and those of a tape that is not there (not in the
+//! suit, or not connected for that sample) carry the base pose: its quaternions are
+//! `1 0 0 0` and its joints stand where the base pose puts them (an arm hanging at the
+//! side). The numbers are always separated by spaces: the manual's "Comma delimited"
+//! names only the Global Position and Orientation and Position/Bend/Twist files.
 
+use crate::tape_of;
 use crate::text::{Delimiter, TextFile, MM, UNIT};
 use glam::{Quat, Vec3};
 use shapewrap::skeleton::{Digit, Joint, Side, JOINT_COUNT};
@@ -33,73 +39,49 @@ impl MobuItem {
     }
 }
 
-/// Which columns a file has, from the tapes present.
+/// The columns of a line: always the manual's 256, whichever tapes there are.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct MobuLayout {
     items: Vec<MobuItem>,
 }
 
 impl MobuLayout {
-    pub fn new(parts: &[BodyPart]) -> Self {
+    pub fn full_suit() -> Self {
         use Joint::*;
         use MobuItem::{Position as P, Rotation as R};
-        let has = |p: BodyPart| parts.contains(&p);
         let mut items = vec![P(Hips), R(Hips)];
-        for (side, arm) in [
-            (Side::Left, BodyPart::LeftArm),
-            (Side::Right, BodyPart::RightArm),
-        ] {
-            if has(arm) {
-                let [collar, shoulder, elbow, wrist, knuckle, _] = Joint::arm(side);
-                items.extend([
-                    P(shoulder),
-                    R(collar),
-                    P(elbow),
-                    R(shoulder),
-                    P(wrist),
-                    R(elbow),
-                ]);
-                items.extend([P(knuckle), R(wrist), R(knuckle)]);
-            }
+        for side in [Side::Left, Side::Right] {
+            let [collar, shoulder, elbow, wrist, knuckle, _] = Joint::arm(side);
+            items.extend([
+                P(shoulder),
+                R(collar),
+                P(elbow),
+                R(shoulder),
+                P(wrist),
+                R(elbow),
+            ]);
+            items.extend([P(knuckle), R(wrist), R(knuckle)]);
         }
-        if has(BodyPart::Head) {
-            items.extend([P(Head), R(Head)]);
+        items.extend([P(Head), R(Head)]);
+        for side in [Side::Left, Side::Right] {
+            let [_, knee, ankle, foot_knuckle, _] = Joint::leg(side);
+            items.extend([
+                P(knee),
+                R(knee),
+                P(ankle),
+                R(ankle),
+                P(foot_knuckle),
+                R(foot_knuckle),
+            ]);
         }
-        for (side, leg) in [
-            (Side::Left, BodyPart::LeftLeg),
-            (Side::Right, BodyPart::RightLeg),
-        ] {
-            if has(leg) {
-                let [_, knee, ankle, foot_knuckle, _] = Joint::leg(side);
-                items.extend([
-                    P(knee),
-                    R(knee),
-                    P(ankle),
-                    R(ankle),
-                    P(foot_knuckle),
-                    R(foot_knuckle),
-                ]);
-            }
-        }
-        if has(BodyPart::Back) {
-            items.extend([P(Thoracic), R(Thoracic)]);
-        }
-        for (side, hand) in [
-            (Side::Left, BodyPart::LeftHand),
-            (Side::Right, BodyPart::RightHand),
-        ] {
-            if has(hand) {
-                items.push(R(Joint::arm(side)[3]));
-                for digit in Digit::ALL {
-                    items.extend(Joint::digit(side, digit)[..3].iter().map(|j| R(*j)));
-                }
+        items.extend([P(Thoracic), R(Thoracic)]);
+        for side in [Side::Left, Side::Right] {
+            items.push(R(Joint::arm(side)[3]));
+            for digit in Digit::ALL {
+                items.extend(Joint::digit(side, digit)[..3].iter().map(|j| R(*j)));
             }
         }
         MobuLayout { items }
-    }
-
-    pub fn full_suit() -> Self {
-        Self::new(&BodyPart::ALL)
     }
 
     pub fn items(&self) -> &[MobuItem] {
@@ -109,6 +91,12 @@ impl MobuLayout {
     /// Columns on a line, time stamp included.
     pub fn column_count(&self) -> usize {
         self.items.iter().map(|i| i.columns()).sum::<usize>() + 1
+    }
+}
+
+impl Default for MobuLayout {
+    fn default() -> Self {
+        Self::full_suit()
     }
 }
 
@@ -154,20 +142,35 @@ pub fn mobu_rotation(rotation: Quat, base: Quat) -> Quat {
     }
 }
 
+/// Whether the tape measuring this joint's bone fed the pose (the hips: always).
+fn measured(tapes: &[Option<BodyPart>; JOINT_COUNT], pose: &BodyPose, joint: Joint) -> bool {
+    tapes[joint.index()].is_none_or(|part| pose.is_present(part))
+}
+
 /// Writes MotionBuilder quaternion lines.
 pub struct MobuWriter<W: Write> {
     layout: MobuLayout,
     base: [Quat; JOINT_COUNT],
+    offsets: [Vec3; JOINT_COUNT],
+    /// The tape measuring each joint's bone ([`tape_of`]).
+    tapes: [Option<BodyPart>; JOINT_COUNT],
+    /// The positions written: the pose's, or the base pose's below a missing tape.
+    positions: [Vec3; JOINT_COUNT],
     file: TextFile<W>,
 }
 
 impl<W: Write> MobuWriter<W> {
-    /// `model` gives the base pose (its subject's homing pose, arms lowered).
-    pub fn new(out: W, layout: MobuLayout, model: &BodyModel, delimiter: Delimiter) -> Self {
+    /// `model` gives the base pose (its subject's homing pose, arms lowered) and the
+    /// link lengths that place a missing tape's joints in it.
+    pub fn new(out: W, model: &BodyModel) -> Self {
         MobuWriter {
-            layout,
+            layout: MobuLayout::full_suit(),
             base: base_pose(model),
-            file: TextFile::new(out, delimiter),
+            offsets: *model.offsets(),
+            tapes: std::array::from_fn(|j| tape_of(Joint::ALL[j])),
+            positions: [Vec3::ZERO; JOINT_COUNT],
+            // the plug-ins read spaces, whatever the Output Settings say
+            file: TextFile::new(out, Delimiter::Space),
         }
     }
 
@@ -175,15 +178,46 @@ impl<W: Write> MobuWriter<W> {
         &self.layout
     }
 
+    /// The joint positions to write: the pose's, except below a bone of a missing tape
+    /// that the base pose holds differently (an arm hangs rather than points forward),
+    /// which are placed from their parent along the base pose's bones.
+    fn place_joints(&mut self, pose: &BodyPose) {
+        let mut moved = [false; JOINT_COUNT];
+        for joint in Joint::ALL {
+            let j = joint.index();
+            let Some(parent) = joint.parent() else {
+                self.positions[j] = pose.positions[j];
+                continue;
+            };
+            let p = parent.index();
+            let bone = if measured(&self.tapes, pose, parent) {
+                pose.rotations[p]
+            } else {
+                self.base[p]
+            };
+            moved[j] = moved[p] || bone != pose.rotations[p];
+            self.positions[j] = if moved[j] {
+                self.positions[p] + bone * self.offsets[j]
+            } else {
+                pose.positions[j]
+            };
+        }
+    }
+
     pub fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> io::Result<()> {
+        self.place_joints(pose);
         let line = self.file.line();
         for item in &self.layout.items {
             match *item {
                 MobuItem::Position(j) => {
-                    line.push_vec3::<MM>(mobu_position(pose.position(j)).to_array())
+                    line.push_vec3::<MM>(mobu_position(self.positions[j.index()]).to_array())
                 }
                 MobuItem::Rotation(j) => {
-                    let q = mobu_rotation(pose.rotation(j), self.base[j.index()]);
+                    let q = if measured(&self.tapes, pose, j) {
+                        mobu_rotation(pose.rotation(j), self.base[j.index()])
+                    } else {
+                        Quat::IDENTITY
+                    };
                     for v in [q.w, q.x, q.y, q.z] {
                         line.push::<UNIT>(v as f64);
                     }
@@ -217,24 +251,122 @@ mod tests {
         assert_eq!(MobuLayout::full_suit().column_count(), 256);
     }
 
+    /// The values of one line.
+    fn values(line: &str) -> Vec<f32> {
+        line.trim_end()
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect()
+    }
+
     #[test]
-    fn column_counts_follow_the_presence_rules() {
-        use BodyPart::*;
-        let cases: &[(&[BodyPart], usize)] = &[
-            (&BodyPart::ALL, 256),
-            (
-                &[LeftArm, RightArm, LeftLeg, RightLeg, Back, Head],
-                256 - 128,
-            ),
-            (
-                &[RightArm, LeftLeg, RightLeg, Back, Head, LeftHand, RightHand],
-                256 - 32,
-            ),
-            (&[LeftLeg, RightLeg], 7 + 42 + 1),
-        ];
-        for (parts, count) in cases {
-            assert_eq!(MobuLayout::new(parts).column_count(), *count, "{parts:?}");
+    fn a_partial_suit_writes_all_256_columns_with_the_base_pose_where_a_tape_is_missing() {
+        use shapewrap::sim::{Motion, SimPerformer};
+        let performer = SimPerformer::new(Subject::default(), 1);
+        let mut model = performer.homed_model(5);
+        let base = base_pose(&model);
+        let subject = Subject::default();
+        // the legs and the back, solved; then the right leg comes loose
+        let angles = performer.all_region_angles(Motion::Walk, 0.4);
+        let solve = |model: &mut BodyModel, parts: &[BodyPart]| {
+            let mut pose = BodyPose::default();
+            let fed = std::array::from_fn(|i| {
+                parts.contains(&BodyPart::ALL[i]).then_some(&angles[i][..])
+            });
+            model.solve(&fed, &mut pose);
+            pose
+        };
+        let pose = solve(
+            &mut model,
+            &[BodyPart::LeftLeg, BodyPart::RightLeg, BodyPart::Back],
+        );
+        let loose = solve(&mut model, &[BodyPart::LeftLeg, BodyPart::Back]);
+        let mut writer = MobuWriter::new(Vec::new(), &model);
+        writer.write_pose(&pose, 0.0).unwrap();
+        writer.write_pose(&loose, 10.0).unwrap();
+        let text = String::from_utf8(writer.into_inner()).unwrap();
+        let lines: Vec<Vec<f32>> = text.lines().map(values).collect();
+        assert_eq!(lines.len(), 2);
+        let layout = MobuLayout::full_suit();
+        let at = |item: MobuItem| {
+            let i = layout.items().iter().position(|x| *x == item).unwrap();
+            layout.items()[..i]
+                .iter()
+                .map(|x| x.columns())
+                .sum::<usize>()
+        };
+        let quat = |line: &[f32], j: Joint| {
+            let k = at(MobuItem::Rotation(j));
+            Quat::from_xyzw(line[k + 1], line[k + 2], line[k + 3], line[k])
+        };
+        let position = |line: &[f32], j: Joint| {
+            let k = at(MobuItem::Position(j));
+            Vec3::new(line[k], line[k + 1], line[k + 2])
+        };
+        for (n, (line, pose)) in lines.iter().zip([&pose, &loose]).enumerate() {
+            assert_eq!(line.len(), 256, "sample {n}");
+            // the missing arms, head and gloves: the base pose, exactly
+            for j in [
+                Joint::LeftCollar,
+                Joint::LeftShoulder,
+                Joint::RightElbow,
+                Joint::RightKnuckle,
+                Joint::Head,
+                Joint::LeftWrist,
+                Joint::LeftThumbCmc,
+                Joint::RightSmallDip,
+            ] {
+                assert_eq!(quat(line, j), Quat::IDENTITY, "sample {n}: {j}");
+            }
+            // an arm hangs at the side: the wrist straight below the shoulder
+            for side in [Side::Left, Side::Right] {
+                let [_, shoulder, elbow, wrist, knuckle, _] = Joint::arm(side);
+                let (s, w) = (position(line, shoulder), position(line, wrist));
+                let drop = subject.upper_arm + subject.forearm;
+                assert!(
+                    (s - w).abs_diff_eq(Vec3::new(0.0, drop, 0.0), 2e-3),
+                    "{side:?}: {s} {w}"
+                );
+                assert!(position(line, elbow).y < s.y && position(line, knuckle).y < w.y);
+                assert_eq!(s, mobu_position(pose.position(shoulder)).round_mm());
+            }
+            // the head sits on the measured back, where the pose has it
+            assert_eq!(
+                position(line, Joint::Head),
+                mobu_position(pose.position(Joint::Head)).round_mm()
+            );
         }
+        // a leg that is there carries its turn; once it comes loose, the base pose
+        let knee = Joint::RightKnee;
+        let measured = mobu_rotation(pose.rotation(knee), base[knee.index()]);
+        assert!(quat(&lines[0], knee).abs_diff_eq(measured, 1e-5));
+        assert!(!quat(&lines[0], knee).abs_diff_eq(Quat::IDENTITY, 1e-3));
+        assert_eq!(quat(&lines[1], knee), Quat::IDENTITY);
+        let left_knee = Joint::LeftKnee;
+        assert_eq!(quat(&lines[0], left_knee), quat(&lines[1], left_knee));
+    }
+
+    trait RoundMm {
+        fn round_mm(self) -> Self;
+    }
+
+    impl RoundMm for Vec3 {
+        /// As the text has it: three decimals.
+        fn round_mm(self) -> Self {
+            let r = |v: f32| ((v as f64 * 1000.0).round() / 1000.0) as f32;
+            Vec3::new(r(self.x), r(self.y), r(self.z))
+        }
+    }
+
+    #[test]
+    fn the_numbers_are_spaced_whatever_the_delimiter_option() {
+        // no delimiter to pass: the manual's "Comma delimited" is for GPO and PBT
+        let model = BodyModel::new(Subject::default(), 5);
+        let mut writer = MobuWriter::new(Vec::new(), &model);
+        writer.write_pose(&BodyPose::default(), 10.0).unwrap();
+        let text = String::from_utf8(writer.into_inner()).unwrap();
+        assert!(!text.contains(','), "{text}");
+        assert_eq!(text.trim_end().split(' ').count(), 256);
     }
 
     #[test]
@@ -295,8 +427,8 @@ mod tests {
     fn a_line_carries_the_pose() {
         let model = BodyModel::new(Subject::default(), 5);
         let pose = BodyPose::default();
-        let layout = MobuLayout::new(&[BodyPart::LeftArm]);
-        let mut writer = MobuWriter::new(Vec::new(), layout.clone(), &model, Delimiter::Space);
+        let layout = MobuLayout::full_suit();
+        let mut writer = MobuWriter::new(Vec::new(), &model);
         writer.write_pose(&pose, 20.0).unwrap();
         let text = String::from_utf8(writer.into_inner()).unwrap();
         let values: Vec<f32> = text

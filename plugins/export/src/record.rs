@@ -2,6 +2,16 @@
 //! `BodyPose` to every open writer once per sample period, after the suit's solve. The
 //! period is kept on the data clock (frame arrival times), so replaying a raw take
 //! through the same pipeline gives the same samples as the live session.
+//!
+//! Time stamps are on the same clock: a sample's time is when its newest frame arrived,
+//! less when the recording's first sample's did ([`SampleClock::time_ms`], which the
+//! output server's lines use too). A gap in the data (a dropped stretch, the pause
+//! between the segments of an appended take) is a gap in the time stamps.
+//!
+//! One file failing (a full disk, a C3D past its frame limit) does not stop the others:
+//! it is finished at once (so what it did write stays readable) and set aside with its
+//! error, the rest are written and completed, and [`JointRecording::finish`] reports
+//! every failure.
 
 use crate::PoseWriter;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
@@ -10,15 +20,30 @@ use shapewrap::{BodyPose, SuitSystems, TapeReadings};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// One joint-data file: its writer until it fails, and why it failed.
+struct RecordedFile {
+    writer: Option<Box<dyn PoseWriter + Send + Sync>>,
+    path: PathBuf,
+    failure: Option<String>,
+}
+
 /// The joint-data files being written, and whether recording is on.
 #[derive(Resource, Default)]
 pub struct JointRecording {
-    writers: Vec<(Box<dyn PoseWriter + Send + Sync>, PathBuf)>,
+    files: Vec<RecordedFile>,
     period: Duration,
     /// While recording: when samples are due.
     recording: Option<SampleClock>,
     samples: u64,
-    problem: Option<String>,
+}
+
+/// What completing the files came to.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Finished {
+    /// The files written whole.
+    pub complete: Vec<PathBuf>,
+    /// One line per file that failed, naming it and why.
+    pub failures: Vec<String>,
 }
 
 /// One sample per period on the data clock (frame arrival times), whatever the update
@@ -29,6 +54,8 @@ pub struct JointRecording {
 pub struct SampleClock {
     period: Duration,
     next: Option<Instant>,
+    /// The first sample's data-clock time: time stamps count from it.
+    origin: Option<Instant>,
 }
 
 impl SampleClock {
@@ -37,11 +64,16 @@ impl SampleClock {
     }
 
     pub fn with_period(period: Duration) -> Self {
-        SampleClock { period, next: None }
+        SampleClock {
+            period,
+            next: None,
+            origin: None,
+        }
     }
 
     /// Whether a sample is due at `now` (moving the grid on if so).
     pub fn due(&mut self, now: Instant) -> bool {
+        self.origin.get_or_insert(now);
         let next = self.next.get_or_insert(now);
         if now < *next {
             return false;
@@ -51,6 +83,23 @@ impl SampleClock {
             *next = now + self.period;
         }
         true
+    }
+
+    /// When the first sample was due, on the data clock.
+    pub fn origin(&self) -> Option<Instant> {
+        self.origin
+    }
+
+    /// The time stamp of a sample whose newest frame arrived at `at`: milliseconds on
+    /// the data clock since the first sample (0 before any). The one definition of the
+    /// files' and the output server's time stamps.
+    pub fn time_ms(&self, at: Instant) -> f64 {
+        self.origin
+            .map_or(Duration::ZERO, |origin| {
+                at.saturating_duration_since(origin)
+            })
+            .as_secs_f64()
+            * 1000.0
     }
 }
 
@@ -64,11 +113,25 @@ impl JointRecording {
     }
 
     pub fn add(&mut self, writer: Box<dyn PoseWriter + Send + Sync>, path: PathBuf) {
-        self.writers.push((writer, path));
+        self.files.push(RecordedFile {
+            writer: Some(writer),
+            path,
+            failure: None,
+        });
+    }
+
+    /// A file that could not be opened: the others are written, and
+    /// [`finish`](Self::finish) reports this one with them.
+    pub fn add_failed(&mut self, path: PathBuf, why: String) {
+        self.files.push(RecordedFile {
+            writer: None,
+            path,
+            failure: Some(why),
+        });
     }
 
     pub fn is_empty(&self) -> bool {
-        self.writers.is_empty()
+        self.files.is_empty()
     }
 
     pub fn start(&mut self) {
@@ -79,27 +142,72 @@ impl JointRecording {
         self.recording.is_some()
     }
 
-    /// Samples written so far.
+    /// Samples written so far (to the files that have not failed).
     pub fn samples(&self) -> u64 {
         self.samples
     }
 
-    /// Why recording stopped, if a write failed.
-    pub fn problem(&self) -> Option<&str> {
-        self.problem.as_deref()
+    /// Why files failed so far, one line each.
+    pub fn failures(&self) -> impl Iterator<Item = &str> {
+        self.files.iter().filter_map(|f| f.failure.as_deref())
     }
 
-    /// Stops and completes every file (frame counts, buffers).
-    pub fn finish(&mut self) -> Result<Vec<PathBuf>, String> {
-        self.recording = None;
-        let mut done = Vec::new();
-        for (mut writer, path) in self.writers.drain(..) {
-            writer
-                .finish()
-                .map_err(|e| format!("cannot finish {}: {e}", path.display()))?;
-            done.push(path);
+    /// Appends one sample at `time_ms` to every file still being written; a file whose
+    /// write fails is set aside with its error, the others go on.
+    pub fn write(&mut self, pose: &BodyPose, time_ms: f64) {
+        let mut written = false;
+        for file in &mut self.files {
+            let Some(writer) = &mut file.writer else {
+                continue;
+            };
+            match writer.write_pose(pose, time_ms) {
+                Ok(()) => written = true,
+                Err(e) => {
+                    let mut why = format!(
+                        "cannot write {} (after {} samples): {e}",
+                        file.path.display(),
+                        self.samples
+                    );
+                    // what it did write stays readable: a BVH or C3D gets its frame count
+                    if let Some(mut writer) = file.writer.take() {
+                        match writer.finish() {
+                            Ok(()) => why += "; the samples before it are complete in the file",
+                            Err(e) => why += &format!("; nor could it be finished: {e}"),
+                        }
+                    }
+                    file.failure = Some(why);
+                }
+            }
         }
-        Ok(done)
+        if written {
+            self.samples += 1;
+        }
+    }
+
+    /// Stops and completes every file that has not failed (frame counts, buffers);
+    /// reports the complete ones and every failure.
+    pub fn finish(&mut self) -> Finished {
+        self.recording = None;
+        let mut finished = Finished::default();
+        for file in self.files.drain(..) {
+            let RecordedFile {
+                writer,
+                path,
+                failure,
+            } = file;
+            if let Some(failure) = failure {
+                finished.failures.push(failure);
+                continue;
+            }
+            let Some(mut writer) = writer else { continue };
+            match writer.finish() {
+                Ok(()) => finished.complete.push(path),
+                Err(e) => finished
+                    .failures
+                    .push(format!("cannot finish {}: {e}", path.display())),
+            }
+        }
+        finished
     }
 
     fn record(&mut self, pose: &BodyPose, now: Instant) {
@@ -109,15 +217,8 @@ impl JointRecording {
         if !clock.due(now) {
             return;
         }
-        let time_ms = self.samples as f64 * self.period.as_secs_f64() * 1000.0;
-        for (writer, path) in &mut self.writers {
-            if let Err(e) = writer.write_pose(pose, time_ms) {
-                self.problem = Some(format!("stopped recording: {}: {e}", path.display()));
-                self.recording = None;
-                return;
-            }
-        }
-        self.samples += 1;
+        let time_ms = clock.time_ms(now);
+        self.write(pose, time_ms);
     }
 }
 
@@ -145,22 +246,18 @@ fn record_joint_data(
 }
 
 /// Completes the files when the app is asked to stop: a BVH or C3D file needs its frame
-/// count, every file its buffer written out.
+/// count, every file its buffer written out. Every failure is told, not only the first.
 fn finish_on_exit(mut exits: MessageReader<AppExit>, mut recording: ResMut<JointRecording>) {
     if exits.read().next().is_none() || recording.is_empty() {
         return;
     }
-    if let Some(problem) = recording.problem() {
-        eprintln!("{problem}");
-    }
     let samples = recording.samples();
-    match recording.finish() {
-        Ok(paths) => {
-            for path in paths {
-                println!("recorded {samples} samples to {}", path.display());
-            }
-        }
-        Err(e) => eprintln!("{e}"),
+    let finished = recording.finish();
+    for path in finished.complete {
+        println!("recorded {samples} samples to {}", path.display());
+    }
+    for failure in finished.failures {
+        eprintln!("{failure}");
     }
 }
 
@@ -210,5 +307,117 @@ mod tests {
         }
         assert_eq!(count.load(Ordering::Relaxed), 1110);
         assert_eq!(recording.samples(), 1110);
+    }
+
+    /// Keeps each sample's time stamp; fails its `fail_at`th write, or its finish.
+    #[derive(Default)]
+    struct Log {
+        times: Arc<std::sync::Mutex<Vec<f64>>>,
+        fail_at: Option<usize>,
+        fail_finish: bool,
+        finished: Arc<std::sync::atomic::AtomicBool>,
+    }
+
+    impl PoseWriter for Log {
+        fn write_pose(&mut self, _: &BodyPose, time_ms: f64) -> std::io::Result<()> {
+            let mut times = self.times.lock().unwrap();
+            if Some(times.len()) == self.fail_at {
+                return Err(std::io::Error::other("no space left on the test's device"));
+            }
+            times.push(time_ms);
+            Ok(())
+        }
+        fn finish(&mut self) -> std::io::Result<()> {
+            self.finished.store(true, Ordering::Relaxed);
+            if self.fail_finish {
+                return Err(std::io::Error::other("the test's device went away"));
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn time_stamps_are_the_data_clock_since_the_first_sample_gaps_included() {
+        let log = Log::default();
+        let times = log.times.clone();
+        let mut recording = JointRecording::new(100.0);
+        recording.add(Box::new(log), "log".into());
+        recording.start();
+        let pose = BodyPose::default();
+        let base = Instant::now() + Duration::from_secs(5);
+        let at = |ms: f64| base + Duration::from_secs_f64(ms / 1000.0);
+        // 50 frames, then nothing for 2 s (a dropped stretch, or the pause between
+        // two appended segments), then 50 more
+        for k in 0..50 {
+            recording.record(&pose, at(10.0 * k as f64));
+        }
+        for k in 0..50 {
+            recording.record(&pose, at(2490.0 + 10.0 * k as f64));
+        }
+        let times = times.lock().unwrap().clone();
+        assert_eq!(times.len(), 100);
+        assert_eq!(times[0], 0.0, "from the first sample");
+        let steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        for (k, step) in steps.iter().enumerate() {
+            let want = if k == 49 { 2000.0 } else { 10.0 };
+            assert!((step - want).abs() < 1e-6, "step {k}: {step} ms");
+        }
+        assert!((times[99] - 2980.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_failing_file_leaves_the_others_written_and_every_failure_is_reported() {
+        let count = Arc::new(AtomicU64::new(0));
+        let mut recording = JointRecording::new(100.0);
+        let failing = Log {
+            fail_at: Some(5),
+            ..Log::default()
+        };
+        let failing_finished = failing.finished.clone();
+        recording.add(Box::new(failing), "/full/a.bvh".into());
+        recording.add(Box::new(Counter(count.clone())), "b.txt".into());
+        recording.add(
+            Box::new(Log {
+                fail_finish: true,
+                ..Log::default()
+            }),
+            "/gone/c.c3d".into(),
+        );
+        recording.add_failed(
+            "/readonly/d.txt".into(),
+            "cannot create /readonly/d.txt".into(),
+        );
+        recording.start();
+        let pose = BodyPose::default();
+        let base = Instant::now();
+        for k in 0..20 {
+            recording.record(&pose, base + Duration::from_millis(10 * k));
+        }
+        assert_eq!(count.load(Ordering::Relaxed), 20, "the others go on");
+        assert_eq!(recording.samples(), 20);
+        let failures: Vec<&str> = recording.failures().collect();
+        assert_eq!(failures.len(), 2, "{failures:?}");
+        // the file that failed is finished at once, so its five samples stay readable
+        // (a BVH's or C3D's frame count written), not left with a header saying 0
+        assert!(failing_finished.load(Ordering::Relaxed));
+        let finished = recording.finish();
+        assert_eq!(finished.complete, [PathBuf::from("b.txt")]);
+        let failures = finished.failures.join("\n");
+        assert_eq!(finished.failures.len(), 3, "{failures}");
+        assert!(
+            failures.contains(
+                "cannot write /full/a.bvh (after 5 samples): no space left on the test's \
+                 device; the samples before it are complete in the file"
+            ),
+            "{failures}"
+        );
+        assert!(
+            failures.contains("cannot finish /gone/c.c3d: the test's device went away"),
+            "{failures}"
+        );
+        assert!(
+            failures.contains("cannot create /readonly/d.txt"),
+            "{failures}"
+        );
     }
 }

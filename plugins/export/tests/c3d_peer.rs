@@ -85,3 +85,66 @@ fn a_take_longer_than_65535_frames_is_written_whole() {
         assert_eq!(x, k as f32, "frame {k}");
     }
 }
+
+#[test]
+fn joints_of_a_missing_or_disconnected_tape_are_invalid_points() {
+    use shapewrap::BodyPart;
+    let performer = SimPerformer::new(Subject::default(), 1);
+    let mut model = performer.homed_model(5);
+    let angles = performer.all_region_angles(Motion::Walk, 0.3);
+    // no head tape or gloves in the suit; the left arm is disconnected in frame 1
+    let suit = [
+        BodyPart::LeftArm,
+        BodyPart::RightArm,
+        BodyPart::LeftLeg,
+        BodyPart::RightLeg,
+        BodyPart::Back,
+    ];
+    let poses: Vec<BodyPose> = [&suit[..], &suit[1..], &suit[..]]
+        .iter()
+        .map(|parts| {
+            let mut pose = BodyPose::default();
+            let fed = std::array::from_fn(|i| {
+                parts.contains(&BodyPart::ALL[i]).then_some(&angles[i][..])
+            });
+            model.solve(&fed, &mut pose);
+            pose
+        })
+        .collect();
+    let joints = Joint::ALL.to_vec();
+    let c3d = c3dio::C3d::from_bytes(&write(&poses, joints.clone())).expect("c3dio reads it");
+    assert_eq!(c3d.points.rows(), 3);
+    let residual = |frame: usize, joint: Joint, k: usize| {
+        let i = joints.iter().position(|j| *j == joint).unwrap();
+        c3d.points.get(frame, 3 * i + k).unwrap().residual
+    };
+    for frame in 0..3 {
+        for k in 0..3 {
+            // measured: residual 0
+            for joint in [
+                Joint::Hips,
+                Joint::Thoracic,
+                Joint::RightElbow,
+                Joint::LeftKnee,
+                Joint::RightToeTip,
+            ] {
+                assert_eq!(residual(frame, joint, k), 0.0, "frame {frame}: {joint}");
+            }
+            // a tape not in the suit: invalid in every frame
+            for joint in [
+                Joint::Neck,
+                Joint::Head,
+                Joint::HeadTop,
+                Joint::LeftThumbCmc,
+                Joint::RightSmallTip,
+            ] {
+                assert!(residual(frame, joint, k) < 0.0, "frame {frame}: {joint}");
+            }
+            // the disconnected left arm, in its frame only
+            for joint in Joint::arm(shapewrap::skeleton::Side::Left) {
+                let r = residual(frame, joint, k);
+                assert_eq!(r < 0.0, frame == 1, "frame {frame}: {joint} {r}");
+            }
+        }
+    }
+}

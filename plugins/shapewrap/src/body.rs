@@ -162,6 +162,16 @@ impl TapeLayout {
         layout
     }
 
+    /// How many regions the chains read, from the first: a calibration with fewer
+    /// cannot feed this layout.
+    pub fn regions_used(&self) -> usize {
+        self.chains
+            .iter()
+            .map(|c| c.first_region + c.region_count())
+            .max()
+            .unwrap_or(0)
+    }
+
     /// Region lengths (mm) for every region of the tape.
     pub fn region_lengths(&self) -> Vec<f32> {
         let mut lengths = vec![0.0; self.regions];
@@ -176,6 +186,12 @@ impl TapeLayout {
         }
         lengths
     }
+}
+
+/// The regions the `part` tape's standard layout reads (the subject changes lengths, not
+/// region counts): what its calibration must cover.
+pub fn regions_needed(part: BodyPart) -> usize {
+    TapeLayout::standard(part, &Subject::default()).regions_used()
 }
 
 /// A digit's base bone in the hand's frame: fanned out by its splay about the palm
@@ -271,11 +287,16 @@ pub struct BodyModel {
     subject: Subject,
     interval: u32,
     layouts: Vec<TapeLayout>,
+    /// [`TapeLayout::regions_used`] of each tape.
+    regions_needed: [usize; BodyPart::ALL.len()],
     region_lengths: Vec<Vec<f32>>,
     homing: [Quat; JOINT_COUNT],
     /// `C⁻¹` per measured joint: identity until homing.
     mounts_inv: [Quat; JOINT_COUNT],
     homed: bool,
+    /// The calibration changed since homing was captured: the mounts were found from
+    /// angles read with other flat offsets.
+    homing_stale: bool,
     /// Each joint's offset in its parent's bone frame.
     offsets: [Vec3; JOINT_COUNT],
     scratch: Vec<ChainShape>,
@@ -307,8 +328,10 @@ impl BodyModel {
             homing[joint.index()] = homing[joint.parent().unwrap().index()];
         }
         let offsets = joint_offsets(&subject);
+        let regions_needed = std::array::from_fn(|i| layouts[i].regions_used());
         BodyModel {
             offsets,
+            regions_needed,
             subject,
             interval: interval.max(1),
             layouts,
@@ -316,6 +339,7 @@ impl BodyModel {
             homing,
             mounts_inv: [Quat::IDENTITY; JOINT_COUNT],
             homed: false,
+            homing_stale: false,
             scratch: Vec::new(),
             regions_scratch: RegionScratch::default(),
         }
@@ -333,6 +357,19 @@ impl BodyModel {
         &self.layouts[part.index()]
     }
 
+    /// The regions the `part` tape's layout reads: fewer angles than this and the tape
+    /// is taken as absent.
+    pub fn regions_needed(&self, part: BodyPart) -> usize {
+        self.regions_needed[part.index()]
+    }
+
+    /// The tapes whose angles cover their layout; a shorter one (a calibration with too
+    /// few regions, refused with a message where it was loaded) is left out rather than
+    /// read past its end.
+    fn usable<'a>(&self, angles: &TapeAngles<'a>) -> TapeAngles<'a> {
+        std::array::from_fn(|i| angles[i].filter(|a| a.len() >= self.regions_needed[i]))
+    }
+
     /// Bone orientations of the homing pose.
     pub fn homing_rotations(&self) -> &[Quat; JOINT_COUNT] {
         &self.homing
@@ -340,6 +377,17 @@ impl BodyModel {
 
     pub fn is_homed(&self) -> bool {
         self.homed
+    }
+
+    /// Homed, but with a calibration that has changed since: home again.
+    pub fn homing_stale(&self) -> bool {
+        self.homed && self.homing_stale
+    }
+
+    /// The flat offsets changed after homing: the pose is solved on with the old
+    /// mounts, and says so, until homing is captured again.
+    pub fn mark_homing_stale(&mut self) {
+        self.homing_stale = true;
     }
 
     /// Mounting rotations `C` found by homing, per measured joint.
@@ -370,6 +418,7 @@ impl BodyModel {
     /// Captures homing: the performer holds the homing pose while `angles` are read.
     /// Every present tape's mounting rotations are found from it.
     pub fn capture_homing(&mut self, angles: &TapeAngles) {
+        let angles = &self.usable(angles);
         for part in SOLVE_ORDER {
             let Some(regions) = angles[part.index()] else {
                 continue;
@@ -388,12 +437,14 @@ impl BodyModel {
             }
         }
         self.homed = true;
+        self.homing_stale = false;
     }
 
     /// Forgets homing: tapes are taken to lie exactly along their bones.
     pub fn clear_homing(&mut self) {
         self.mounts_inv = [Quat::IDENTITY; JOINT_COUNT];
         self.homed = false;
+        self.homing_stale = false;
     }
 
     /// Solves one sample: bone orientations from the present tapes (the homing pose for
@@ -416,6 +467,7 @@ impl BodyModel {
 
     #[inline(always)]
     fn solve_portable(&mut self, angles: &TapeAngles, pose: &mut BodyPose) {
+        let angles = &self.usable(angles);
         pose.rotations = self.homing;
         for part in BodyPart::ALL {
             let i = part.index();
@@ -734,6 +786,23 @@ mod tests {
             assert!(d.length() < 1e-2, "{joint}: {d}");
         }
         assert!(pose.tapes[BodyPart::LeftHand.index()].chains.len() == 5);
+    }
+
+    #[test]
+    fn a_tape_with_too_few_regions_is_left_out_not_read_past_its_end() {
+        let mut model = BodyModel::new(Subject::default(), 5);
+        assert_eq!(model.regions_needed(BodyPart::LeftArm), 16);
+        assert_eq!(model.regions_needed(BodyPart::LeftHand), 15);
+        let straight = [RegionAngles::default(); REGIONS_PER_TAPE];
+        let short = [RegionAngles::default(); 8];
+        let mut angles: TapeAngles = [Some(&straight[..]); 8];
+        angles[BodyPart::LeftArm.index()] = Some(&short[..]);
+        model.capture_homing(&angles);
+        let mut pose = BodyPose::default();
+        model.solve(&angles, &mut pose);
+        assert!(!pose.is_present(BodyPart::LeftArm));
+        assert!(pose.is_present(BodyPart::Back) && pose.is_present(BodyPart::RightArm));
+        assert!(pose.positions.iter().all(|p| p.is_finite()));
     }
 
     #[test]

@@ -21,6 +21,7 @@
 //! bend_down_twist_neg = [a, b, c, d]
 //! ```
 
+use crate::skeleton::BodyPart;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -139,6 +140,17 @@ pub enum CalibrationError {
         serial: u16,
         sensors: usize,
         calibrated: usize,
+    },
+    #[error(
+        "calibration file {path} does not fit the {part} tape (serial {serial}): it has \
+         {regions} regions, the {part} tape's layout reads {needed}"
+    )]
+    Layout {
+        path: PathBuf,
+        part: BodyPart,
+        serial: u16,
+        regions: usize,
+        needed: usize,
     },
 }
 
@@ -271,6 +283,43 @@ impl TapeCalibration {
         Self::from_toml(&text, path)
     }
 
+    /// An error unless this calibration covers every region the `part` tape's layout
+    /// reads (`needed`, see [`crate::body::regions_needed`]): the solve indexes those
+    /// regions, so a shorter calibration must be refused where it meets the layout.
+    pub fn check_fits(
+        &self,
+        part: BodyPart,
+        needed: usize,
+        path: &Path,
+    ) -> Result<(), CalibrationError> {
+        if self.regions.len() >= needed {
+            return Ok(());
+        }
+        Err(CalibrationError::Layout {
+            path: path.to_owned(),
+            part,
+            serial: self.serial,
+            regions: self.regions.len(),
+            needed,
+        })
+    }
+
+    /// Loads `tape-<serial>.toml` from `dir` for the `part` tape: as [`Self::load_for`],
+    /// and refused unless it covers the regions that tape's standard layout reads.
+    pub fn load_for_part(
+        dir: &Path,
+        part: BodyPart,
+        serial: u16,
+    ) -> Result<Self, CalibrationError> {
+        let calibration = Self::load_for(dir, serial)?;
+        calibration.check_fits(
+            part,
+            crate::body::regions_needed(part),
+            &dir.join(Self::file_name(serial)),
+        )?;
+        Ok(calibration)
+    }
+
     /// Loads `tape-<serial>.toml` from `dir`.
     pub fn load_for(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
         let path = dir.join(Self::file_name(serial));
@@ -284,8 +333,42 @@ impl TapeCalibration {
         Ok(calibration)
     }
 
-    /// Saves to `dir/tape-<serial>.toml`, through a temporary file so that a crash never
-    /// leaves half a calibration behind.
+    /// Where the calibration a flat capture (or a restore) replaced is kept:
+    /// `tape-<serial>.toml.previous`.
+    pub fn previous_file_name(serial: u16) -> String {
+        format!("{}.previous", Self::file_name(serial))
+    }
+
+    /// Keeps this calibration, the one about to be replaced, as
+    /// `dir/tape-<serial>.toml.previous`, so that the user can go back to it.
+    pub fn save_previous(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
+        let path = dir.join(Self::previous_file_name(self.serial));
+        crate::durable::replace_file(&path, self.to_toml().as_bytes()).map_err(|source| {
+            CalibrationError::Write {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        Ok(path)
+    }
+
+    /// The calibration [`Self::save_previous`] kept for tape `serial`, checked as any
+    /// calibration file is.
+    pub fn load_previous(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
+        let path = dir.join(Self::previous_file_name(serial));
+        let calibration = Self::load(&path)?;
+        if calibration.serial != serial {
+            return Err(CalibrationError::Invalid {
+                path,
+                reason: format!("it is for tape {}, not {serial}", calibration.serial),
+            });
+        }
+        Ok(calibration)
+    }
+
+    /// Saves to `dir/tape-<serial>.toml`, through a temporary file forced to disk before
+    /// it is renamed (and the folder after), so that a crash or power cut never leaves
+    /// half a calibration behind.
     pub fn save(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
         let path = dir.join(Self::file_name(self.serial));
         let write = |e| CalibrationError::Write {
@@ -293,9 +376,7 @@ impl TapeCalibration {
             source: e,
         };
         std::fs::create_dir_all(dir).map_err(write)?;
-        let tmp = path.with_extension("toml.tmp");
-        std::fs::write(&tmp, self.to_toml()).map_err(write)?;
-        std::fs::rename(&tmp, &path).map_err(write)?;
+        crate::durable::replace_file(&path, self.to_toml().as_bytes()).map_err(write)?;
         Ok(path)
     }
 }
@@ -304,23 +385,51 @@ fn to_count(value: f32) -> u16 {
     value.round().clamp(0.0, 65535.0) as u16
 }
 
-/// Averages frames taken with the tape lying flat and straight into flat offsets.
+/// Averages frames taken with the tape lying flat and straight into flat offsets, and
+/// keeps each sensor's lowest and highest count, to tell a tape lying still from one
+/// on a performer who is moving.
 #[derive(Clone, Debug, Default)]
 pub struct FlatCapture {
     sums: Vec<f64>,
+    lows: Vec<u16>,
+    highs: Vec<u16>,
     frames: usize,
 }
+
+/// The most a sensor's count may wander over a flat capture (highest minus lowest) for
+/// the tape to count as still: noise on a still tape is a few counts; a performer moving,
+/// even slowly, changes a bending region's counts by hundreds within a fifth of a second
+/// (a count is about 1e-4 rad).
+pub const MAX_FLAT_SPREAD: u16 = 100;
 
 impl FlatCapture {
     pub fn add(&mut self, counts: &[u16]) {
         if self.sums.len() != counts.len() {
             self.sums = vec![0.0; counts.len()];
+            self.lows = counts.to_vec();
+            self.highs = counts.to_vec();
             self.frames = 0;
         }
         for (sum, count) in self.sums.iter_mut().zip(counts) {
             *sum += *count as f64;
         }
+        for ((low, high), count) in self.lows.iter_mut().zip(&mut self.highs).zip(counts) {
+            *low = (*low).min(*count);
+            *high = (*high).max(*count);
+        }
         self.frames += 1;
+    }
+
+    /// The sensor, of the first `sensors`, whose count wandered most over the frames
+    /// added, and by how much (highest minus lowest).
+    pub fn spread(&self, sensors: usize) -> Option<(usize, u16)> {
+        self.lows
+            .iter()
+            .zip(&self.highs)
+            .take(sensors)
+            .map(|(low, high)| high - low)
+            .enumerate()
+            .max_by_key(|(_, spread)| *spread)
     }
 
     pub fn frames(&self) -> usize {
@@ -440,6 +549,30 @@ mod tests {
     }
 
     #[test]
+    fn flat_capture_measures_how_much_each_sensor_wandered() {
+        let mut capture = FlatCapture::default();
+        capture.add(&[100, 200, 300, 400]);
+        capture.add(&[104, 150, 301, 400]);
+        capture.add(&[101, 190, 299, 900]);
+        assert_eq!(capture.spread(4), Some((3, 500)));
+        // sensors past a calibration's are not its concern
+        assert_eq!(capture.spread(2), Some((1, 50)));
+    }
+
+    #[test]
+    fn the_previous_calibration_is_kept_beside_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let cal = tape();
+        let path = cal.save_previous(dir.path()).unwrap();
+        assert!(path.ends_with("tape-5001.toml.previous"));
+        assert_eq!(
+            TapeCalibration::load_previous(dir.path(), 5001).unwrap(),
+            cal
+        );
+        assert!(TapeCalibration::load_previous(dir.path(), 5002).is_err());
+    }
+
+    #[test]
     fn save_and_load_round_trip() {
         let dir = std::env::temp_dir().join(format!("shapewrap-cal-{}", std::process::id()));
         let cal = tape();
@@ -447,6 +580,23 @@ mod tests {
         assert!(path.ends_with("tape-5001.toml"));
         assert_eq!(TapeCalibration::load_for(&dir, 5001).unwrap(), cal);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_calibration_shorter_than_the_layout_is_refused_naming_file_and_tape() {
+        let dir = tempfile::tempdir().unwrap();
+        let cal = tape(); // two regions: an arm tape's layout reads 16
+        cal.save(dir.path()).unwrap();
+        let err = TapeCalibration::load_for_part(dir.path(), BodyPart::LeftArm, 5001)
+            .unwrap_err()
+            .to_string();
+        let file = dir.path().join("tape-5001.toml");
+        assert!(err.contains(&file.display().to_string()), "{err}");
+        assert!(
+            err.contains("left-arm tape (serial 5001)") && err.contains("2 regions"),
+            "{err}"
+        );
+        assert!(err.contains("reads 16"), "{err}");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 pub mod body;
 pub mod calibration;
+pub mod durable;
 pub mod kinematics;
 pub mod plugin;
 pub mod protocol;
@@ -15,8 +16,8 @@ pub mod subject;
 pub use body::{BodyModel, BodyPose};
 pub use calibration::{RegionAngles, TapeCalibration};
 pub use plugin::{
-    CalibrationDir, Calibrations, FedEvents, HomingCounts, ShapeWrapPlugin, SuitCommand, SuitInput,
-    SuitNotice, SuitSystems, TapeReadings, TapeStatus, TapeStatuses,
+    CalibrationDir, Calibrations, FedEvents, HomingCounts, ReadersMuted, ShapeWrapPlugin,
+    SuitCommand, SuitInput, SuitNotice, SuitSystems, TapeReadings, TapeStatus, TapeStatuses,
 };
 pub use skeleton::{BodyPart, Joint};
 pub use subject::Subject;

@@ -5,7 +5,9 @@
 //! with [`SuitNotice`] messages.
 
 use crate::body::{BodyModel, BodyPose, TapeAngles};
-use crate::calibration::{FlatCapture, RegionAngles, TapeCalibration};
+use crate::calibration::{
+    CalibrationError, FlatCapture, RegionAngles, TapeCalibration, MAX_FLAT_SPREAD,
+};
 use crate::protocol::{DecodeStats, Inputs};
 use crate::reader::{ReaderEvent, ReceivedFrame, SuitReader};
 use crate::skeleton::BodyPart;
@@ -37,6 +39,13 @@ pub struct SuitInput(pub SuitReader);
 #[derive(Resource, Default)]
 pub struct FedEvents(pub Vec<ReaderEvent>);
 
+/// While set, the reader threads' events are taken off their channel and dropped, their
+/// ports left open: an open take replaces the live tapes in the pipeline, which only
+/// [`FedEvents`] feed (as ShapeRecorder does while a raw data file is open). Each tape's
+/// last connection change meanwhile is kept, and taken in once this is cleared.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ReadersMuted(pub bool);
+
 /// The raw counts of every tape at the last homing capture: what a take needs to
 /// capture the same homing again.
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
@@ -50,8 +59,14 @@ pub struct CalibrationDir(pub Option<PathBuf>);
 #[derive(Message, Clone, Debug, PartialEq)]
 pub enum SuitCommand {
     /// Average this many frames of every connected tape, lying flat, into its flat
-    /// offsets, and save its calibration file.
+    /// offsets, and save its calibration file (the one it replaces kept as
+    /// `tape-<serial>.toml.previous`). Refused, every file left as it was, unless every
+    /// tape lay still ([`crate::calibration::MAX_FLAT_SPREAD`]); once captured, homing
+    /// is stale.
     CaptureFlat { frames: usize },
+    /// Put back the calibrations the last flat capture (or restore) replaced, keeping
+    /// those as the previous ones in turn; homing is stale after.
+    RestorePreviousFlat,
     /// The performer holds the homing pose: find every tape's mounting rotations.
     CaptureHoming,
     /// Forget homing.
@@ -77,6 +92,9 @@ pub struct TapeStatus {
     pub inputs: Inputs,
     /// Why the tape is not delivering (port gone, no calibration, …).
     pub problem: Option<String>,
+    /// Whether its reader thread runs at a raised priority (`Err`: why not; see
+    /// [`crate::reader::raise_thread_priority`]); `None` until the thread has tried.
+    pub priority: Option<Result<crate::reader::Raised, String>>,
     earlier_connections: DecodeStats,
     this_connection: DecodeStats,
     window: Option<(Instant, u64)>,
@@ -150,6 +168,12 @@ pub struct Calibrations(pub [Option<TapeCalibration>; PARTS]);
 
 #[derive(Resource, Default)]
 struct FlatCaptureState {
+    /// A capture is under way: nothing is stored until every tape in it is done.
+    active: bool,
+    /// The tapes in it (those connected when it was asked for).
+    taking_part: [bool; PARTS],
+    /// Tapes that went away before their frames were in.
+    lost: [bool; PARTS],
     remaining: [usize; PARTS],
     captures: [FlatCapture; PARTS],
 }
@@ -171,6 +195,7 @@ impl Plugin for ShapeWrapPlugin {
             .init_resource::<FlatCaptureState>()
             .init_resource::<BodyPose>()
             .init_resource::<FedEvents>()
+            .init_resource::<ReadersMuted>()
             .init_resource::<HomingCounts>()
             .add_message::<SuitCommand>()
             .add_message::<SuitNotice>()
@@ -196,17 +221,35 @@ impl Plugin for ShapeWrapPlugin {
 
 /// Events held over to the next update: a tape's second frame in one update waits, so
 /// that every frame is solved (and recorded in an update of its own), however late the
-/// updates run.
+/// updates run. Each with whether it came from the readers.
 #[derive(Default)]
-struct HeldOver(std::collections::VecDeque<ReaderEvent>);
+struct HeldOver(std::collections::VecDeque<(ReaderEvent, bool)>);
+
+/// The readers' connection changes while they are muted: the last one of each tape;
+/// and whether they were muted in the last update.
+#[derive(Default)]
+struct KeptWhileMuted([Option<ReaderEvent>; PARTS], bool);
+
+impl KeptWhileMuted {
+    /// A frame is dropped; a connection change is kept.
+    fn keep(&mut self, event: ReaderEvent) {
+        if let ReaderEvent::Connected { part, .. } | ReaderEvent::Disconnected { part, .. } = event
+        {
+            self.0[part.index()] = Some(event);
+        }
+    }
+}
 
 /// Held-over events beyond this are dropped, oldest first: the pipeline cannot keep up.
 const MAX_HELD_OVER: usize = 4096;
 
+#[allow(clippy::too_many_arguments)]
 fn receive_frames(
     input: Option<Res<SuitInput>>,
     mut fed: ResMut<FedEvents>,
+    muted: Res<ReadersMuted>,
     mut held: Local<HeldOver>,
+    mut kept: Local<KeptWhileMuted>,
     mut statuses: ResMut<TapeStatuses>,
     mut readings: ResMut<TapeReadings>,
     mut notices: MessageWriter<SuitNotice>,
@@ -214,12 +257,42 @@ fn receive_frames(
     readings.fresh = [false; PARTS];
     readings.received.clear();
     let now = Instant::now();
-    let from_readers = input.iter().flat_map(|input| input.0.events().try_iter());
+    let muted = muted.0;
+    let from_readers = input
+        .iter()
+        .flat_map(|input| input.0.events().try_iter())
+        .map(|event| (event, true));
+    // once unmuted, the connection changes kept meanwhile come before the readers' new
+    let released: Vec<(ReaderEvent, bool)> = match muted {
+        true => Vec::new(),
+        false => kept
+            .0
+            .iter_mut()
+            .filter_map(Option::take)
+            .map(|e| (e, true))
+            .collect(),
+    };
     // last update's held-over events first; this update's may be held over again
     let mut earlier = std::mem::take(&mut held.0);
+    if kept.1 && !muted {
+        // what the take that muted the readers fed is stale now that it has closed
+        earlier.clear();
+    }
+    kept.1 = muted;
     // once a tape has a frame this update, its later events wait, in order
     let mut waiting = [false; PARTS];
-    for event in earlier.drain(..).chain(fed.0.drain(..)).chain(from_readers) {
+    let fed_now = fed.0.drain(..).map(|event| (event, false));
+    let events = earlier
+        .drain(..)
+        .chain(fed_now)
+        .chain(released)
+        .chain(from_readers);
+    for (event, live) in events {
+        if muted && live {
+            // drained all the same, so that the readers never wait on a full channel
+            kept.keep(event);
+            continue;
+        }
         let part = match &event {
             ReaderEvent::Connected { part, .. } | ReaderEvent::Disconnected { part, .. } => *part,
             ReaderEvent::Frame(frame) => frame.part,
@@ -230,7 +303,7 @@ fn receive_frames(
             if held.0.len() == MAX_HELD_OVER {
                 held.0.pop_front();
             }
-            held.0.push_back(event);
+            held.0.push_back((event, live));
             continue;
         }
         match event {
@@ -275,10 +348,33 @@ fn receive_frames(
     for status in statuses.0.iter_mut().filter(|s| s.connected) {
         status.count_rate(now);
     }
+    if let Some(input) = &input {
+        let mut normal = Vec::new();
+        let mut reason = String::new();
+        for part in BodyPart::ALL {
+            let status = &mut statuses.0[part.index()];
+            if status.priority.is_some() {
+                continue;
+            }
+            status.priority = input.0.priority(part);
+            if let Some(Err(why)) = &status.priority {
+                normal.push(part.name());
+                reason.clone_from(why);
+            }
+        }
+        if !normal.is_empty() {
+            // said once: a capture under load may then drop polls
+            notices.write(SuitNotice(format!(
+                "reader threads of {}: {reason}",
+                normal.join(", ")
+            )));
+        }
+    }
 }
 
 fn apply_calibration(
     dir: Res<CalibrationDir>,
+    model: Res<BodyModel>,
     mut calibrations: ResMut<Calibrations>,
     mut readings: ResMut<TapeReadings>,
     mut statuses: ResMut<TapeStatuses>,
@@ -299,7 +395,7 @@ fn apply_calibration(
                 None => {
                     status.problem = Some(format!("no calibration directory for tape {serial}"))
                 }
-                Some(dir) => match TapeCalibration::load_for(dir, serial) {
+                Some(dir) => match TapeCalibration::load_for_part(dir, part, serial) {
                     Ok(cal) => {
                         calibrations.0[i] = Some(cal);
                         status.problem = None;
@@ -312,6 +408,22 @@ fn apply_calibration(
             readings.angles[i] = None;
             continue;
         };
+        // one put in place without loading (a take's) is checked here: the solve must
+        // never read past a calibration's regions; the other tapes go on
+        let needed = model.regions_needed(part);
+        if cal.region_count() < needed {
+            readings.angles[i] = None;
+            let status = &mut statuses.0[i];
+            if status.problem.is_none() {
+                let name = PathBuf::from(TapeCalibration::file_name(serial));
+                let path = dir.0.as_ref().map_or(name.clone(), |d| d.join(&name));
+                status.problem = cal
+                    .check_fits(part, needed, &path)
+                    .err()
+                    .map(|e| e.to_string());
+            }
+            continue;
+        }
         let mut angles = readings.angles[i].take().unwrap_or_default();
         match cal.angles_into(received.frame.counts(), &mut angles) {
             Ok(()) => readings.angles[i] = Some(angles),
@@ -320,6 +432,7 @@ fn apply_calibration(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn capture_flat(
     mut commands: MessageReader<SuitCommand>,
     mut state: ResMut<FlatCaptureState>,
@@ -327,56 +440,196 @@ fn capture_flat(
     statuses: Res<TapeStatuses>,
     dir: Res<CalibrationDir>,
     mut calibrations: ResMut<Calibrations>,
+    mut model: ResMut<BodyModel>,
+    muted: Res<ReadersMuted>,
     mut notices: MessageWriter<SuitNotice>,
 ) {
+    let mut say = |text: String| {
+        notices.write(SuitNotice(text));
+    };
     for command in commands.read() {
-        if let SuitCommand::CaptureFlat { frames } = command {
-            for part in BodyPart::ALL {
-                let i = part.index();
-                if statuses.0[i].connected {
-                    state.remaining[i] = (*frames).max(1);
+        match command {
+            // an open take's tapes are not the live ones, and its calibrations are its own
+            SuitCommand::CaptureFlat { .. } | SuitCommand::RestorePreviousFlat if muted.0 => {
+                say("flat offsets not changed: a take is open; close it to calibrate the live tapes".into());
+            }
+            SuitCommand::CaptureFlat { frames } => {
+                if state.active {
+                    say("a flat capture is under way already".into());
+                    continue;
+                }
+                let state = &mut *state;
+                for part in BodyPart::ALL {
+                    let i = part.index();
+                    let connected = statuses.0[i].connected;
+                    state.taking_part[i] = connected;
+                    state.lost[i] = false;
+                    state.remaining[i] = if connected { (*frames).max(1) } else { 0 };
                     state.captures[i] = FlatCapture::default();
                 }
+                state.active = state.taking_part.iter().any(|t| *t);
+                if !state.active {
+                    say("flat offsets not captured: no tape is connected".into());
+                }
             }
+            SuitCommand::RestorePreviousFlat => {
+                let restored =
+                    restore_previous_flat(dir.0.as_deref(), &model, &mut calibrations, &mut say);
+                if restored && model.is_homed() {
+                    model.mark_homing_stale();
+                    say("homing is stale: the calibration changed; capture homing again".into());
+                }
+            }
+            SuitCommand::CaptureHoming | SuitCommand::ClearHoming => {}
         }
     }
+    if !state.active {
+        return;
+    }
+    let state = &mut *state;
     for part in BodyPart::ALL {
         let i = part.index();
-        if state.remaining[i] == 0 || !readings.fresh[i] {
+        if state.remaining[i] == 0 {
             continue;
         }
-        let Some(received) = &readings.latest[i] else {
+        if !statuses.0[i].connected {
+            state.lost[i] = true;
+            state.remaining[i] = 0;
+            continue;
+        }
+        let Some(received) = readings.latest[i].as_ref().filter(|_| readings.fresh[i]) else {
             continue;
         };
         state.captures[i].add(received.frame.counts());
         state.remaining[i] -= 1;
-        if state.remaining[i] > 0 {
-            continue;
-        }
-        let Some(cal) = calibrations.0[i].as_mut() else {
-            notices.write(SuitNotice(format!(
-                "{part}: flat offsets not stored: the tape has no calibration file"
-            )));
+    }
+    if state.remaining.iter().any(|r| *r > 0) {
+        return;
+    }
+    state.active = false;
+    // all or nothing: one tape moving means the performer was not lying the suit flat
+    let mut refusals = Vec::new();
+    for part in BodyPart::ALL
+        .iter()
+        .filter(|p| state.taking_part[p.index()])
+    {
+        let i = part.index();
+        let capture = &state.captures[i];
+        let Some(cal) = &calibrations.0[i] else {
+            refusals.push(format!("{part}: the tape has no calibration file"));
             continue;
         };
-        if !state.captures[i].apply_to(cal) {
-            notices.write(SuitNotice(format!(
-                "{part}: flat capture does not fit the calibration"
-            )));
-            continue;
+        let sensors = cal.flat_offsets.len();
+        if state.lost[i] {
+            refusals.push(format!("{part}: disconnected during the capture"));
+        } else if let Some((sensor, spread)) =
+            capture.spread(sensors).filter(|s| s.1 > MAX_FLAT_SPREAD)
+        {
+            refusals.push(format!(
+                "{part}: not still: sensor {sensor} changed by {spread} counts over {} frames \
+                 (at most {MAX_FLAT_SPREAD} when the tape lies still)",
+                capture.frames()
+            ));
+        } else if capture.offsets().is_none_or(|o| o.len() < sensors) {
+            refusals.push(format!("{part}: the frames do not fit the calibration"));
         }
+    }
+    if !refusals.is_empty() {
+        for refusal in refusals {
+            say(refusal);
+        }
+        say(
+            "flat offsets not captured: lay every tape flat and still, then capture again; \
+             the calibration files are unchanged"
+                .into(),
+        );
+        return;
+    }
+    for part in BodyPart::ALL
+        .iter()
+        .filter(|p| state.taking_part[p.index()])
+    {
+        let i = part.index();
+        let Some(cal) = calibrations.0[i].as_mut() else {
+            continue;
+        };
+        let previous = cal.clone();
+        state.captures[i].apply_to(cal);
         let saved = match &dir.0 {
-            Some(dir) => match cal.save(dir) {
-                Ok(path) => format!(", saved to {}", path.display()),
+            Some(dir) => match previous
+                .save_previous(dir)
+                .and_then(|kept| cal.save(dir).map(|path| (path, kept)))
+            {
+                Ok((path, kept)) => format!(
+                    ", saved to {} (the previous ones kept in {})",
+                    path.display(),
+                    kept.display()
+                ),
                 Err(e) => format!(", but {e}"),
             },
             None => String::new(),
         };
-        notices.write(SuitNotice(format!(
+        say(format!(
             "{part}: flat offsets captured from {} frames{saved}",
             state.captures[i].frames()
-        )));
+        ));
     }
+    if model.is_homed() {
+        model.mark_homing_stale();
+        say("homing is stale: the flat offsets changed; capture homing again".into());
+    }
+}
+
+/// Puts back every loaded tape's previous calibration, keeping the one it replaces as
+/// the previous in turn (so a restore can itself be undone). True if any was restored.
+fn restore_previous_flat(
+    dir: Option<&std::path::Path>,
+    model: &BodyModel,
+    calibrations: &mut Calibrations,
+    say: &mut impl FnMut(String),
+) -> bool {
+    let Some(dir) = dir else {
+        say("no previous flat offsets: there is no calibration folder".into());
+        return false;
+    };
+    let mut restored = false;
+    let mut none = Vec::new();
+    for part in BodyPart::ALL {
+        let i = part.index();
+        let Some(current) = calibrations.0[i].as_ref() else {
+            continue;
+        };
+        let serial = current.serial;
+        let path = dir.join(TapeCalibration::previous_file_name(serial));
+        let previous = TapeCalibration::load_previous(dir, serial).and_then(|p| {
+            p.check_fits(part, model.regions_needed(part), &path)
+                .map(|_| p)
+        });
+        match previous {
+            Ok(previous) => match current.save_previous(dir).and_then(|_| previous.save(dir)) {
+                Ok(saved) => {
+                    say(format!(
+                        "{part}: previous flat offsets restored from {} into {}",
+                        path.display(),
+                        saved.display()
+                    ));
+                    calibrations.0[i] = Some(previous);
+                    restored = true;
+                }
+                Err(e) => say(format!("{part}: not restored: {e}")),
+            },
+            Err(CalibrationError::Read { source, .. })
+                if source.kind() == std::io::ErrorKind::NotFound =>
+            {
+                none.push(part.name());
+            }
+            Err(e) => say(format!("{part}: not restored: {e}")),
+        }
+    }
+    if !none.is_empty() {
+        say(format!("no previous flat offsets for {}", none.join(", ")));
+    }
+    restored
 }
 
 fn capture_homing(
@@ -409,7 +662,7 @@ fn capture_homing(
                 homing_counts.0 = None;
                 notices.write(SuitNotice("homing cleared".into()));
             }
-            SuitCommand::CaptureFlat { .. } => {}
+            SuitCommand::CaptureFlat { .. } | SuitCommand::RestorePreviousFlat => {}
         }
     }
 }

@@ -9,7 +9,7 @@ use crossbeam_channel::{Receiver, Sender, TrySendError};
 use std::io::{self, Read, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -30,6 +30,87 @@ pub struct ReaderConfig {
     pub reopen_interval: Duration,
     /// Frames held for the ECS before new ones are dropped (and counted).
     pub queue: usize,
+    /// Run each reader thread at a raised priority ([`raise_thread_priority`]), where
+    /// the system allows it and the thread sleeps between polls (`poll_hz` above 0).
+    pub raise_priority: bool,
+}
+
+/// The longest time between polls: a rate too small for a `Duration` (`1e-300` Hz) must
+/// not stop the thread, and a stop is noticed between polls.
+pub const MAX_POLL_PERIOD: Duration = Duration::from_secs(1);
+
+impl ReaderConfig {
+    /// The time from one poll to the next: none at 0 Hz (poll as fast as the tape
+    /// answers), at most [`MAX_POLL_PERIOD`].
+    pub fn poll_period(&self) -> Duration {
+        if self.poll_hz.is_nan() {
+            return Self::default().poll_period();
+        }
+        if self.poll_hz <= 0.0 {
+            return Duration::ZERO;
+        }
+        Duration::try_from_secs_f64(1.0 / self.poll_hz)
+            .unwrap_or(MAX_POLL_PERIOD)
+            .min(MAX_POLL_PERIOD)
+    }
+}
+
+/// The real-time priority the reader threads (and the capture thread) ask for: low
+/// (of 1 to 99), above every ordinary thread and below the system's own real-time ones.
+pub const RAISED_RT_PRIORITY: i32 = 10;
+
+/// The niceness asked for where the real-time class is not allowed.
+pub const RAISED_NICE: i32 = -10;
+
+/// How [`raise_thread_priority`] raised a thread.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Raised {
+    /// `SCHED_RR` at [`RAISED_RT_PRIORITY`].
+    RealTime,
+    /// Niceness [`RAISED_NICE`].
+    Nice,
+}
+
+/// Raises the calling thread's scheduling priority, for threads that must run on time
+/// (a tape's poll, the capture's update) while a build, a renderer or a game engine
+/// keeps the cores busy. On Linux: `SCHED_RR` at a low real-time priority, which runs
+/// the thread as soon as it wakes, ahead of every ordinary thread (measured by
+/// `benches/load.rs`: a niceness of -10 still left 50 to 90 Hz of 100 under 4 to 8
+/// busy processes, the real-time class kept 100 Hz). These threads sleep between polls
+/// and frames, and the kernel's real-time throttling keeps a share of every second for
+/// the rest even if one looped. Where the real-time class is not allowed
+/// (`CAP_SYS_NICE` or `RLIMIT_RTPRIO`), niceness [`RAISED_NICE`] (`RLIMIT_NICE`);
+/// where neither is, an error saying so, and the thread runs at normal priority.
+pub fn raise_thread_priority() -> Result<Raised, String> {
+    #[cfg(target_os = "linux")]
+    {
+        let param = libc::sched_param {
+            sched_priority: RAISED_RT_PRIORITY,
+        };
+        // SAFETY: `param` is a valid sched_param that outlives the call; pid 0 is the
+        // calling thread.
+        if unsafe { libc::sched_setscheduler(0, libc::SCHED_RR, &param) } == 0 {
+            return Ok(Raised::RealTime);
+        }
+        let real_time = io::Error::last_os_error();
+        // SAFETY: gettid takes nothing and cannot fail.
+        let tid = unsafe { libc::gettid() };
+        // SAFETY: plain integers (PRIO_PROCESS with a thread id sets that thread alone
+        // on Linux); no memory of ours is touched.
+        if unsafe { libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, RAISED_NICE) } == 0 {
+            return Ok(Raised::Nice);
+        }
+        Err(format!(
+            "normal priority: neither real-time ({real_time}) nor nice {RAISED_NICE} ({}) \
+             is permitted; CAP_SYS_NICE, or an RLIMIT_RTPRIO of {RAISED_RT_PRIORITY}, \
+             allows it",
+            io::Error::last_os_error()
+        ))
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        Err("normal priority: raising a thread's priority is done on Linux only".into())
+    }
 }
 
 impl Default for ReaderConfig {
@@ -40,6 +121,7 @@ impl Default for ReaderConfig {
             response_timeout: Duration::from_millis(50),
             reopen_interval: Duration::from_millis(250),
             queue: 4096,
+            raise_priority: true,
         }
     }
 }
@@ -66,6 +148,8 @@ pub struct SuitReader {
     events: Receiver<ReaderEvent>,
     stop: Arc<AtomicBool>,
     queue_drops: Arc<AtomicU64>,
+    /// Each port's thread's [`raise_thread_priority`], once it has run.
+    priorities: Arc<Vec<OnceLock<Result<Raised, String>>>>,
     threads: Vec<JoinHandle<()>>,
     ports: Vec<PortConfig>,
 }
@@ -75,15 +159,19 @@ impl SuitReader {
         let (tx, events) = crossbeam_channel::bounded(config.queue.max(1));
         let stop = Arc::new(AtomicBool::new(false));
         let queue_drops = Arc::new(AtomicU64::new(0));
+        let priorities: Arc<Vec<_>> = Arc::new(ports.iter().map(|_| OnceLock::new()).collect());
         let threads = ports
             .iter()
-            .map(|port| {
+            .enumerate()
+            .map(|(index, port)| {
                 let reader = TapeReader {
                     port: port.clone(),
                     config: config.clone(),
                     tx: tx.clone(),
                     stop: stop.clone(),
                     queue_drops: queue_drops.clone(),
+                    priorities: priorities.clone(),
+                    index,
                 };
                 std::thread::Builder::new()
                     .name(format!("tape-{}", port.part))
@@ -95,9 +183,17 @@ impl SuitReader {
             events,
             stop,
             queue_drops,
+            priorities,
             threads,
             ports,
         }
+    }
+
+    /// Whether the `part` tape's reader thread runs at a raised priority (`Err`: why
+    /// not); `None` until the thread has tried, or if no port carries that tape.
+    pub fn priority(&self, part: BodyPart) -> Option<Result<Raised, String>> {
+        let index = self.ports.iter().position(|p| p.part == part)?;
+        self.priorities[index].get().cloned()
     }
 
     pub fn events(&self) -> &Receiver<ReaderEvent> {
@@ -129,11 +225,23 @@ struct TapeReader {
     tx: Sender<ReaderEvent>,
     stop: Arc<AtomicBool>,
     queue_drops: Arc<AtomicU64>,
+    priorities: Arc<Vec<OnceLock<Result<Raised, String>>>>,
+    index: usize,
 }
 
 impl TapeReader {
     fn run(self) {
         let part = self.port.part;
+        // a poll late is a frame late: ahead of whatever else keeps the cores busy
+        let priority = if !self.config.raise_priority {
+            Err("normal priority: not asked for".into())
+        } else if self.config.poll_period().is_zero() {
+            // never sleeping, it would take the cores from everything else
+            Err("normal priority: polling as fast as the tape answers".into())
+        } else {
+            raise_thread_priority()
+        };
+        let _ = self.priorities[self.index].set(priority);
         let mut last_error: Option<String> = None;
         while !self.stopped() {
             let opened = serialport::new(self.port.path.to_string_lossy(), self.config.baud)
@@ -176,11 +284,7 @@ impl TapeReader {
     fn poll(&self, mut port: Box<dyn serialport::SerialPort>) -> io::Error {
         let _ = port.clear(serialport::ClearBuffer::All);
         let mut decoder = FrameDecoder::new();
-        let period = if self.config.poll_hz > 0.0 {
-            Duration::from_secs_f64(1.0 / self.config.poll_hz)
-        } else {
-            Duration::ZERO
-        };
+        let period = self.config.poll_period();
         let mut next_poll = Instant::now();
         let mut buf = [0u8; 512];
         while !self.stopped() {
@@ -264,4 +368,27 @@ pub fn list_ports() -> Result<Vec<(String, String)>, serialport::Error> {
             (p.port_name, kind)
         })
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn any_rate_gives_a_poll_period_a_thread_can_wait() {
+        let period = |poll_hz| {
+            ReaderConfig {
+                poll_hz,
+                ..ReaderConfig::default()
+            }
+            .poll_period()
+        };
+        assert_eq!(period(100.0), Duration::from_millis(10));
+        assert_eq!(period(0.0), Duration::ZERO, "as fast as the tape answers");
+        assert_eq!(period(-5.0), Duration::ZERO);
+        assert_eq!(period(1e-300), MAX_POLL_PERIOD);
+        assert_eq!(period(0.01), MAX_POLL_PERIOD);
+        assert_eq!(period(f64::INFINITY), Duration::ZERO);
+        assert_eq!(period(f64::NAN), Duration::from_millis(10));
+    }
 }

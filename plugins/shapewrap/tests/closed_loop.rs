@@ -33,7 +33,7 @@ fn every_joint_follows_the_simulated_performer() {
             script: script.clone(),
         },
         pace_baud: None,
-        link_dir: temp_dir("closed-loop-ports"),
+        link_dir: Some(temp_dir("closed-loop-ports")),
         ..SimConfig::default()
     })
     .expect("simulated suit");

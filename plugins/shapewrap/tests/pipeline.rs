@@ -62,7 +62,7 @@ fn notices(app: &mut App) -> Vec<String> {
 fn an_unplugged_tape_is_reported_and_picked_up_again() {
     let cal_dir = temp_dir("pipeline-unplug-cal");
     let mut sim = SimSuit::start(SimConfig {
-        link_dir: temp_dir("pipeline-unplug-ports"),
+        link_dir: Some(temp_dir("pipeline-unplug-ports")),
         motion: Motion::Walk,
         ..SimConfig::default()
     })
@@ -143,7 +143,7 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
 fn flat_and_homing_capture_through_commands() {
     let cal_dir = temp_dir("pipeline-capture-cal");
     let sim = SimSuit::start(SimConfig {
-        link_dir: temp_dir("pipeline-capture-ports"),
+        link_dir: Some(temp_dir("pipeline-capture-ports")),
         motion: Motion::Flat,
         ..SimConfig::default()
     })
@@ -196,7 +196,7 @@ fn flat_and_homing_capture_through_commands() {
 fn garbage_on_the_line_costs_only_damaged_frames() {
     let cal_dir = temp_dir("pipeline-garbage-cal");
     let sim = SimSuit::start(SimConfig {
-        link_dir: temp_dir("pipeline-garbage-ports"),
+        link_dir: Some(temp_dir("pipeline-garbage-ports")),
         parts: vec![BodyPart::Back, BodyPart::RightArm],
         garbage: 0.3,
         motion: Motion::ArmWave,
@@ -227,4 +227,210 @@ fn garbage_on_the_line_costs_only_damaged_frames() {
     let pose = app.world().resource::<BodyPose>();
     assert!(pose.positions.iter().all(|p| p.is_finite()));
     let _ = std::fs::remove_dir_all(cal_dir);
+}
+
+#[test]
+fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
+    let cal_dir = temp_dir("pipeline-short-cal");
+    let sim = SimSuit::start(SimConfig {
+        link_dir: Some(temp_dir("pipeline-short-ports")),
+        motion: Motion::Homing,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.write_calibrations(&cal_dir).unwrap();
+    // a file that is valid on its own, with half the regions an arm tape's layout reads
+    let mut short = sim.performer().calibration(BodyPart::LeftArm).clone();
+    short.regions.truncate(8);
+    short.flat_offsets.truncate(16);
+    let file = short.save(&cal_dir).unwrap();
+    let mut app = app_on(&sim, cal_dir.clone());
+    run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
+        statuses(app).0.iter().all(|s| s.connected && s.frames > 20)
+    });
+    app.world_mut().write_message(SuitCommand::CaptureHoming);
+    run_until(&mut app, Duration::from_secs(5), "homing", |app| {
+        app.world().resource::<shapewrap::BodyModel>().is_homed()
+    });
+    let frames: Vec<u64> = statuses(&app).0.iter().map(|s| s.frames).collect();
+    run_until(&mut app, Duration::from_secs(10), "more frames", |app| {
+        statuses(app)
+            .0
+            .iter()
+            .zip(&frames)
+            .all(|(s, before)| s.frames > before + 20)
+    });
+    let arm = statuses(&app).get(BodyPart::LeftArm);
+    let problem = arm.problem.as_deref().unwrap_or_default();
+    assert!(
+        problem.contains(&file.display().to_string())
+            && problem.contains("left-arm tape")
+            && problem.contains("8 regions"),
+        "{problem}"
+    );
+    let pose = app.world().resource::<BodyPose>();
+    assert!(!pose.is_present(BodyPart::LeftArm));
+    for part in BodyPart::ALL.iter().filter(|p| **p != BodyPart::LeftArm) {
+        assert!(pose.is_present(*part), "{part}");
+        assert!(statuses(&app).get(*part).problem.is_none(), "{part}");
+    }
+    assert!(pose.positions.iter().all(|p| p.is_finite()));
+    let _ = std::fs::remove_dir_all(cal_dir);
+}
+
+/// Updates for a while, taking in the frames of the motion just set, so that a capture
+/// asked for next reads the new motion rather than frames queued from the old.
+fn settle(app: &mut App) {
+    let t = Instant::now();
+    run_until(app, Duration::from_secs(5), "the new motion", |_| {
+        t.elapsed() > Duration::from_millis(300)
+    });
+}
+
+/// Every tape's calibration file, as its bytes.
+fn calibration_files(dir: &std::path::Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn flat_offsets_are_refused_while_the_performer_moves_and_restorable_once_taken() {
+    let cal_dir = temp_dir("pipeline-flat-refused-cal");
+    let sim = SimSuit::start(SimConfig {
+        motion: Motion::Homing,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    // stale offsets on file, so that a capture visibly changes them
+    let mut stale = Vec::new();
+    for part in BodyPart::ALL {
+        let mut cal = sim.performer().calibration(part).clone();
+        cal.flat_offsets.iter_mut().for_each(|o| *o += 123.0);
+        cal.save(&cal_dir).unwrap();
+        stale.push(cal);
+    }
+    let before = calibration_files(&cal_dir);
+    assert_eq!(before.len(), 8);
+    let mut app = app_on(&sim, cal_dir.clone());
+    run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
+        statuses(app).0.iter().all(|s| s.connected && s.frames > 5)
+    });
+    app.world_mut().write_message(SuitCommand::CaptureHoming);
+    run_until(&mut app, Duration::from_secs(5), "homing", |app| {
+        app.world().resource::<shapewrap::BodyModel>().is_homed()
+    });
+    let model = |app: &App| app.world().resource::<shapewrap::BodyModel>().clone();
+
+    // mid-squat: the tapes bend as the frames come in
+    sim.set_motion(Motion::Squat);
+    settle(&mut app);
+    app.world_mut()
+        .write_message(SuitCommand::CaptureFlat { frames: 20 });
+    let mut said = Vec::new();
+    run_until(&mut app, Duration::from_secs(10), "the refusal", |app| {
+        said.extend(notices(app));
+        said.iter()
+            .any(|n| n.starts_with("flat offsets not captured"))
+    });
+    assert!(
+        said.iter().any(|n| n.contains(": not still: sensor")),
+        "{said:?}"
+    );
+    assert!(
+        !said.iter().any(|n| n.contains("flat offsets captured")),
+        "{said:?}"
+    );
+    assert_eq!(calibration_files(&cal_dir), before, "no file touched");
+    assert!(!model(&app).homing_stale());
+
+    // lying flat and still: taken, the old files kept beside the new
+    sim.set_motion(Motion::Flat);
+    settle(&mut app);
+    notices(&mut app);
+    app.world_mut()
+        .write_message(SuitCommand::CaptureFlat { frames: 20 });
+    let mut said = Vec::new();
+    run_until(&mut app, Duration::from_secs(10), "flat capture", |app| {
+        said.extend(notices(app));
+        said.iter().any(|n| n.starts_with("homing is stale"))
+    });
+    assert_eq!(
+        said.iter()
+            .filter(|n| n.contains("flat offsets captured") && n.contains(".previous"))
+            .count(),
+        8,
+        "{said:?}"
+    );
+    assert!(model(&app).is_homed() && model(&app).homing_stale());
+    for (part, old) in BodyPart::ALL.iter().zip(&stale) {
+        let truth = sim.performer().calibration(*part);
+        let saved = TapeCalibration::load_for(&cal_dir, truth.serial).unwrap();
+        assert_eq!(saved.flat_offsets, truth.flat_offsets, "{part}");
+        let kept = TapeCalibration::load_previous(&cal_dir, truth.serial).unwrap();
+        assert_eq!(&kept, old, "{part}");
+    }
+
+    // and back
+    app.world_mut()
+        .write_message(SuitCommand::RestorePreviousFlat);
+    let mut said = Vec::new();
+    run_until(&mut app, Duration::from_secs(5), "the restore", |app| {
+        said.extend(notices(app));
+        said.iter()
+            .filter(|n| n.contains("previous flat offsets restored"))
+            .count()
+            == 8
+    });
+    for old in &stale {
+        assert_eq!(
+            &TapeCalibration::load_for(&cal_dir, old.serial).unwrap(),
+            old
+        );
+    }
+    assert_eq!(
+        calibration_files(&cal_dir),
+        before,
+        "the files as they were"
+    );
+    assert!(model(&app).homing_stale());
+    // homing again clears it
+    app.world_mut().write_message(SuitCommand::CaptureHoming);
+    app.update();
+    assert!(!model(&app).homing_stale());
+    let _ = std::fs::remove_dir_all(cal_dir);
+}
+
+#[test]
+fn a_poll_rate_too_small_for_a_duration_does_not_stop_the_reader() {
+    use shapewrap::reader::ReaderEvent;
+    let sim = SimSuit::start(SimConfig {
+        parts: vec![BodyPart::Back],
+        ..SimConfig::default()
+    })
+    .unwrap();
+    let reader = SuitReader::start(
+        sim.port_configs(),
+        ReaderConfig {
+            poll_hz: 1e-300,
+            ..ReaderConfig::default()
+        },
+    );
+    // the first poll goes at once, the next one MAX_POLL_PERIOD later
+    let mut frames = 0;
+    while frames < 2 {
+        match reader.events().recv_timeout(Duration::from_secs(5)) {
+            Ok(ReaderEvent::Frame(_)) => frames += 1,
+            Ok(_) => {}
+            Err(e) => panic!("the reader stopped after {frames} frames: {e}"),
+        }
+    }
 }

@@ -3,7 +3,9 @@
 //! and [`StreamPlugin`] sending each sample to both.
 
 mod fanout;
+mod icmp;
 pub mod plugin;
+mod recent;
 pub mod request;
 pub mod server;
 pub mod vmc;

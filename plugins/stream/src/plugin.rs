@@ -5,7 +5,7 @@ use crate::server::OutputServer;
 use crate::vmc::VmcSkeleton;
 use bevy_app::{App, Plugin, PreUpdate, Update};
 use bevy_ecs::prelude::*;
-use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter, SampleClock};
+use export::{Delimiter, GpoLayout, GpoWriter, MobuWriter, SampleClock};
 use shapewrap::{BodyModel, BodyPart, BodyPose, SuitSystems, TapeReadings};
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Instant;
@@ -27,15 +27,17 @@ enum LineWriter {
 pub struct OutputStream {
     pub server: OutputServer,
     writer: LineWriter,
-    /// One sample per poll period, as the joint-data files.
+    /// One sample per poll period, as the joint-data files; time stamps count from
+    /// the first sample on the data clock, as theirs do.
     clock: SampleClock,
-    /// The data clock's start: time stamps count from the first sample.
-    started: Option<Instant>,
     last_sequence: u64,
 }
 
 impl OutputStream {
     /// Lines for a suit of `parts`, solved by `model`, at `rate_hz` samples a second.
+    /// `delimiter` is the Output Settings' "Comma delimited": GPO lines follow it, as
+    /// the GPO files do (the server sends that format's lines); MotionBuilder lines are
+    /// always space-delimited, as the files, since the plug-ins read them so.
     pub fn new(
         server: OutputServer,
         format: StreamFormat,
@@ -48,18 +50,12 @@ impl OutputStream {
             StreamFormat::Gpo => {
                 LineWriter::Gpo(GpoWriter::new(Vec::new(), GpoLayout::new(parts), delimiter))
             }
-            StreamFormat::Mobu => LineWriter::Mobu(Box::new(MobuWriter::new(
-                Vec::new(),
-                MobuLayout::new(parts),
-                model,
-                delimiter,
-            ))),
+            StreamFormat::Mobu => LineWriter::Mobu(Box::new(MobuWriter::new(Vec::new(), model))),
         };
         OutputStream {
             server,
             writer,
             clock: SampleClock::new(rate_hz),
-            started: None,
             last_sequence: 0,
         }
     }
@@ -67,13 +63,13 @@ impl OutputStream {
     /// When the data clock's time stamps start (the first sample's arrival), once a
     /// sample was sent: a line's time stamp plus this is when its newest frame was read.
     pub fn clock_start(&self) -> Option<Instant> {
-        self.started
+        self.clock.origin()
     }
 
-    /// Publishes the pose as of `arrival` (the data clock).
+    /// Publishes the pose as of `arrival` (the data clock), due on the sample clock:
+    /// its time stamp is [`SampleClock::time_ms`], the files' definition.
     pub fn publish(&mut self, pose: &BodyPose, arrival: Instant) {
-        let started = *self.started.get_or_insert(arrival);
-        let time_ms = arrival.duration_since(started).as_secs_f64() * 1000.0;
+        let time_ms = self.clock.time_ms(arrival);
         let line = match &mut self.writer {
             LineWriter::Gpo(w) => w.write_pose(pose, time_ms).map(|_| w.get_mut()),
             LineWriter::Mobu(w) => w.write_pose(pose, time_ms).map(|_| w.get_mut()),

@@ -1,7 +1,7 @@
 //! The output server with real UDP sockets on loopback.
 
 use bevy_app::App;
-use export::{Delimiter, GpoLayout, GpoWriter, MobuLayout, MobuWriter};
+use export::{Delimiter, GpoLayout, GpoWriter, MobuWriter};
 use rand::{Rng, SeedableRng};
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, ShapeWrapPlugin, Subject};
@@ -70,7 +70,7 @@ fn continuous_mode_streams_every_sample_to_each_client() {
     b.send_to(&encode_request(b_address), server.address())
         .unwrap();
     requests_taken(&server, 2);
-    assert_eq!(server.clients(), 2);
+    clients_become(&server, 2);
     for k in 0..20 {
         server.publish(format!("line {k}\n").into_bytes());
         for socket in [&a, &b] {
@@ -89,6 +89,7 @@ fn continuous_mode_streams_every_sample_to_each_client() {
 /// Clients on loopback, each having asked for the stream.
 fn streaming_clients(server: &OutputServer, n: usize) -> Vec<UdpSocket> {
     let before = get(&server.counters().requests);
+    let clients_before = server.clients();
     let clients: Vec<UdpSocket> = (0..n)
         .map(|_| {
             let (socket, address) = client("127.0.0.1");
@@ -99,6 +100,7 @@ fn streaming_clients(server: &OutputServer, n: usize) -> Vec<UdpSocket> {
         })
         .collect();
     requests_taken(server, before + n as u64);
+    clients_become(server, clients_before + n);
     clients
 }
 
@@ -152,7 +154,7 @@ fn a_client_that_cannot_be_sent_to_is_counted_and_the_rest_are_served() {
         .send_to(&encode_request(unreachable), server.address())
         .unwrap();
     requests_taken(&server, 41);
-    assert_eq!(server.clients(), 41);
+    clients_become(&server, 41);
     for k in 0..5 {
         server.publish(format!("line {k}\n").into_bytes());
     }
@@ -215,6 +217,7 @@ fn a_request_naming_another_host_gets_it_nothing() {
         .send_to(&encode_request(victim_address), forwarding.address())
         .unwrap();
     requests_taken(&forwarding, 1);
+    clients_become(&forwarding, 1);
     forwarding.publish(b"pose\n".to_vec());
     assert_eq!(receive(&victim).unwrap(), b"pose\n");
 }
@@ -264,9 +267,25 @@ fn a_flood_of_bad_requests_leaves_a_good_client_served() {
     assert!(taken - refused < 1000, "{taken} taken, {refused} refused");
 }
 
+/// A server bound to every address (off loopback, where requests can be forged), for a
+/// moment, on a port of the system's choosing; the tests' clients reach it on loopback.
+fn exposed_server(config: ServerConfig) -> OutputServer {
+    OutputServer::start(ServerConfig {
+        bind: "0.0.0.0:0".parse().unwrap(),
+        ..config
+    })
+    .unwrap()
+}
+
+/// The server's port on 127.0.0.1 (it may be bound to 0.0.0.0 or [::]).
+fn on_loopback(server: &OutputServer) -> SocketAddr {
+    SocketAddr::from(([127, 0, 0, 1], server.address().port()))
+}
+
 #[test]
 fn clients_expire_unless_they_renew_and_the_cap_holds() {
-    let server = server(ServerConfig {
+    // bound off loopback: a client must renew
+    let server = exposed_server(ServerConfig {
         client_timeout: Duration::from_millis(500),
         max_clients: 2,
         ..ServerConfig::default()
@@ -275,16 +294,16 @@ fn clients_expire_unless_they_renew_and_the_cap_holds() {
     let (renewing, renewing_address) = client("127.0.0.1");
     let (third, third_address) = client("127.0.0.1");
     lapsing
-        .send_to(&encode_request(lapsing_address), server.address())
+        .send_to(&encode_request(lapsing_address), on_loopback(&server))
         .unwrap();
     renewing
-        .send_to(&encode_request(renewing_address), server.address())
+        .send_to(&encode_request(renewing_address), on_loopback(&server))
         .unwrap();
     third
-        .send_to(&encode_request(third_address), server.address())
+        .send_to(&encode_request(third_address), on_loopback(&server))
         .unwrap();
     requests_taken(&server, 3);
-    assert_eq!(get(&server.counters().refused_full), 1);
+    counted(&server.counters().refused_full, 1, "refused");
     server.publish(b"0\n".to_vec());
     assert!(receive(&lapsing).is_some() && receive(&renewing).is_some());
     assert!(receive(&third).is_none());
@@ -292,7 +311,7 @@ fn clients_expire_unless_they_renew_and_the_cap_holds() {
     for _ in 0..15 {
         std::thread::sleep(Duration::from_millis(100));
         renewing
-            .send_to(&encode_request(renewing_address), server.address())
+            .send_to(&encode_request(renewing_address), on_loopback(&server))
             .unwrap();
         server.publish(b"k\n".to_vec());
     }
@@ -334,15 +353,11 @@ fn lines_equal_the_writers(format: StreamFormat) {
         ));
     let (socket, own) = client("127.0.0.1");
     socket.send_to(&encode_request(own), address).unwrap();
-    std::thread::sleep(Duration::from_millis(100));
+    clients_become(&app.world().resource::<OutputStream>().server, 1);
     let performer = SimPerformer::new(Subject::default(), 1);
     let mut gpo = GpoWriter::new(Vec::new(), GpoLayout::new(&parts), Delimiter::Comma);
-    let mut mobu = MobuWriter::new(
-        Vec::new(),
-        MobuLayout::new(&parts),
-        &model,
-        Delimiter::Comma,
-    );
+    // "Comma delimited" is on: GPO lines have commas, MotionBuilder lines spaces
+    let mut mobu = MobuWriter::new(Vec::new(), &model);
     for k in 1..=30u64 {
         let mut pose = performer.truth(Motion::Walk, k as f32 / 100.0);
         pose.sequence = k;
@@ -351,7 +366,18 @@ fn lines_equal_the_writers(format: StreamFormat) {
         std::thread::sleep(Duration::from_millis(10));
         app.update();
         let line = String::from_utf8(receive(&socket).expect("a line a sample")).unwrap();
-        let time_ms: f64 = line.trim_end().rsplit(',').next().unwrap().parse().unwrap();
+        let delimiter = match format {
+            StreamFormat::Gpo => ',',
+            StreamFormat::Mobu => ' ',
+        };
+        assert_eq!(line.contains(','), format == StreamFormat::Gpo, "{line}");
+        let time_ms: f64 = line
+            .trim_end()
+            .rsplit(delimiter)
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
         let expected = match format {
             StreamFormat::Gpo => {
                 gpo.write_pose(&pose, time_ms).unwrap();
@@ -377,4 +403,365 @@ fn gpo_lines_equal_the_gpo_writers() {
 #[test]
 fn mobu_lines_equal_the_motionbuilder_writers() {
     lines_equal_the_writers(StreamFormat::Mobu);
+}
+
+/// Sends each request from `socket` to `to`, a few at a time, waiting until the server
+/// has taken them (so that none is lost in its socket buffer).
+fn send_paced(server: &OutputServer, socket: &UdpSocket, to: SocketAddr, requests: &[Vec<u8>]) {
+    for group in requests.chunks(50) {
+        let before = get(&server.counters().requests);
+        for request in group {
+            socket.send_to(request, to).unwrap();
+        }
+        requests_taken(server, before + group.len() as u64);
+    }
+}
+
+/// Waits until the server has `n` continuous clients (its requests thread takes them
+/// in just after counting them).
+fn clients_become(server: &OutputServer, n: usize) {
+    let started = Instant::now();
+    while server.clients() != n {
+        assert!(
+            started.elapsed() < Duration::from_secs(5),
+            "{} clients, not {n}",
+            server.clients()
+        );
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// Every datagram that arrives at `socket` until none comes for a while.
+fn drain(socket: &UdpSocket) -> Vec<Vec<u8>> {
+    std::iter::from_fn(|| receive(socket)).collect()
+}
+
+#[test]
+fn a_forged_flood_naming_300_ports_of_one_host_gets_4_clients_and_other_hosts_are_served() {
+    let server = server(ServerConfig {
+        max_clients_per_host: Some(4),
+        request_burst: 1_000.0,
+        ..ServerConfig::default()
+    });
+    // one source naming 300 ports of one address (its own: a forged source passes the
+    // "only your own address" check just so)
+    let (flooder, _) = client("127.0.0.1");
+    let requests: Vec<Vec<u8>> = (20_001..=20_300u16)
+        .map(|port| encode_request(SocketAddrV4::new([127, 0, 0, 1].into(), port)).to_vec())
+        .collect();
+    send_paced(&server, &flooder, server.address(), &requests);
+    counted(&server.counters().refused_host_full, 296, "refused");
+    assert_eq!(server.clients(), 4);
+    assert_eq!(get(&server.counters().refused_host_full), 296);
+    assert_eq!(get(&server.counters().refused_full), 0);
+    let logged: Vec<String> = server.log().try_iter().collect();
+    assert!(
+        logged
+            .iter()
+            .any(|l| l.contains("4 clients at 127.0.0.1 already")),
+        "{logged:?}"
+    );
+    // a client at another address is still served
+    let (other, other_address) = client("127.0.0.2");
+    other
+        .send_to(&encode_request(other_address), server.address())
+        .unwrap();
+    requests_taken(&server, 301);
+    clients_become(&server, 5);
+    server.publish(b"pose\n".to_vec());
+    assert_eq!(receive(&other).unwrap(), b"pose\n");
+}
+
+#[test]
+fn a_client_whose_port_closes_is_dropped_at_once_and_the_rest_get_every_line() {
+    // on loopback clients never expire: only the "port unreachable" answer can drop it
+    let server = server(ServerConfig::default());
+    let live = streaming_clients(&server, 3);
+    let (gone, gone_address) = client("127.0.0.1");
+    gone.send_to(&encode_request(gone_address), server.address())
+        .unwrap();
+    requests_taken(&server, 4);
+    clients_become(&server, 4);
+    // its port closes: the next datagram there is answered "port unreachable" (ICMP)
+    drop(gone);
+    let started = Instant::now();
+    let mut lines = 0;
+    while server.clients() == 4 {
+        assert!(started.elapsed() < Duration::from_secs(5), "never dropped");
+        server.publish(format!("line {lines}\n").into_bytes());
+        // each live client gets each line meanwhile (taken at once, so that none
+        // overflows its socket buffer however long the answer takes)
+        for socket in &live {
+            assert_eq!(
+                receive(socket).unwrap(),
+                format!("line {lines}\n").as_bytes()
+            );
+        }
+        lines += 1;
+    }
+    assert_eq!(server.clients(), 3);
+    assert_eq!(get(&server.counters().unreachable), 1);
+    let logged: Vec<String> = server.log().try_iter().collect();
+    assert!(
+        logged
+            .iter()
+            .any(|l| l.contains(&format!("dropped {gone_address}: port unreachable"))),
+        "{logged:?}"
+    );
+    // the error reported for the dead client made no other client's datagram fail
+    let sent_before = get(&server.counters().datagrams);
+    for k in lines..lines + 10 {
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    counted(
+        &server.counters().datagrams,
+        sent_before + 30,
+        "datagrams sent",
+    );
+    for socket in &live {
+        for k in lines..lines + 10 {
+            assert_eq!(receive(socket).unwrap(), format!("line {k}\n").as_bytes());
+        }
+    }
+    assert_eq!(get(&server.counters().send_errors), 0);
+}
+
+/// `publish`es `n` lines of `len` bytes, and waits until each went or was held back.
+fn publish_padded(server: &OutputServer, n: usize, len: usize, clients: u64) -> Duration {
+    let started = Instant::now();
+    for k in 0..n {
+        let mut line = format!("line {k} ").into_bytes();
+        line.resize(len - 1, b'.');
+        line.push(b'\n');
+        server.publish(line);
+    }
+    let elapsed = started.elapsed();
+    let throttled = get(&server.counters().throttled);
+    counted(
+        &server.counters().datagrams,
+        n as u64 * clients - throttled,
+        "datagrams sent or held back",
+    );
+    elapsed
+}
+
+#[test]
+fn the_bytes_a_second_to_one_host_are_capped_and_each_host_has_its_own_cap() {
+    // 20 lines of 1,000 bytes in the first second, then 20 a second
+    let server = server(ServerConfig {
+        max_bytes_per_host: Some(20_000),
+        ..ServerConfig::default()
+    });
+    let same_host = streaming_clients(&server, 2);
+    let (other, other_address) = client("127.0.0.2");
+    other
+        .send_to(&encode_request(other_address), server.address())
+        .unwrap();
+    requests_taken(&server, 3);
+    clients_become(&server, 3);
+    let elapsed = publish_padded(&server, 60, 1_000, 3).as_secs_f64();
+    // what the cap allows in that time, at most
+    let allowed = 20.0 + 20.0 * elapsed;
+    let to_host: usize = same_host.iter().map(|s| drain(s).len()).sum();
+    let to_other = drain(&other).len();
+    assert!(
+        (20..=allowed as usize).contains(&to_host),
+        "{to_host} lines to two clients of one host in {elapsed} s"
+    );
+    assert!(
+        (20..=allowed as usize).contains(&to_other),
+        "{to_other} lines to the other host"
+    );
+    let c = server.counters();
+    assert_eq!(get(&c.throttled), 180 - get(&c.datagrams));
+    assert_eq!(get(&c.datagrams), (to_host + to_other) as u64);
+}
+
+#[test]
+fn answers_to_requests_per_sample_are_capped_too() {
+    let server = server(ServerConfig {
+        per_sample: true,
+        max_bytes_per_host: Some(10_000),
+        ..ServerConfig::default()
+    });
+    let mut line = b"pose ".to_vec();
+    line.resize(999, b'.');
+    line.push(b'\n');
+    server.publish(line);
+    let (asker, address) = client("127.0.0.1");
+    let started = Instant::now();
+    send_paced(
+        &server,
+        &asker,
+        server.address(),
+        &vec![encode_request(address).to_vec(); 100],
+    );
+    let allowed = 10.0 + 10.0 * started.elapsed().as_secs_f64();
+    let answered = drain(&asker).len();
+    assert!(
+        (10..=allowed as usize).contains(&answered),
+        "{answered} answers to 100 requests"
+    );
+    assert_eq!(get(&server.counters().throttled), 100 - answered as u64);
+}
+
+#[test]
+fn thousands_of_new_sources_do_not_reset_the_rate_limit_of_one_that_keeps_sending() {
+    // one request in the burst, then (practically) none
+    let server = server(ServerConfig {
+        requests_per_second: 0.001,
+        request_burst: 1.0,
+        ..ServerConfig::default()
+    });
+    let (flooder, address) = client("127.0.0.1");
+    let request = encode_request(address);
+    flooder.send_to(&request, server.address()).unwrap();
+    requests_taken(&server, 1);
+    clients_become(&server, 1);
+    // 5,000 new sources (every 127.x address is this machine), more than the limiter
+    // tracks, with the flooder sending between them
+    let mut taken = 1;
+    for group in 0..50u32 {
+        for k in 0..100u32 {
+            let n = group * 100 + k;
+            let (source, _) = client(&format!("127.1.{}.{}", n >> 8, n & 255));
+            source.send_to(b"?", server.address()).unwrap();
+        }
+        flooder.send_to(&request, server.address()).unwrap();
+        taken += 101;
+        requests_taken(&server, taken);
+    }
+    // each counted just after the request: wait for the last
+    let c = server.counters();
+    counted(&c.malformed, 5_000, "each new source has its burst");
+    counted(&c.rate_limited, 50, "the flooder never had a new one");
+    assert_eq!(get(&c.malformed), 5_000);
+    assert_eq!(get(&c.rate_limited), 50);
+}
+
+/// Whether an IPv4 datagram reaches a socket bound to `[::]` here (an IPv6 stack, and
+/// dual-stack binds, which Linux makes unless `net.ipv6.bindv6only` is set).
+fn dual_stack_works() -> bool {
+    let Ok(v6) = UdpSocket::bind("[::]:0") else {
+        return false;
+    };
+    v6.set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    let (v4, _) = client("127.0.0.1");
+    let port = v6.local_addr().unwrap().port();
+    v4.send_to(b"?", ("127.0.0.1", port)).is_ok() && receive(&v6).is_some()
+}
+
+#[test]
+fn ipv4_clients_are_served_on_a_dual_stack_bind() {
+    if !dual_stack_works() {
+        eprintln!("skipped: no dual-stack sockets on this machine");
+        return;
+    }
+    let dual = |per_sample| {
+        OutputServer::start(ServerConfig {
+            bind: "[::]:0".parse().unwrap(),
+            per_sample,
+            ..ServerConfig::default()
+        })
+        .unwrap()
+    };
+    // continuous: the request comes from ::ffff:127.0.0.1, naming 127.0.0.1
+    let server = dual(false);
+    let (a, a_address) = client("127.0.0.1");
+    a.send_to(&encode_request(a_address), on_loopback(&server))
+        .unwrap();
+    requests_taken(&server, 1);
+    clients_become(&server, 1);
+    assert_eq!(get(&server.counters().refused_forwarding), 0);
+    server.publish(b"pose\n".to_vec());
+    assert_eq!(receive(&a).unwrap(), b"pose\n");
+    // a client that goes away is dropped as on an IPv4 socket
+    let (gone, gone_address) = client("127.0.0.1");
+    gone.send_to(&encode_request(gone_address), on_loopback(&server))
+        .unwrap();
+    requests_taken(&server, 2);
+    clients_become(&server, 2);
+    drop(gone);
+    let started = Instant::now();
+    while server.clients() == 2 {
+        assert!(started.elapsed() < Duration::from_secs(5), "never dropped");
+        server.publish(b"pose\n".to_vec());
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(get(&server.counters().unreachable), 1);
+
+    // a request per sample
+    let server = dual(true);
+    server.publish(b"latest\n".to_vec());
+    let (b, b_address) = client("127.0.0.1");
+    b.send_to(&encode_request(b_address), on_loopback(&server))
+        .unwrap();
+    assert_eq!(receive(&b).unwrap(), b"latest\n");
+}
+
+#[test]
+fn on_loopback_a_client_that_never_renews_streams_until_the_server_stops() {
+    // the manual: one request, and data "until the server is shut down"
+    let server = server(ServerConfig {
+        client_timeout: Duration::from_millis(100),
+        ..ServerConfig::default()
+    });
+    let (socket, address) = client("127.0.0.1");
+    socket
+        .send_to(&encode_request(address), server.address())
+        .unwrap();
+    requests_taken(&server, 1);
+    // five timeouts go by, and it never asks again
+    for k in 0..5 {
+        std::thread::sleep(Duration::from_millis(100));
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    lines_received(&socket, 5);
+    assert_eq!(get(&server.counters().expired), 0);
+    assert_eq!(server.clients(), 1);
+}
+
+#[test]
+fn off_loopback_a_trusted_network_keeps_clients_that_never_renew() {
+    let server = exposed_server(ServerConfig {
+        client_timeout: Duration::from_millis(100),
+        trusted_network: true,
+        ..ServerConfig::default()
+    });
+    let (socket, address) = client("127.0.0.1");
+    socket
+        .send_to(&encode_request(address), on_loopback(&server))
+        .unwrap();
+    requests_taken(&server, 1);
+    for k in 0..5 {
+        std::thread::sleep(Duration::from_millis(100));
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    lines_received(&socket, 5);
+    assert_eq!(get(&server.counters().expired), 0);
+}
+
+#[test]
+fn the_answers_of_many_dead_clients_never_cost_a_live_one_a_line() {
+    // each "port unreachable" is reported to the next send on the server's socket,
+    // whichever client that send is for: that datagram must be sent again, not lost
+    let server = server(ServerConfig {
+        request_burst: 1_000.0,
+        ..ServerConfig::default()
+    });
+    let (asker, _) = client("127.0.0.1");
+    let dead: Vec<Vec<u8>> = (0..100u16)
+        .map(|k| encode_request(SocketAddrV4::new([127, 0, 0, 1].into(), 20_001 + k)).to_vec())
+        .collect();
+    send_paced(&server, &asker, server.address(), &dead);
+    let live = streaming_clients(&server, 3);
+    clients_become(&server, 103);
+    for k in 0..20 {
+        server.publish(format!("line {k}\n").into_bytes());
+    }
+    for socket in &live {
+        lines_received(socket, 20);
+    }
+    assert_eq!(get(&server.counters().send_errors), 0);
 }

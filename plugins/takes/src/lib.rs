@@ -14,6 +14,6 @@ mod triggers;
 
 pub use player::{TakePlayer, Transport};
 pub use plugin::{TakeClosed, TakeCommand, TakeNotice, TakeSystems, Takes, TakesPlugin};
-pub use rsd::{RsdError, RsdHeader, RsdReader, RsdRecord, RsdWriter};
+pub use rsd::{Damage, RsdError, RsdHeader, RsdReader, RsdRecord, RsdWriter};
 pub use take::{Take, TakeError, TakeMeta};
 pub use triggers::{RemoteTakes, SerialTrigger};

@@ -1,7 +1,8 @@
 //! [`TakesPlugin`]: raw recording and VCR playback in the ECS. A take being played feeds
 //! the suit pipeline through [`FedEvents`] before it takes in the readers' frames, so
-//! everything downstream (solve, export, stream, avatar) sees no difference; recording
-//! takes every frame the pipeline took in.
+//! everything downstream (solve, export, stream, avatar) sees no difference; while a
+//! take is open it replaces the live tapes ([`ReadersMuted`]), and closing it puts the
+//! live session back as it was. Recording takes every frame the pipeline took in.
 
 use crate::player::{TakePlayer, Transport, FAST_FORWARD};
 use crate::recorder::RawRecorder;
@@ -10,8 +11,8 @@ use crate::triggers;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
 use shapewrap::{
-    BodyModel, BodyPart, CalibrationDir, Calibrations, FedEvents, HomingCounts, SuitSystems,
-    TapeReadings, TapeStatuses,
+    BodyModel, BodyPart, CalibrationDir, Calibrations, FedEvents, HomingCounts, ReadersMuted,
+    SuitSystems, TapeReadings, TapeStatuses,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -122,12 +123,46 @@ struct Pipeline<'w> {
     readings: ResMut<'w, TapeReadings>,
     statuses: ResMut<'w, TapeStatuses>,
     fed: ResMut<'w, FedEvents>,
+    muted: ResMut<'w, ReadersMuted>,
+}
+
+/// The live session's side of what an open take replaces, put back when it is closed.
+struct LiveSession {
+    model: BodyModel,
+    homing: HomingCounts,
+    calibrations: Calibrations,
+    calibration_dir: CalibrationDir,
+    readings: TapeReadings,
+    statuses: TapeStatuses,
+}
+
+impl LiveSession {
+    fn of(pipeline: &Pipeline) -> Self {
+        LiveSession {
+            model: pipeline.model.clone(),
+            homing: pipeline.homing.clone(),
+            calibrations: pipeline.calibrations.clone(),
+            calibration_dir: pipeline.calibration_dir.clone(),
+            readings: pipeline.readings.clone(),
+            statuses: pipeline.statuses.clone(),
+        }
+    }
+
+    fn restore(self, pipeline: &mut Pipeline) {
+        *pipeline.model = self.model;
+        *pipeline.homing = self.homing;
+        *pipeline.calibrations = self.calibrations;
+        *pipeline.calibration_dir = self.calibration_dir;
+        *pipeline.readings = self.readings;
+        *pipeline.statuses = self.statuses;
+    }
 }
 
 fn take_commands(
     mut commands: MessageReader<TakeCommand>,
     mut takes: ResMut<Takes>,
     mut pipeline: Pipeline,
+    mut live: Local<Option<LiveSession>>,
     mut notices: MessageWriter<TakeNotice>,
     mut closed: MessageWriter<TakeClosed>,
 ) {
@@ -189,6 +224,13 @@ fn take_commands(
                 Ok(take) => {
                     let player = TakePlayer::new(take);
                     say(opened(&player));
+                    // the take replaces the live tapes until it is closed (kept from
+                    // before the first take, when one replaces another)
+                    if live.is_none() {
+                        *live = Some(LiveSession::of(&pipeline));
+                    }
+                    pipeline.muted.0 = true;
+                    pipeline.fed.0.clear();
                     load_take(&player, &mut pipeline);
                     if takes.offline {
                         takes.player.insert(player).play(1.0);
@@ -200,7 +242,16 @@ fn take_commands(
                 }
                 Err(e) => say(format!("cannot open the take: {e}")),
             },
-            TakeCommand::Close => takes.player = None,
+            TakeCommand::Close => {
+                if takes.player.take().is_some() {
+                    pipeline.fed.0.clear();
+                    if let Some(live) = live.take() {
+                        live.restore(&mut pipeline);
+                    }
+                    pipeline.muted.0 = false;
+                    say("take closed: the live tapes again".into());
+                }
+            }
             transport => {
                 let Some(player) = &mut takes.player else {
                     say(format!("{transport:?}: no take is open"));
@@ -248,10 +299,10 @@ fn opened(player: &TakePlayer) -> String {
             );
         }
     }
-    if let Some(first) = player.damage.first() {
+    if let Some(first) = player.damage.kept().first() {
         text += &format!(
             "; {} damaged records skipped, the first: {first}",
-            player.damage.len()
+            player.damage.count()
         );
     }
     text
@@ -300,8 +351,9 @@ fn feed_take(mut takes: ResMut<Takes>, mut fed: ResMut<FedEvents>) {
         return;
     };
     if offline {
+        // every record of one update of the recording, as the live pipeline took them
         if player.transport() != Transport::Stopped {
-            fed.0.extend(player.next_frame());
+            fed.0.extend(player.next_update());
         }
     } else {
         fed.0.extend(player.due(Instant::now()));

@@ -8,12 +8,21 @@
 //! and `CaptureStop` alike. A listener thread parses them; a packet whose `PacketID` was
 //! seen already is ignored (they are often sent more than once), malformed ones are
 //! counted and dropped.
+//!
+//! Packets are taken only from [`AllowedSources`] (`--remote-trigger-from`), since a
+//! forged `CaptureStop` would end a running take. Others are refused unread and
+//! counted. By default ([`AllowedSources::default_for`]): bound to a loopback address,
+//! loopback only; bound to a specific address, the hosts of its subnet (its /24, or /64
+//! for IPv6); bound to every address (`0.0.0.0`, `::`), loopback only, since nothing
+//! says which network the optical system is on: name it.
 
 use crossbeam_channel::{Receiver, Sender};
 use std::collections::VecDeque;
-use std::net::{SocketAddr, UdpSocket};
+use std::fmt;
+use std::net::{IpAddr, Ipv4Addr, Ipv6Addr, SocketAddr, UdpSocket};
+use std::str::FromStr;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -138,41 +147,191 @@ pub fn take_folder_name(name: &str) -> Option<&str> {
     (!bad).then_some(name)
 }
 
+/// The sources whose packets are taken: an address and a prefix length
+/// (`192.168.1.0/24`, `10.0.0.7/32`, `fe80::/64`). An IPv4 source arriving on a
+/// dual-stack socket (`::ffff:a.b.c.d`) is taken as the IPv4 address it is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AllowedSources {
+    network: IpAddr,
+    prefix: u8,
+}
+
+impl AllowedSources {
+    /// `address/prefix`, its host bits cleared; the prefix at most the address's bits.
+    pub fn new(address: IpAddr, prefix: u8) -> Result<Self, String> {
+        let address = address.to_canonical();
+        let bits = match address {
+            IpAddr::V4(_) => 32,
+            IpAddr::V6(_) => 128,
+        };
+        if prefix > bits {
+            return Err(format!(
+                "/{prefix} is longer than the {bits} bits of {address}"
+            ));
+        }
+        let network = match address {
+            IpAddr::V4(a) => IpAddr::V4(Ipv4Addr::from(u32::from(a) & mask32(prefix))),
+            IpAddr::V6(a) => IpAddr::V6(Ipv6Addr::from(u128::from(a) & mask128(prefix))),
+        };
+        Ok(AllowedSources { network, prefix })
+    }
+
+    /// This one host.
+    pub fn host(address: IpAddr) -> Self {
+        let address = address.to_canonical();
+        let prefix = if address.is_ipv4() { 32 } else { 128 };
+        AllowedSources {
+            network: address,
+            prefix,
+        }
+    }
+
+    /// Loopback only: 127.0.0.0/8 and ::1 (an IPv4 loopback source on a dual-stack
+    /// socket is IPv4).
+    pub fn loopback() -> Self {
+        AllowedSources {
+            network: IpAddr::V4(Ipv4Addr::new(127, 0, 0, 0)),
+            prefix: 8,
+        }
+    }
+
+    /// The default for a listener bound to `bind`: loopback bound, loopback only; a
+    /// specific address, its /24 (IPv6: /64); every address, loopback only.
+    pub fn default_for(bind: SocketAddr) -> Self {
+        match bind.ip().to_canonical() {
+            ip if ip.is_loopback() || ip.is_unspecified() => AllowedSources::loopback(),
+            ip @ IpAddr::V4(_) => AllowedSources::new(ip, 24).expect("24 ≤ 32"),
+            ip @ IpAddr::V6(_) => AllowedSources::new(ip, 64).expect("64 ≤ 128"),
+        }
+    }
+
+    /// Whether a packet from `source` is taken.
+    pub fn contains(&self, source: IpAddr) -> bool {
+        let source = source.to_canonical();
+        // the default's loopback takes ::1 too
+        if *self == AllowedSources::loopback() && source == IpAddr::V6(Ipv6Addr::LOCALHOST) {
+            return true;
+        }
+        match (self.network, source) {
+            (IpAddr::V4(net), IpAddr::V4(ip)) => {
+                u32::from(ip) & mask32(self.prefix) == u32::from(net)
+            }
+            (IpAddr::V6(net), IpAddr::V6(ip)) => {
+                u128::from(ip) & mask128(self.prefix) == u128::from(net)
+            }
+            _ => false,
+        }
+    }
+}
+
+fn mask32(prefix: u8) -> u32 {
+    u32::MAX.checked_shl(32 - u32::from(prefix)).unwrap_or(0)
+}
+
+fn mask128(prefix: u8) -> u128 {
+    u128::MAX.checked_shl(128 - u32::from(prefix)).unwrap_or(0)
+}
+
+impl fmt::Display for AllowedSources {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.network, self.prefix)
+    }
+}
+
+impl FromStr for AllowedSources {
+    type Err = String;
+
+    /// `ADDR` (that host) or `ADDR/PREFIX`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        let text = text.trim();
+        let (address, prefix) = match text.split_once('/') {
+            Some((address, prefix)) => (address, Some(prefix)),
+            None => (text, None),
+        };
+        let address: IpAddr = address
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{text}` is not an IP address or ADDRESS/PREFIX"))?;
+        match prefix {
+            None => Ok(AllowedSources::host(address)),
+            Some(prefix) => {
+                let prefix = prefix.trim().parse::<u8>().map_err(|_| {
+                    format!("`{text}`: the prefix `{prefix}` is not a number of bits")
+                })?;
+                AllowedSources::new(address, prefix).map_err(|e| format!("`{text}`: {e}"))
+            }
+        }
+    }
+}
+
+impl serde::Serialize for AllowedSources {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for AllowedSources {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(deserializer)?;
+        text.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// Counters of the listener.
 #[derive(Debug, Default)]
 pub struct RemoteCounters {
+    /// Every datagram received, refused ones included.
     pub packets: AtomicU64,
     pub malformed: AtomicU64,
     pub duplicates: AtomicU64,
+    /// From a source outside the allowed ones.
+    pub refused: AtomicU64,
 }
 
 /// The listening thread.
 pub struct RemoteTrigger {
     events: Receiver<RemoteCapture>,
     counters: Arc<RemoteCounters>,
+    allowed: Arc<Mutex<AllowedSources>>,
+    /// The last refused packet's source.
+    last_refused: Arc<Mutex<Option<IpAddr>>>,
     stop: Arc<AtomicBool>,
     address: SocketAddr,
     thread: Option<JoinHandle<()>>,
 }
 
 impl RemoteTrigger {
-    /// Listens on `bind` (for broadcasts, `0.0.0.0:PORT`).
-    pub fn start(bind: SocketAddr) -> std::io::Result<RemoteTrigger> {
+    /// Listens on `bind` (for broadcasts, `0.0.0.0:PORT`), taking packets from
+    /// `allowed` (by default [`AllowedSources::default_for`] the address bound).
+    pub fn start(
+        bind: SocketAddr,
+        allowed: Option<AllowedSources>,
+    ) -> std::io::Result<RemoteTrigger> {
         let socket = UdpSocket::bind(bind)?;
         socket.set_read_timeout(Some(Duration::from_millis(100)))?;
         let address = socket.local_addr()?;
+        let allowed = allowed.unwrap_or_else(|| AllowedSources::default_for(address));
+        let allowed = Arc::new(Mutex::new(allowed));
+        let last_refused = Arc::new(Mutex::new(None));
         let (tx, events) = crossbeam_channel::bounded(256);
         let counters = Arc::new(RemoteCounters::default());
         let stop = Arc::new(AtomicBool::new(false));
         let thread = {
-            let (counters, stop) = (counters.clone(), stop.clone());
+            let listener = Listener {
+                counters: counters.clone(),
+                allowed: allowed.clone(),
+                last_refused: last_refused.clone(),
+                stop: stop.clone(),
+            };
             std::thread::Builder::new()
                 .name("remote trigger".into())
-                .spawn(move || listen(socket, tx, &counters, &stop))?
+                .spawn(move || listener.listen(socket, tx))?
         };
         Ok(RemoteTrigger {
             events,
             counters,
+            allowed,
+            last_refused,
             stop,
             address,
             thread: Some(thread),
@@ -190,6 +349,28 @@ impl RemoteTrigger {
     pub fn counters(&self) -> &RemoteCounters {
         &self.counters
     }
+
+    /// The sources whose packets are taken.
+    pub fn allowed(&self) -> AllowedSources {
+        *lock(&self.allowed)
+    }
+
+    /// Takes packets from these sources from now on.
+    pub fn set_allowed(&self, allowed: AllowedSources) {
+        *lock(&self.allowed) = allowed;
+    }
+
+    /// The source of the last packet refused, if any was.
+    pub fn last_refused(&self) -> Option<IpAddr> {
+        *lock(&self.last_refused)
+    }
+}
+
+/// A lock whose holder cannot leave it inconsistent (a `Copy` value written whole).
+fn lock<T>(mutex: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    mutex
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 impl Drop for RemoteTrigger {
@@ -201,35 +382,56 @@ impl Drop for RemoteTrigger {
     }
 }
 
-fn listen(
-    socket: UdpSocket,
-    tx: Sender<RemoteCapture>,
+/// The listening thread's share of the trigger.
+struct Listener {
+    counters: Arc<RemoteCounters>,
+    allowed: Arc<Mutex<AllowedSources>>,
+    last_refused: Arc<Mutex<Option<IpAddr>>>,
+    stop: Arc<AtomicBool>,
+}
+
+impl Listener {
+    fn listen(self, socket: UdpSocket, tx: Sender<RemoteCapture>) {
+        let mut buffer = [0u8; 2048];
+        let mut seen: VecDeque<u64> = VecDeque::new();
+        while !self.stop.load(Ordering::Relaxed) {
+            let Ok((len, from)) = socket.recv_from(&mut buffer) else {
+                continue;
+            };
+            self.counters.packets.fetch_add(1, Ordering::Relaxed);
+            // refused unread: a forger's packet ids never reach the duplicates list
+            if !lock(&self.allowed).contains(from.ip()) {
+                *lock(&self.last_refused) = Some(from.ip().to_canonical());
+                self.counters.refused.fetch_add(1, Ordering::Relaxed);
+                continue;
+            }
+            accept(&buffer[..len], &tx, &self.counters, &mut seen);
+        }
+    }
+}
+
+/// A packet from an allowed source: parsed, duplicates and malformed ones counted.
+fn accept(
+    packet: &[u8],
+    tx: &Sender<RemoteCapture>,
     counters: &RemoteCounters,
-    stop: &AtomicBool,
+    seen: &mut VecDeque<u64>,
 ) {
-    let mut buffer = [0u8; 2048];
-    let mut seen: VecDeque<u64> = VecDeque::new();
-    while !stop.load(Ordering::Relaxed) {
-        let Ok((len, _from)) = socket.recv_from(&mut buffer) else {
-            continue;
-        };
-        counters.packets.fetch_add(1, Ordering::Relaxed);
-        match parse_packet(&buffer[..len]) {
-            Ok((_, Some(id))) if seen.contains(&id) => {
-                counters.duplicates.fetch_add(1, Ordering::Relaxed);
-            }
-            Ok((event, id)) => {
-                if let Some(id) = id {
-                    if seen.len() == REMEMBERED_IDS {
-                        seen.pop_front();
-                    }
-                    seen.push_back(id);
+    match parse_packet(packet) {
+        Ok((_, Some(id))) if seen.contains(&id) => {
+            counters.duplicates.fetch_add(1, Ordering::Relaxed);
+        }
+        Ok((event, id)) => {
+            if let Some(id) = id {
+                if seen.len() == REMEMBERED_IDS {
+                    seen.pop_front();
                 }
-                let _ = tx.try_send(event);
+                seen.push_back(id);
             }
-            Err(_) => {
-                counters.malformed.fetch_add(1, Ordering::Relaxed);
-            }
+            let _ = tx.try_send(event);
+        }
+        Err(_) => {
+            counters.malformed.fetch_add(1, Ordering::Relaxed);
         }
     }
 }
@@ -291,5 +493,52 @@ mod tests {
         for bad in ["", "..", "../etc", "a/b", "a\\b", ".hidden"] {
             assert_eq!(take_folder_name(bad), None, "{bad}");
         }
+    }
+
+    #[test]
+    fn allowed_sources_parse_and_match() {
+        let ip = |s: &str| s.parse::<IpAddr>().unwrap();
+        let net: AllowedSources = "192.168.1.77/24".parse().unwrap();
+        assert_eq!(net.to_string(), "192.168.1.0/24");
+        assert!(net.contains(ip("192.168.1.5")));
+        assert!(
+            net.contains(ip("::ffff:192.168.1.200")),
+            "IPv4 on a dual-stack socket"
+        );
+        assert!(!net.contains(ip("192.168.2.5")));
+        let host: AllowedSources = "127.0.0.1".parse().unwrap();
+        assert_eq!(host.to_string(), "127.0.0.1/32");
+        assert!(host.contains(ip("127.0.0.1")) && !host.contains(ip("127.0.0.2")));
+        let everyone: AllowedSources = "0.0.0.0/0".parse().unwrap();
+        assert!(everyone.contains(ip("8.8.8.8")) && !everyone.contains(ip("::2")));
+        let v6: AllowedSources = "fe80::1:2/64".parse().unwrap();
+        assert_eq!(v6.to_string(), "fe80::/64");
+        assert!(v6.contains(ip("fe80::9")) && !v6.contains(ip("fe81::9")));
+        for bad in [
+            "",
+            "host",
+            "10.0.0.1/33",
+            "::1/129",
+            "10.0.0.1/x",
+            "10.0.0/8",
+        ] {
+            let error = bad.parse::<AllowedSources>().unwrap_err();
+            assert!(error.contains(&format!("`{}`", bad.trim())), "{error}");
+        }
+    }
+
+    #[test]
+    fn the_default_is_the_bind_address_host_or_subnet() {
+        let default = |s: &str| AllowedSources::default_for(s.parse().unwrap()).to_string();
+        assert_eq!(default("127.0.0.1:30000"), "127.0.0.0/8");
+        assert_eq!(default("0.0.0.0:30000"), "127.0.0.0/8");
+        assert_eq!(default("[::]:30000"), "127.0.0.0/8");
+        assert_eq!(default("192.168.1.20:30000"), "192.168.1.0/24");
+        assert_eq!(default("[2001:db8::5]:30000"), "2001:db8::/64");
+        let loopback = AllowedSources::loopback();
+        for source in ["127.0.0.1", "127.9.9.9", "::1", "::ffff:127.0.0.1"] {
+            assert!(loopback.contains(source.parse().unwrap()), "{source}");
+        }
+        assert!(!loopback.contains("10.0.0.1".parse().unwrap()));
     }
 }

@@ -149,6 +149,8 @@ pub enum RsdError {
         index: u64,
         records: u64,
     },
+    #[error("{}: {records} records, as many as a file can number (u32 record numbers): nothing more can be added", path.display())]
+    Full { path: PathBuf, records: u64 },
     #[error("{}: tape {serial} with {sensors} sensors cannot go in a file of tape {file_serial} with {file_sensors}", path.display())]
     WrongTape {
         path: PathBuf,
@@ -251,6 +253,8 @@ impl RsdWriter {
             .open(path)
             .map_err(io_error(path))?;
         file.write_all(&header.encode()).map_err(io_error(path))?;
+        // the header on disk at once: a file that exists is one that opens
+        file.sync_data().map_err(io_error(path))?;
         Ok(RsdWriter {
             file,
             path: path.to_path_buf(),
@@ -266,6 +270,13 @@ impl RsdWriter {
         let reader = RsdReader::open(path)?;
         let header = *reader.header();
         let records = reader.len();
+        // record numbers are u32: a file already holding 2^32 has none left to give
+        let Ok(numbered) = u32::try_from(records) else {
+            return Err(RsdError::Full {
+                path: path.to_path_buf(),
+                records,
+            });
+        };
         let mut file = OpenOptions::new()
             .write(true)
             .open(path)
@@ -277,7 +288,7 @@ impl RsdWriter {
             file,
             path: path.to_path_buf(),
             header,
-            records: records as u32,
+            records: numbered,
             buffer: Vec::with_capacity(header.record_len()),
         })
     }
@@ -308,6 +319,13 @@ impl RsdWriter {
                 file_sensors: self.header.sensors,
             });
         }
+        // the count is a u32 too: at u32::MAX records the file is full
+        let Some(next) = self.records.checked_add(1) else {
+            return Err(RsdError::Full {
+                path: self.path.clone(),
+                records: u64::from(self.records),
+            });
+        };
         encode_record(
             &self.header,
             self.records,
@@ -319,7 +337,7 @@ impl RsdWriter {
         self.file
             .write_all(&self.buffer)
             .map_err(io_error(&self.path))?;
-        self.records += 1;
+        self.records = next;
         Ok(())
     }
 
@@ -358,7 +376,7 @@ impl RsdReader {
             path: path.to_path_buf(),
             reason,
         })?;
-        let body = len - HEADER_LEN as u64;
+        let body = len.saturating_sub(HEADER_LEN as u64);
         let record_len = header.record_len() as u64;
         Ok(RsdReader {
             file,
@@ -430,24 +448,46 @@ impl RsdReader {
         Ok(record)
     }
 
+    /// The next record in order, checked on its own ([`RsdReader::read`]) and against
+    /// the ones before it (`order`): its tick never goes back, and its host time stamp
+    /// lies within the take's clock.
+    pub fn read_in_order(
+        &mut self,
+        index: u64,
+        order: &mut InOrder,
+    ) -> Result<RsdRecord, RsdError> {
+        let record = self.read(index)?;
+        let reason = if order.last_tick.is_some_and(|t| record.tick < t) {
+            "its tick goes back in time".to_string()
+        } else if self
+            .header
+            .started_unix_ns
+            .checked_add(record.host_ns)
+            .is_none()
+        {
+            format!(
+                "its host time stamp, {} ns after the take's start, is past what the take's clock holds (u64 ns since the Unix epoch)",
+                record.host_ns
+            )
+        } else {
+            order.last_tick = Some(record.tick);
+            return Ok(record);
+        };
+        Err(RsdError::Record {
+            path: self.path.clone(),
+            index,
+            offset: HEADER_LEN as u64 + index * self.header.record_len() as u64,
+            reason,
+        })
+    }
+
     /// Checks every record: how many are intact, and the damaged ones' errors.
     pub fn scan(&mut self) -> Scan {
         let mut scan = Scan::default();
-        let mut last_tick = None;
+        let mut order = InOrder::default();
         for index in 0..self.records {
-            match self.read(index) {
-                Ok(record) if last_tick.is_some_and(|t| record.tick < t) => {
-                    scan.damaged.push(RsdError::Record {
-                        path: self.path.clone(),
-                        index,
-                        offset: HEADER_LEN as u64 + index * self.header.record_len() as u64,
-                        reason: "its tick goes back in time".into(),
-                    })
-                }
-                Ok(record) => {
-                    scan.intact += 1;
-                    last_tick = Some(record.tick);
-                }
+            match self.read_in_order(index, &mut order) {
+                Ok(_) => scan.intact += 1,
                 Err(e) => scan.damaged.push(e),
             }
         }
@@ -456,12 +496,53 @@ impl RsdReader {
     }
 }
 
+/// What [`RsdReader::read_in_order`] keeps of the records before.
+#[derive(Debug, Default)]
+pub struct InOrder {
+    last_tick: Option<u32>,
+}
+
 /// What [`RsdReader::scan`] found.
 #[derive(Debug, Default)]
 pub struct Scan {
     pub intact: u64,
-    pub damaged: Vec<RsdError>,
+    pub damaged: Damage,
     pub trailing_bytes: u64,
+}
+
+/// Damaged records kept with their errors; past these they are only counted.
+pub const KEPT_ERRORS: usize = 256;
+
+/// The damaged records found: every one counted, the first [`KEPT_ERRORS`] kept with
+/// their errors, so that checking a file of garbage takes flat memory (a 10 GB file of
+/// zeros is about 100 million damaged records).
+#[derive(Debug, Default)]
+pub struct Damage {
+    kept: Vec<RsdError>,
+    count: u64,
+}
+
+impl Damage {
+    pub fn push(&mut self, error: RsdError) {
+        self.count += 1;
+        if self.kept.len() < KEPT_ERRORS {
+            self.kept.push(error);
+        }
+    }
+
+    /// Damaged records in all.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The first damaged records' errors, in the order found.
+    pub fn kept(&self) -> &[RsdError] {
+        &self.kept
+    }
 }
 
 #[cfg(test)]
@@ -518,7 +599,7 @@ mod tests {
         assert!(matches!(reader.read(600), Err(RsdError::OutOfRange { .. })));
         let scan = reader.scan();
         assert_eq!(
-            (scan.intact, scan.damaged.len(), scan.trailing_bytes),
+            (scan.intact, scan.damaged.count(), scan.trailing_bytes),
             (600, 0, 0)
         );
 

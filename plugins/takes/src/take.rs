@@ -2,9 +2,12 @@
 //! of each tape (`tape-<serial>.toml`) and `take.toml` with what else the solve needs:
 //! the subject, the poll rate, the interpolation interval and the homing counts.
 
-use crate::rsd::{RsdError, RsdReader};
+use crate::rsd::{RsdError, RsdHeader, RsdReader};
 use serde::{Deserialize, Serialize};
+use shapewrap::durable;
+use shapewrap::protocol::MAX_SENSORS;
 use shapewrap::{BodyPart, Subject, TapeCalibration};
+use std::ops::RangeInclusive;
 use std::path::{Path, PathBuf};
 
 pub const META_FILE: &str = "take.toml";
@@ -48,37 +51,154 @@ pub enum TakeError {
     Calibration(#[from] shapewrap::calibration::CalibrationError),
 }
 
+/// Poll rates a take may have: what the command line's `--rate` takes.
+pub const RATE_HZ: RangeInclusive<f64> = 1.0..=1000.0;
+/// Interpolation intervals a take may have: what the command line's `--interval` takes.
+pub const INTERVAL: RangeInclusive<u32> = 1..=64;
+
+impl TakeMeta {
+    /// Every field within what the command line and the subject files allow, so that a
+    /// hand-edited or damaged `take.toml` is refused here rather than making the solve
+    /// run for an hour (`interval = 4294967295`) or poses of NaN.
+    pub fn validate(&self, path: &Path) -> Result<(), TakeError> {
+        let invalid = |reason: String| TakeError::Meta {
+            path: path.to_path_buf(),
+            reason,
+        };
+        if !RATE_HZ.contains(&self.rate_hz) {
+            return Err(invalid(format!(
+                "rate_hz is {} (a poll rate is {} to {} Hz)",
+                self.rate_hz,
+                RATE_HZ.start(),
+                RATE_HZ.end()
+            )));
+        }
+        if !INTERVAL.contains(&self.interval) {
+            return Err(invalid(format!(
+                "interval is {} (the interpolation interval is {} to {})",
+                self.interval,
+                INTERVAL.start(),
+                INTERVAL.end()
+            )));
+        }
+        // the subject as a subject file is checked, through the same code
+        let text = toml::to_string(&self.subject).map_err(|e| invalid(format!("subject: {e}")))?;
+        Subject::from_toml(&text, path).map_err(|e| match e {
+            shapewrap::subject::SubjectError::Invalid { reason, .. } => {
+                invalid(format!("subject: {reason}"))
+            }
+            other => invalid(format!("subject: {other}")),
+        })?;
+        let hand = &self.subject.hand_geometry;
+        let angles = hand.splay_degrees.iter().map(|v| ("splay_degrees", *v));
+        let bases = hand.bases.iter().flatten().map(|v| ("bases", *v));
+        if let Some((field, value)) = angles
+            .chain(bases)
+            .find(|(_, v)| !(v.is_finite() && v.abs() <= 1000.0))
+        {
+            return Err(invalid(format!(
+                "subject: hand_geometry.{field} has {value} (finite, within ±1000)"
+            )));
+        }
+        let mut seen = Vec::new();
+        for homing in &self.homing {
+            let Some(part) = BodyPart::from_name(&homing.part) else {
+                return Err(invalid(format!(
+                    "homing: `{}` is not a tape (left-arm, right-arm, left-leg, right-leg, back, head, left-hand, right-hand)",
+                    homing.part
+                )));
+            };
+            if seen.contains(&part) {
+                return Err(invalid(format!("homing: {} appears twice", homing.part)));
+            }
+            seen.push(part);
+            let n = homing.counts.len();
+            if n == 0 || n > MAX_SENSORS || !n.is_multiple_of(8) {
+                return Err(invalid(format!(
+                    "homing of {}: {n} counts (a tape sends 8 to {MAX_SENSORS}, in eights)",
+                    homing.part
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A tape's file belongs in the take: its tape, the take's rate and start.
+fn check_tape_file(
+    path: &Path,
+    header: &RsdHeader,
+    meta: &TakeMeta,
+    part: BodyPart,
+) -> Result<(), TakeError> {
+    let invalid = |reason: String| TakeError::Meta {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if header.part != part {
+        return Err(invalid(format!("it holds the {} tape", header.part)));
+    }
+    if !RATE_HZ.contains(&header.rate_hz) || header.rate_hz != meta.rate_hz {
+        return Err(invalid(format!(
+            "its header's rate is {} Hz, the take's {} Hz",
+            header.rate_hz, meta.rate_hz
+        )));
+    }
+    if header.started_unix_ns != meta.started_unix_ns {
+        return Err(invalid(format!(
+            "its header's start is {} ns since the epoch, the take's {}: it is from another take",
+            header.started_unix_ns, meta.started_unix_ns
+        )));
+    }
+    Ok(())
+}
+
 /// The file of a tape's raw frames in a take.
 pub fn rsd_path(dir: &Path, part: BodyPart) -> PathBuf {
     dir.join(format!("{}.rsd", part.name()))
 }
 
 /// Makes the take folder (which must not exist yet) with its metadata and calibrations.
+/// The folder is made exclusively, so of two recorders after one name only one gets it
+/// (the other an [`TakeError::Exists`]) and neither overwrites the other's files; the
+/// metadata, the calibrations and the folder's own entry are forced to disk, so that a
+/// crash in a take's first seconds leaves a take that opens.
 pub fn create_take(
     dir: &Path,
     meta: &TakeMeta,
     calibrations: &[&TapeCalibration],
 ) -> Result<(), TakeError> {
-    if dir.exists() {
-        return Err(TakeError::Exists {
-            path: dir.to_path_buf(),
-        });
-    }
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| TakeError::Io { path, source }
     };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
     let meta_path = dir.join(META_FILE);
+    // a take that could not be opened again is not made
+    meta.validate(&meta_path)?;
     let text = toml::to_string(meta).map_err(|e| TakeError::Meta {
         path: meta_path.clone(),
         reason: e.to_string(),
     })?;
-    std::fs::write(&meta_path, text).map_err(io(&meta_path))?;
+    let parent = match dir.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    std::fs::create_dir_all(parent).map_err(io(parent))?;
+    match std::fs::create_dir(dir) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            return Err(TakeError::Exists {
+                path: dir.to_path_buf(),
+            })
+        }
+        Err(e) => return Err(io(dir)(e)),
+    }
+    durable::create_file(&meta_path, text.as_bytes()).map_err(io(&meta_path))?;
     for calibration in calibrations {
+        // each forced to disk with the folder's entry for it
         calibration.save(dir)?;
     }
-    Ok(())
+    durable::sync_dir(parent).map_err(io(parent))
 }
 
 /// An open take: its metadata, calibrations and one reader per tape, in body-part order.
@@ -100,15 +220,7 @@ impl Take {
             path: meta_path.clone(),
             reason: e.to_string(),
         })?;
-        if !(meta.rate_hz > 0.0 && meta.rate_hz.is_finite()) || meta.interval == 0 {
-            return Err(TakeError::Meta {
-                path: meta_path,
-                reason: format!(
-                    "rate {} Hz and interval {} are not usable",
-                    meta.rate_hz, meta.interval
-                ),
-            });
-        }
+        meta.validate(&meta_path)?;
         let mut tapes = Vec::new();
         let mut calibrations = Vec::new();
         for part in BodyPart::ALL {
@@ -117,19 +229,36 @@ impl Take {
                 continue;
             }
             let reader = RsdReader::open(&path)?;
-            if reader.header().part != part {
-                return Err(TakeError::Meta {
-                    path,
-                    reason: format!("it holds the {} tape", reader.header().part),
-                });
-            }
-            calibrations.push(TapeCalibration::load_for(dir, reader.header().serial)?);
+            check_tape_file(&path, reader.header(), &meta, part)?;
+            // refused unless it covers the regions the tape's layout reads
+            calibrations.push(TapeCalibration::load_for_part(
+                dir,
+                part,
+                reader.header().serial,
+            )?);
             tapes.push(reader);
         }
         if tapes.is_empty() {
             return Err(TakeError::NoTapes {
                 path: dir.to_path_buf(),
             });
+        }
+        for homing in &meta.homing {
+            let part = BodyPart::from_name(&homing.part).expect("validated above");
+            let tape = tapes.iter().find(|t| t.header().part == part);
+            if let Some(tape) = tape.filter(|t| t.header().sensors as usize != homing.counts.len())
+            {
+                return Err(TakeError::Meta {
+                    path: meta_path,
+                    reason: format!(
+                        "homing of {}: {} counts, but its tape ({}) sends {}",
+                        homing.part,
+                        homing.counts.len(),
+                        tape.path().display(),
+                        tape.header().sensors
+                    ),
+                });
+            }
         }
         Ok(Take {
             dir: dir.to_path_buf(),

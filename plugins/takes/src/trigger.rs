@@ -1,10 +1,20 @@
 //! Serial-port triggered recording (ShapeRecorder's "Serial Port Triggered" and its
 //! Triggered Output Properties). A trigger is a break on a serial port's receive line
-//! (low for at least 10 bit times, 87 µs at 115200 baud), which Linux delivers in raw
-//! mode as a NUL byte; the tapes' own external-trigger bit going high counts too. The
-//! first trigger starts a raw recording; it stops after N samples, after a time limit,
-//! or at the next trigger, as configured. Each take is a new folder `BASE1`, `BASE2`, …
-//! numbered on from the last one there, or, appending, every trigger adds to `BASE`.
+//! (low for at least 10 bit times, 87 µs at 115200 baud); the tapes' own
+//! external-trigger bit going high counts too. The first trigger starts a raw
+//! recording; it closes at whichever checked stop rule comes first: N samples, a time
+//! limit, the next trigger. Each take is a new folder `BASE1`, `BASE2`, … numbered on
+//! from the last one there, or, appending, every trigger adds to `BASE`.
+//!
+//! A break is told apart from line noise: on a real serial port the reader sets
+//! `PARMRK` (with `IGNBRK` and `BRKINT` off, `ISTRIP` off), so that Linux delivers a
+//! break as `\377 \0 \0`, a data byte 0xFF as `\377 \377` and a framing or parity error
+//! as `\377 \0 X` (dropped anyway, since `IGNPAR` stays on), and [`BreakParser`] reads
+//! that stream: a data NUL is not a trigger. A pseudo-terminal (the simulated trigger
+//! line) cannot carry a break, and its line discipline would escape a 0xFF that the
+//! simulator writes, so on a pty `PARMRK` is left off and the simulator writes the
+//! marker bytes themselves, which the same parser reads. Breaks less than [`DEBOUNCE`]
+//! after the last trigger are ignored (a bouncing contact, a noisy line).
 
 use crossbeam_channel::{Receiver, Sender};
 use shapewrap::reader::ReceivedFrame;
@@ -19,6 +29,11 @@ use std::time::{Duration, Instant};
 /// The trigger port's speed, as ShapeRecorder sets it.
 pub const TRIGGER_BAUD: u32 = 115_200;
 const REOPEN_EVERY: Duration = Duration::from_millis(250);
+/// The shortest gap between two triggers: a break sooner after the last trigger is
+/// the same one bouncing. Far shorter than any take (5 samples at 100 Hz).
+pub const DEBOUNCE: Duration = Duration::from_millis(50);
+/// How Linux delivers a break with `PARMRK` set; what the simulated line writes.
+pub use shapewrap::sim::trigger::BREAK_MARKER;
 
 /// What the trigger port reports.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,6 +42,90 @@ pub enum TriggerEvent {
     Pulse,
     Connected(PathBuf),
     Disconnected(String),
+}
+
+/// Where [`BreakParser`] is in a `PARMRK` escape.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+enum Escape {
+    #[default]
+    None,
+    /// After `\377`.
+    Mark,
+    /// After `\377 \0`.
+    MarkNul,
+}
+
+/// Reads the bytes of a port with `PARMRK` set: counts breaks (`\377 \0 \0`), and
+/// tells them apart from data bytes (a NUL among them, or 0xFF as `\377 \377`) and
+/// from framing or parity errors (`\377 \0 X`). A marker may be split across reads.
+#[derive(Clone, Debug, Default)]
+pub struct BreakParser {
+    escape: Escape,
+    /// Framing or parity errors seen.
+    pub errors: u64,
+    /// Data bytes seen (noise on a trigger line).
+    pub data: u64,
+}
+
+impl BreakParser {
+    /// The breaks that `bytes` complete.
+    pub fn feed(&mut self, bytes: &[u8]) -> u32 {
+        let mut breaks = 0;
+        for &byte in bytes {
+            self.escape = match (self.escape, byte) {
+                (Escape::None, 0xFF) => Escape::Mark,
+                (Escape::None, _) => {
+                    self.data += 1;
+                    Escape::None
+                }
+                (Escape::Mark, 0x00) => Escape::MarkNul,
+                (Escape::Mark, 0xFF) => {
+                    // an escaped data byte 0xFF
+                    self.data += 1;
+                    Escape::None
+                }
+                (Escape::Mark, _) => {
+                    // not an escape (a port without PARMRK): a 0xFF and a byte of data
+                    self.data += 2;
+                    Escape::None
+                }
+                (Escape::MarkNul, 0x00) => {
+                    breaks += 1;
+                    Escape::None
+                }
+                (Escape::MarkNul, _) => {
+                    self.errors += 1;
+                    Escape::None
+                }
+            };
+        }
+        breaks
+    }
+}
+
+/// Triggers at least [`DEBOUNCE`] apart (or another gap): one pass per trigger.
+#[derive(Clone, Debug)]
+pub struct Debounce {
+    gap: Duration,
+    last: Option<Instant>,
+}
+
+impl Debounce {
+    pub fn new(gap: Duration) -> Self {
+        Debounce { gap, last: None }
+    }
+
+    /// Whether a break at `at` is a trigger: it is unless the last trigger was less
+    /// than the gap before it.
+    pub fn accept(&mut self, at: Instant) -> bool {
+        let bounce = self
+            .last
+            .is_some_and(|last| at.saturating_duration_since(last) < self.gap);
+        if !bounce {
+            self.last = Some(at);
+        }
+        !bounce
+    }
 }
 
 /// The thread reading the trigger port; reopens it when it fails.
@@ -68,13 +167,78 @@ impl Drop for TriggerLine {
     }
 }
 
+#[cfg(unix)]
+fn open_trigger_port(path: &Path) -> io::Result<Box<dyn Read + Send>> {
+    let port = serialport::new(path.to_string_lossy(), TRIGGER_BAUD)
+        .timeout(Duration::from_millis(50))
+        .open_native()
+        .map_err(io::Error::other)?;
+    mark_breaks(&port)?;
+    Ok(Box::new(port))
+}
+
+#[cfg(not(unix))]
+fn open_trigger_port(path: &Path) -> io::Result<Box<dyn Read + Send>> {
+    Err(io::Error::other(format!(
+        "{}: telling a break from a NUL byte needs a POSIX serial port",
+        path.display()
+    )))
+}
+
+/// Sets `PARMRK` (and `IGNBRK`, `BRKINT`, `ISTRIP` off) so that a break reads as
+/// [`BREAK_MARKER`]; not on a pseudo-terminal, which has no breaks and would escape the
+/// simulator's marker.
+#[cfg(unix)]
+fn mark_breaks(port: &serialport::TTYPort) -> io::Result<()> {
+    use std::os::fd::AsRawFd;
+    let fd = port.as_raw_fd();
+    if is_pty(fd)? {
+        return Ok(());
+    }
+    set_parmrk(fd)
+}
+
+/// The termios input flags that make the line discipline mark breaks and escape 0xFF.
+#[cfg(unix)]
+fn set_parmrk(fd: std::os::fd::RawFd) -> io::Result<()> {
+    // SAFETY: `fd` is an open terminal's descriptor for the whole block, and `termios`
+    // is a plain C struct that tcgetattr fills in completely before it is read.
+    unsafe {
+        let mut termios: libc::termios = std::mem::zeroed();
+        if libc::tcgetattr(fd, &mut termios) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+        termios.c_iflag &= !(libc::IGNBRK | libc::BRKINT | libc::ISTRIP);
+        termios.c_iflag |= libc::PARMRK;
+        if libc::tcsetattr(fd, libc::TCSANOW, &termios) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+    }
+    Ok(())
+}
+
+/// Whether `fd` is a pseudo-terminal's slave (Linux: majors 136–143, and 3 for the
+/// old BSD ones; elsewhere never taken for one).
+#[cfg(unix)]
+fn is_pty(fd: std::os::fd::RawFd) -> io::Result<bool> {
+    // SAFETY: fstat writes the whole struct for an open descriptor; it is read only
+    // when the call succeeded.
+    let stat = unsafe {
+        let mut stat: libc::stat = std::mem::zeroed();
+        if libc::fstat(fd, &mut stat) != 0 {
+            return Err(io::Error::last_os_error());
+        }
+        stat
+    };
+    let major = libc::major(stat.st_rdev);
+    Ok(cfg!(target_os = "linux") && ((136..144).contains(&major) || major == 3))
+}
+
 fn watch(path: &Path, tx: &Sender<TriggerEvent>, stop: &AtomicBool) {
     let mut last_problem = None;
+    let mut debounce = Debounce::new(DEBOUNCE);
     while !stop.load(Ordering::Relaxed) {
-        let opened = serialport::new(path.to_string_lossy(), TRIGGER_BAUD)
-            .timeout(Duration::from_millis(50))
-            .open();
-        let mut port = match opened {
+        let mut port = match open_trigger_port(path) {
             Ok(port) => port,
             Err(e) => {
                 let problem = format!("trigger port {}: {e}", path.display());
@@ -88,14 +252,17 @@ fn watch(path: &Path, tx: &Sender<TriggerEvent>, stop: &AtomicBool) {
         };
         last_problem = None;
         let _ = tx.send(TriggerEvent::Connected(path.to_path_buf()));
+        let mut parser = BreakParser::default();
         let mut buffer = [0u8; 64];
         while !stop.load(Ordering::Relaxed) {
             match port.read(&mut buffer) {
                 Ok(0) => {}
                 Ok(n) => {
-                    // a break reads as NUL; other bytes are line noise
-                    for _ in buffer[..n].iter().filter(|b| **b == 0) {
-                        let _ = tx.send(TriggerEvent::Pulse);
+                    let now = Instant::now();
+                    for _ in 0..parser.feed(&buffer[..n]) {
+                        if debounce.accept(now) {
+                            let _ = tx.send(TriggerEvent::Pulse);
+                        }
                     }
                 }
                 Err(e) if e.kind() == io::ErrorKind::TimedOut => {}
@@ -111,21 +278,51 @@ fn watch(path: &Path, tx: &Sender<TriggerEvent>, stop: &AtomicBool) {
     }
 }
 
-/// When a triggered take stops.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StopRule {
+/// When a triggered take closes: at whichever checked rule comes first, as the
+/// manual's Triggered Output Properties say ("after N samples (if checked), after a
+/// time limit (if checked) or after a second low pulse (if checked)").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StopRules {
     /// After this many samples (frames of a tape).
-    Samples(u64),
+    pub samples: Option<u64>,
     /// After this long.
-    Time(Duration),
+    pub time: Option<Duration>,
     /// At the next trigger ("2nd high to low transition on RX line").
-    SecondPulse,
+    pub second_pulse: bool,
+}
+
+impl StopRules {
+    /// Only the next trigger closes the take (the default).
+    pub const SECOND_PULSE: StopRules = StopRules {
+        samples: None,
+        time: None,
+        second_pulse: true,
+    };
+
+    /// The rules as applied: with none checked a take could never close, so the next
+    /// trigger closes it.
+    pub fn effective(self) -> StopRules {
+        if self.samples.is_none() && self.time.is_none() {
+            StopRules {
+                second_pulse: true,
+                ..self
+            }
+        } else {
+            self
+        }
+    }
+}
+
+impl Default for StopRules {
+    fn default() -> Self {
+        StopRules::SECOND_PULSE
+    }
 }
 
 /// The Triggered Output Properties.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TriggerSettings {
-    pub stop: StopRule,
+    pub stop: StopRules,
     /// Every trigger adds to the take `base` instead of making `base1`, `base2`, …
     pub append: bool,
     pub base: PathBuf,
@@ -139,6 +336,20 @@ pub enum TriggerAction {
     /// Record into this take: a new one, or (appending) the existing one added to.
     Start(PathBuf),
     Stop,
+    /// The trigger cannot start a take: why.
+    Refused(String),
+}
+
+/// Why triggered recording cannot begin.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TriggerError {
+    #[error(
+        "{}: the highest take number there is {}, the last a take can have; \
+         choose another base name or move those takes away",
+        base.display(),
+        u32::MAX
+    )]
+    NumbersUsedUp { base: PathBuf },
 }
 
 /// The triggered-recording state machine: triggers and frames in, actions out.
@@ -147,18 +358,29 @@ pub struct TriggeredTakes {
     /// The recording's start and frames per tape, while one runs.
     recording: Option<(Instant, [u64; BodyPart::ALL.len()])>,
     tape_trigger: [bool; BodyPart::ALL.len()],
-    next_number: u32,
+    /// The next take's number; none once `u32::MAX` was used.
+    next_number: Option<u32>,
 }
 
 impl TriggeredTakes {
-    pub fn new(settings: TriggerSettings) -> Self {
+    /// Refuses numbered takes when `BASE4294967295` is there already: numbers would
+    /// wrap and takes collide.
+    pub fn new(settings: TriggerSettings) -> Result<Self, TriggerError> {
         let next_number = first_free_number(&settings.base);
-        TriggeredTakes {
-            settings,
+        if next_number.is_none() && !settings.append {
+            return Err(TriggerError::NumbersUsedUp {
+                base: settings.base.clone(),
+            });
+        }
+        Ok(TriggeredTakes {
+            settings: TriggerSettings {
+                stop: settings.stop.effective(),
+                ..settings
+            },
             recording: None,
             tape_trigger: [false; BodyPart::ALL.len()],
             next_number,
-        }
+        })
     }
 
     pub fn settings(&self) -> &TriggerSettings {
@@ -173,17 +395,22 @@ impl TriggeredTakes {
     pub fn pulse(&mut self, now: Instant) -> Option<TriggerAction> {
         match self.recording {
             None => {
-                self.recording = Some((now, [0; BodyPart::ALL.len()]));
                 let dir = if self.settings.append {
                     self.settings.base.clone()
                 } else {
-                    let dir = numbered(&self.settings.base, self.next_number);
-                    self.next_number += 1;
-                    dir
+                    let Some(number) = self.next_number else {
+                        let error = TriggerError::NumbersUsedUp {
+                            base: self.settings.base.clone(),
+                        };
+                        return Some(TriggerAction::Refused(error.to_string()));
+                    };
+                    self.next_number = number.checked_add(1);
+                    numbered(&self.settings.base, number)
                 };
+                self.recording = Some((now, [0; BodyPart::ALL.len()]));
                 Some(TriggerAction::Start(dir))
             }
-            Some(_) if self.settings.stop == StopRule::SecondPulse => self.stop(),
+            Some(_) if self.settings.stop.second_pulse => self.stop(),
             Some(_) => None,
         }
     }
@@ -205,12 +432,12 @@ impl TriggeredTakes {
             }
         }
         if let Some((since, frames)) = &self.recording {
-            let done = match self.settings.stop {
-                StopRule::Samples(n) => frames.iter().any(|f| *f >= n),
-                StopRule::Time(limit) => now.duration_since(*since) >= limit,
-                StopRule::SecondPulse => false,
-            };
-            if done {
+            let stop = self.settings.stop;
+            let samples = stop.samples.is_some_and(|n| frames.iter().any(|f| *f >= n));
+            let time = stop
+                .time
+                .is_some_and(|limit| now.saturating_duration_since(*since) >= limit);
+            if samples || time {
                 actions.extend(self.stop());
             }
         }
@@ -235,9 +462,10 @@ pub fn numbered(base: &Path, number: u32) -> PathBuf {
 }
 
 /// One past the highest number already taken: numbers stay consecutive across runs.
-fn first_free_number(base: &Path) -> u32 {
+/// None when `u32::MAX` is taken.
+fn first_free_number(base: &Path) -> Option<u32> {
     let (Some(parent), Some(stem)) = (base.parent(), base.file_name()) else {
-        return 1;
+        return Some(1);
     };
     let parent = if parent.as_os_str().is_empty() {
         Path::new(".")
@@ -255,7 +483,7 @@ fn first_free_number(base: &Path) -> u32 {
         })
         .max()
         .unwrap_or(0);
-    highest + 1
+    highest.checked_add(1)
 }
 
 #[cfg(test)]
@@ -274,7 +502,7 @@ mod tests {
         }
     }
 
-    fn settings(stop: StopRule, append: bool, base: &Path) -> TriggerSettings {
+    fn settings(stop: StopRules, append: bool, base: &Path) -> TriggerSettings {
         TriggerSettings {
             stop,
             append,
@@ -283,15 +511,110 @@ mod tests {
         }
     }
 
+    /// An empty folder of this test's own.
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("trigger-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn rules(samples: Option<u64>, time: Option<Duration>, second_pulse: bool) -> StopRules {
+        StopRules {
+            samples,
+            time,
+            second_pulse,
+        }
+    }
+
+    #[test]
+    fn nul_bytes_are_not_breaks() {
+        let mut parser = BreakParser::default();
+        assert_eq!(parser.feed(&[0; 64]), 0);
+        assert_eq!(parser.data, 64);
+    }
+
+    #[test]
+    fn a_break_marker_is_one_break() {
+        let mut parser = BreakParser::default();
+        assert_eq!(parser.feed(&BREAK_MARKER), 1);
+        assert_eq!(parser.feed(b"\0\0ab\xff\0\0\0"), 1);
+        assert_eq!((parser.errors, parser.data), (0, 5));
+    }
+
+    #[test]
+    fn data_0xff_and_framing_errors_are_not_breaks() {
+        let mut parser = BreakParser::default();
+        // an escaped 0xFF followed by two data NULs
+        assert_eq!(parser.feed(&[0xFF, 0xFF, 0, 0]), 0);
+        // a framing or parity error on the byte 'X'
+        assert_eq!(parser.feed(&[0xFF, 0, b'X']), 0);
+        assert_eq!(parser.errors, 1);
+        assert_eq!(
+            parser.feed(&[0xFF, 0xFF, 0xFF, 0, 0]),
+            1,
+            "0xFF, then a break"
+        );
+    }
+
+    #[test]
+    fn markers_split_across_reads() {
+        let mut parser = BreakParser::default();
+        assert_eq!(parser.feed(&[0xFF]), 0);
+        assert_eq!(parser.feed(&[0]), 0);
+        assert_eq!(parser.feed(&[0, 0xFF, 0]), 1);
+        assert_eq!(parser.feed(&[0]), 1);
+    }
+
+    /// On a terminal with `PARMRK` set (a pty here, forced), the line discipline
+    /// escapes a data 0xFF and passes NULs as data: neither reads as a break.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn with_parmrk_data_0xff_and_nuls_are_not_breaks() {
+        use std::io::Write;
+        use std::os::fd::AsRawFd;
+        let (mut master, mut slave) = serialport::TTYPort::pair().unwrap();
+        assert!(is_pty(slave.as_raw_fd()).unwrap(), "a pty is told apart");
+        set_parmrk(slave.as_raw_fd()).unwrap();
+        master.write_all(&[0xFF, 0, 0, 0, 0xFF]).unwrap();
+        master.flush().unwrap();
+        let mut read = Vec::new();
+        let mut buffer = [0u8; 16];
+        let started = Instant::now();
+        while read.len() < 7 && started.elapsed() < Duration::from_secs(5) {
+            match slave.read(&mut buffer) {
+                Ok(n) => read.extend_from_slice(&buffer[..n]),
+                Err(e) if e.kind() == io::ErrorKind::TimedOut => {}
+                Err(e) => panic!("{e}"),
+            }
+        }
+        assert_eq!(read, [0xFF, 0xFF, 0, 0, 0, 0xFF, 0xFF], "0xFF escaped");
+        let mut parser = BreakParser::default();
+        assert_eq!(parser.feed(&read), 0);
+        assert_eq!(parser.data, 5);
+    }
+
+    #[test]
+    fn triggers_closer_than_the_gap_are_one() {
+        let mut debounce = Debounce::new(DEBOUNCE);
+        let t = Instant::now();
+        assert!(debounce.accept(t));
+        assert!(!debounce.accept(t));
+        assert!(!debounce.accept(t + DEBOUNCE / 2));
+        // measured from the last trigger, not the last bounce
+        assert!(debounce.accept(t + DEBOUNCE));
+        assert!(!debounce.accept(t + DEBOUNCE + DEBOUNCE / 2));
+    }
+
     #[test]
     fn numbered_takes_continue_from_the_highest_there() {
-        let dir = std::env::temp_dir().join(format!("trigger-numbers-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+        let dir = &scratch("numbers");
         std::fs::create_dir_all(dir.join("shot2")).unwrap();
         std::fs::create_dir_all(dir.join("shot7")).unwrap();
         std::fs::create_dir_all(dir.join("other9")).unwrap();
         let base = dir.join("shot");
-        let mut machine = TriggeredTakes::new(settings(StopRule::SecondPulse, false, &base));
+        let mut machine =
+            TriggeredTakes::new(settings(StopRules::SECOND_PULSE, false, &base)).unwrap();
         let now = Instant::now();
         assert_eq!(
             machine.pulse(now),
@@ -302,7 +625,37 @@ mod tests {
             machine.pulse(now),
             Some(TriggerAction::Start(dir.join("shot9")))
         );
-        let _ = std::fs::remove_dir_all(&dir);
+        let _ = std::fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn the_last_take_number_is_refused_not_wrapped() {
+        let dir = &scratch("last-number");
+        std::fs::create_dir_all(dir.join("take4294967295")).unwrap();
+        let base = dir.join("take");
+        let error = TriggeredTakes::new(settings(StopRules::SECOND_PULSE, false, &base));
+        let error = error.err().expect("no number is left");
+        assert!(error.to_string().contains("4294967295"), "{error}");
+        // appending needs no number
+        assert!(TriggeredTakes::new(settings(StopRules::SECOND_PULSE, true, &base)).is_ok());
+
+        // the last number is used, then the next trigger is refused
+        std::fs::remove_dir(dir.join("take4294967295")).unwrap();
+        std::fs::create_dir_all(dir.join("take4294967294")).unwrap();
+        let mut machine =
+            TriggeredTakes::new(settings(StopRules::SECOND_PULSE, false, &base)).unwrap();
+        let now = Instant::now();
+        assert_eq!(
+            machine.pulse(now),
+            Some(TriggerAction::Start(dir.join("take4294967295")))
+        );
+        assert_eq!(machine.pulse(now), Some(TriggerAction::Stop));
+        match machine.pulse(now) {
+            Some(TriggerAction::Refused(why)) => assert!(why.contains("4294967295"), "{why}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(!machine.is_recording());
+        let _ = std::fs::remove_dir_all(dir);
     }
 
     #[test]
@@ -311,7 +664,8 @@ mod tests {
         let now = Instant::now();
         let arm = BodyPart::LeftArm;
 
-        let mut samples = TriggeredTakes::new(settings(StopRule::Samples(3), true, &base));
+        let mut samples =
+            TriggeredTakes::new(settings(rules(Some(3), None, false), true, &base)).unwrap();
         assert_eq!(samples.pulse(now), Some(TriggerAction::Start(base.clone())));
         assert_eq!(
             samples.pulse(now),
@@ -331,11 +685,9 @@ mod tests {
             "appends"
         );
 
-        let mut time = TriggeredTakes::new(settings(
-            StopRule::Time(Duration::from_secs(2)),
-            true,
-            &base,
-        ));
+        let two_seconds = Some(Duration::from_secs(2));
+        let mut time =
+            TriggeredTakes::new(settings(rules(None, two_seconds, false), true, &base)).unwrap();
         time.pulse(now);
         assert!(time
             .frames(&[], now + Duration::from_millis(1999))
@@ -346,7 +698,8 @@ mod tests {
         );
 
         // the tapes' trigger bit: its rising edges are triggers
-        let mut tapes = TriggeredTakes::new(settings(StopRule::SecondPulse, true, &base));
+        let mut tapes =
+            TriggeredTakes::new(settings(StopRules::SECOND_PULSE, true, &base)).unwrap();
         assert_eq!(
             tapes.frames(&[frame(arm, true), frame(arm, true)], now),
             vec![TriggerAction::Start(base.clone())]
@@ -356,5 +709,57 @@ mod tests {
             tapes.frames(&[frame(arm, true)], now),
             vec![TriggerAction::Stop]
         );
+    }
+
+    #[test]
+    fn any_checked_stop_rule_closes_the_take() {
+        let base = PathBuf::from("/nowhere/take");
+        let now = Instant::now();
+        let arm = BodyPart::LeftArm;
+        let hour = Some(Duration::from_secs(3600));
+
+        // samples and the second pulse: the pulse comes first
+        let mut machine =
+            TriggeredTakes::new(settings(rules(Some(100), None, true), true, &base)).unwrap();
+        machine.pulse(now);
+        assert!(machine.frames(&[frame(arm, false)], now).is_empty());
+        assert_eq!(machine.pulse(now), Some(TriggerAction::Stop));
+        // … and the samples come first
+        machine.pulse(now);
+        for _ in 0..99 {
+            assert!(machine.frames(&[frame(arm, false)], now).is_empty());
+        }
+        assert_eq!(
+            machine.frames(&[frame(arm, false)], now),
+            vec![TriggerAction::Stop]
+        );
+
+        // samples and time: whichever comes first
+        let mut machine =
+            TriggeredTakes::new(settings(rules(Some(3), hour, false), true, &base)).unwrap();
+        machine.pulse(now);
+        let three = [frame(arm, false), frame(arm, false), frame(arm, false)];
+        assert_eq!(machine.frames(&three, now), vec![TriggerAction::Stop]);
+        let second = Some(Duration::from_secs(1));
+        let mut machine =
+            TriggeredTakes::new(settings(rules(Some(1000), second, false), true, &base)).unwrap();
+        machine.pulse(now);
+        assert!(machine.frames(&three, now).is_empty());
+        assert_eq!(
+            machine.frames(&three, now + Duration::from_secs(1)),
+            vec![TriggerAction::Stop]
+        );
+
+        // time and the second pulse
+        let mut machine =
+            TriggeredTakes::new(settings(rules(None, hour, true), true, &base)).unwrap();
+        machine.pulse(now);
+        assert_eq!(machine.pulse(now), Some(TriggerAction::Stop));
+
+        // none checked: the second pulse, or a take could never close
+        let mut machine =
+            TriggeredTakes::new(settings(rules(None, None, false), true, &base)).unwrap();
+        machine.pulse(now);
+        assert_eq!(machine.pulse(now), Some(TriggerAction::Stop));
     }
 }

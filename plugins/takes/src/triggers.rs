@@ -7,7 +7,11 @@ use crate::trigger::{TriggerAction, TriggerEvent, TriggerLine, TriggeredTakes};
 use bevy_ecs::prelude::*;
 use shapewrap::TapeReadings;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+/// Refused packets are told of at most this often (a flood must not flood the notices).
+const TELL_REFUSED_EVERY: Duration = Duration::from_secs(1);
 
 /// Takes started and stopped by an optical system's `CaptureStart` / `CaptureStop`
 /// packets, recorded into `dir/<Name>`.
@@ -17,6 +21,8 @@ pub struct RemoteTakes {
     pub dir: PathBuf,
     /// A start waiting out its packet's delay.
     pending: Option<(Instant, PathBuf)>,
+    /// Refused packets last told of, and when.
+    refused_told: (u64, Option<Instant>),
 }
 
 impl RemoteTakes {
@@ -25,7 +31,13 @@ impl RemoteTakes {
             trigger,
             dir,
             pending: None,
+            refused_told: (0, None),
         }
+    }
+
+    /// Packets refused for their source so far.
+    pub fn refused(&self) -> u64 {
+        self.trigger.counters().refused.load(Ordering::Relaxed)
     }
 }
 
@@ -39,6 +51,20 @@ pub(crate) fn remote_trigger(
         return;
     };
     let now = Instant::now();
+    let refused = remote.refused();
+    let (told, told_at) = remote.refused_told;
+    if refused > told && told_at.is_none_or(|at| now.duration_since(at) >= TELL_REFUSED_EVERY) {
+        let last = remote
+            .trigger
+            .last_refused()
+            .map_or(String::new(), |ip| format!(", the last from {ip}"));
+        notices.write(TakeNotice(format!(
+            "remote trigger: {refused} packets refused from sources outside {}{last} \
+             (--remote-trigger-from)",
+            remote.trigger.allowed()
+        )));
+        remote.refused_told = (refused, Some(now));
+    }
     let events: Vec<RemoteCapture> = remote.trigger.events().try_iter().collect();
     for event in events {
         match event {
@@ -76,13 +102,21 @@ pub struct SerialTrigger {
     pub armed: bool,
 }
 
-fn trigger_command(action: TriggerAction, commands: &mut MessageWriter<TakeCommand>) {
+fn trigger_command(
+    action: TriggerAction,
+    commands: &mut MessageWriter<TakeCommand>,
+    notices: &mut MessageWriter<TakeNotice>,
+) {
     commands.write(match action {
         TriggerAction::Start(dir) if dir.join(crate::take::META_FILE).exists() => {
             TakeCommand::AppendTo(dir)
         }
         TriggerAction::Start(dir) => TakeCommand::StartRecording(dir),
         TriggerAction::Stop => TakeCommand::Stop,
+        TriggerAction::Refused(why) => {
+            notices.write(TakeNotice(format!("trigger refused: {why}")));
+            return;
+        }
     });
 }
 
@@ -106,7 +140,7 @@ pub(crate) fn serial_trigger(
             }
             TriggerEvent::Pulse => {
                 if let Some(action) = trigger.machine.pulse(now) {
-                    trigger_command(action, &mut commands);
+                    trigger_command(action, &mut commands, &mut notices);
                 }
             }
             TriggerEvent::Connected(path) => {
@@ -125,6 +159,7 @@ pub(crate) fn trigger_frames(
     takes: Res<Takes>,
     readings: Res<TapeReadings>,
     mut commands: MessageWriter<TakeCommand>,
+    mut notices: MessageWriter<TakeNotice>,
 ) {
     let Some(mut trigger) = trigger.filter(|t| t.armed) else {
         return;
@@ -134,6 +169,6 @@ pub(crate) fn trigger_frames(
         trigger.machine.stopped();
     }
     for action in trigger.machine.frames(&readings.received, Instant::now()) {
-        trigger_command(action, &mut commands);
+        trigger_command(action, &mut commands, &mut notices);
     }
 }

@@ -1,5 +1,6 @@
 //! Serial-port triggered recording over a pty: breaks on the trigger line start and stop
-//! takes by each stop rule, numbered or appended; the tapes' trigger bit as a source.
+//! takes by each stop rule (and any of them together), numbered or appended; the tapes'
+//! trigger bit as a source; line noise and bouncing breaks are not triggers.
 
 use bevy_app::App;
 use bevy_ecs::message::Messages;
@@ -9,7 +10,7 @@ use shapewrap::sim::{SimPerformer, SimTriggerLine};
 use shapewrap::{BodyPart, Calibrations, FedEvents, ShapeWrapPlugin, Subject};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use takes::trigger::{StopRule, TriggerLine, TriggerSettings, TriggeredTakes};
+use takes::trigger::{StopRules, TriggerLine, TriggerSettings, TriggeredTakes, DEBOUNCE};
 use takes::{SerialTrigger, Take, TakeClosed, TakeNotice, TakePlayer, Takes, TakesPlugin};
 
 const TAPES: [BodyPart; 2] = [BodyPart::LeftArm, BodyPart::Back];
@@ -22,10 +23,11 @@ struct Rig {
     serials: [u16; 2],
     notices: Vec<String>,
     closed: Vec<PathBuf>,
+    last_pulse: Option<Instant>,
 }
 
 impl Rig {
-    fn new(name: &str, stop: StopRule, append: bool) -> Rig {
+    fn new(name: &str, stop: StopRules, append: bool) -> Rig {
         let dir = std::env::temp_dir().join(format!("trigger-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
@@ -48,7 +50,7 @@ impl Rig {
             .insert_resource(calibrations)
             .insert_resource(SerialTrigger {
                 line: Some(TriggerLine::start(line.path().to_path_buf())),
-                machine: TriggeredTakes::new(settings),
+                machine: TriggeredTakes::new(settings).unwrap(),
                 armed: true,
             });
         let mut rig = Rig {
@@ -59,6 +61,7 @@ impl Rig {
             serials,
             notices: Vec::new(),
             closed: Vec::new(),
+            last_pulse: None,
         };
         rig.until("the trigger port opens", |r| {
             r.notices
@@ -120,8 +123,19 @@ impl Rig {
         self.app.world().resource::<Takes>().is_recording()
     }
 
-    fn pulse_and_start(&mut self) {
+    /// A break, at least the debounce gap after the last one (as any real trigger is).
+    fn pulse(&mut self) {
+        if let Some(last) = self.last_pulse {
+            while last.elapsed() <= DEBOUNCE {
+                self.update();
+            }
+        }
         self.line.pulse().unwrap();
+        self.last_pulse = Some(Instant::now());
+    }
+
+    fn pulse_and_start(&mut self) {
+        self.pulse();
         self.until("recording starts", Rig::recording);
     }
 
@@ -133,6 +147,14 @@ impl Rig {
 impl Drop for Rig {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn rules(samples: Option<u64>, time: Option<Duration>, second_pulse: bool) -> StopRules {
+    StopRules {
+        samples,
+        time,
+        second_pulse,
     }
 }
 
@@ -148,7 +170,7 @@ fn records(take: &Path) -> Vec<u64> {
 
 #[test]
 fn stop_after_samples_makes_numbered_takes() {
-    let mut rig = Rig::new("samples", StopRule::Samples(25), false);
+    let mut rig = Rig::new("samples", rules(Some(25), None, false), false);
     rig.pulse_and_start();
     rig.until("25 samples", |r| !r.recording());
     rig.pulse_and_start();
@@ -161,11 +183,12 @@ fn stop_after_samples_makes_numbered_takes() {
     // numbers go on from the highest there, in a new session too
     drop(rig.app.world_mut().remove_resource::<SerialTrigger>());
     let next = TriggeredTakes::new(TriggerSettings {
-        stop: StopRule::SecondPulse,
+        stop: StopRules::SECOND_PULSE,
         append: false,
         base: rig.take("shot"),
         from_tapes: false,
-    });
+    })
+    .unwrap();
     let mut next = next;
     assert_eq!(
         next.pulse(Instant::now()),
@@ -176,7 +199,7 @@ fn stop_after_samples_makes_numbered_takes() {
 #[test]
 fn stop_after_a_time_limit() {
     let limit = Duration::from_millis(300);
-    let mut rig = Rig::new("time", StopRule::Time(limit), false);
+    let mut rig = Rig::new("time", rules(None, Some(limit), false), false);
     rig.pulse_and_start();
     rig.until("the time limit", |r| !r.recording());
     let mut take = Take::open(&rig.take("shot1")).unwrap();
@@ -191,12 +214,12 @@ fn stop_after_a_time_limit() {
 
 #[test]
 fn the_second_trigger_stops_and_appending_adds_to_one_take() {
-    let mut rig = Rig::new("append", StopRule::SecondPulse, true);
+    let mut rig = Rig::new("append", StopRules::SECOND_PULSE, true);
     rig.pulse_and_start();
     for _ in 0..10 {
         rig.update();
     }
-    rig.line.pulse().unwrap();
+    rig.pulse();
     rig.until("the second trigger stops it", |r| !r.recording());
     let first = records(&rig.take("shot"));
     for _ in 0..5 {
@@ -206,7 +229,7 @@ fn the_second_trigger_stops_and_appending_adds_to_one_take() {
     for _ in 0..10 {
         rig.update();
     }
-    rig.line.pulse().unwrap();
+    rig.pulse();
     rig.until("stopped again", |r| !r.recording());
     assert_eq!(rig.closed, vec![rig.take("shot"), rig.take("shot")]);
     let both = records(&rig.take("shot"));
@@ -219,12 +242,13 @@ fn the_second_trigger_stops_and_appending_adds_to_one_take() {
     assert!(scan.damaged.is_empty(), "{:?}", scan.damaged);
     let player = TakePlayer::new(take);
     assert!(player.damage.is_empty());
-    assert!(player.len() as u64 >= both[0]);
+    // every record replays: one update of the recording each (a frame is a sample)
+    assert!(player.updates() as u64 >= both[0]);
 }
 
 #[test]
 fn the_tapes_trigger_bit_starts_and_stops_takes() {
-    let mut rig = Rig::new("tape-bit", StopRule::SecondPulse, false);
+    let mut rig = Rig::new("tape-bit", StopRules::SECOND_PULSE, false);
     rig.trigger_bit = true;
     rig.until("the bit going high starts a take", Rig::recording);
     for _ in 0..5 {
@@ -236,4 +260,69 @@ fn the_tapes_trigger_bit_starts_and_stops_takes() {
     rig.trigger_bit = true;
     rig.until("the next rising edge stops it", |r| !r.recording());
     assert_eq!(rig.closed, vec![rig.take("shot1")]);
+}
+
+#[test]
+fn line_noise_is_not_a_trigger() {
+    let mut rig = Rig::new("noise", StopRules::SECOND_PULSE, false);
+    // 64 data NULs (and other bytes), then a real break: only the break is a trigger
+    rig.line.noise(&[0; 64]).unwrap();
+    rig.line.noise(b"\x01\x7f\0 sync box talking \0").unwrap();
+    rig.pulse_and_start();
+    for _ in 0..10 {
+        rig.update();
+    }
+    assert!(rig.recording(), "{:?}", rig.notices);
+    assert!(rig.closed.is_empty(), "{:?}", rig.closed);
+    let started: Vec<_> = rig
+        .notices
+        .iter()
+        .filter(|n| n.starts_with("recording raw data"))
+        .collect();
+    assert_eq!(started.len(), 1, "{:?}", rig.notices);
+    assert!(started[0].ends_with("shot1"), "{started:?}");
+    assert!(!rig.take("shot2").exists());
+}
+
+#[test]
+fn a_burst_of_breaks_within_the_debounce_gap_is_one_trigger() {
+    let mut rig = Rig::new("bounce", StopRules::SECOND_PULSE, false);
+    // a bouncing contact: five breaks at once
+    for _ in 0..5 {
+        rig.line.pulse().unwrap();
+    }
+    rig.last_pulse = Some(Instant::now());
+    rig.until("recording starts", Rig::recording);
+    for _ in 0..10 {
+        rig.update();
+    }
+    assert!(rig.recording(), "the bounces stopped it: {:?}", rig.notices);
+    assert!(rig.closed.is_empty(), "{:?}", rig.closed);
+    // a break after the gap is the second trigger
+    rig.pulse();
+    rig.until("the second trigger stops it", |r| !r.recording());
+    assert_eq!(rig.closed, vec![rig.take("shot1")]);
+    assert!(!rig.take("shot2").exists());
+}
+
+#[test]
+fn samples_or_the_second_trigger_whichever_comes_first() {
+    let mut rig = Rig::new("samples-or-pulse", rules(Some(1000), None, true), false);
+    // the second trigger before 1000 samples closes the take
+    rig.pulse_and_start();
+    for _ in 0..5 {
+        rig.update();
+    }
+    rig.pulse();
+    rig.until("the second trigger stops it", |r| !r.recording());
+    // … and without one, 1000 samples do
+    rig.pulse_and_start();
+    for _ in 0..1001 {
+        rig.update(); // a frame of each tape each
+    }
+    assert!(!rig.recording(), "1000 samples did not close it");
+    assert_eq!(rig.closed, vec![rig.take("shot1"), rig.take("shot2")]);
+    let first = records(&rig.take("shot1"));
+    assert!(first.iter().all(|n| *n < 1001), "{first:?}");
+    assert_eq!(records(&rig.take("shot2")), vec![1001, 1001]);
 }

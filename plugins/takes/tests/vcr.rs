@@ -3,92 +3,16 @@
 
 use bevy_app::App;
 use bevy_ecs::message::Messages;
-use shapewrap::protocol::TapeFrame;
-use shapewrap::sim::{Motion, SimPerformer};
-use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, ShapeWrapPlugin, Subject};
-use std::path::{Path, PathBuf};
+use shapewrap::sim::SimPerformer;
+use shapewrap::{BodyPose, Joint, ShapeWrapPlugin, Subject};
 use std::time::{Duration, Instant};
-use takes::take::{create_take, rsd_path, HomingCounts, TakeMeta};
-use takes::{RsdHeader, RsdWriter, Take, TakeCommand, TakeNotice, TakePlayer, TakesPlugin};
+use takes::{Take, TakeCommand, TakeNotice, TakePlayer, TakesPlugin};
 
-const FRAMES: usize = 50;
+mod common;
+use common::{expected_pose, walk_take, FRAMES};
 
-/// A take of a walk, one frame of every tape per tick, 10 ms apart.
-fn walk_take(dir: &Path, performer: &SimPerformer) {
-    let homing = performer.all_counts(Motion::Homing, 0.0);
-    let meta = TakeMeta {
-        name: "walk".into(),
-        started_unix_ns: 1_765_000_000_000_000_000,
-        rate_hz: 100.0,
-        interval: 5,
-        subject: Subject::default(),
-        homing: BodyPart::ALL
-            .iter()
-            .map(|p| HomingCounts {
-                part: p.name().into(),
-                counts: homing[p.index()].clone(),
-            })
-            .collect(),
-    };
-    let calibrations: Vec<_> = BodyPart::ALL
-        .iter()
-        .map(|p| performer.calibration(*p))
-        .collect();
-    create_take(dir, &meta, &calibrations).unwrap();
-    let mut writers: Vec<RsdWriter> = BodyPart::ALL
-        .iter()
-        .map(|part| {
-            let header = RsdHeader {
-                part: *part,
-                serial: performer.calibration(*part).serial,
-                sensors: homing[part.index()].len() as u16,
-                rate_hz: 100.0,
-                started_unix_ns: meta.started_unix_ns,
-            };
-            RsdWriter::create(&rsd_path(dir, *part), header).unwrap()
-        })
-        .collect();
-    for k in 0..FRAMES {
-        let counts = performer.all_counts(Motion::Walk, k as f32 / 100.0);
-        for (part, writer) in BodyPart::ALL.iter().zip(&mut writers) {
-            let frame = TapeFrame::new(writer.header().serial, &counts[part.index()]);
-            writer
-                .append(k as u32, k as u64 * 10_000_000, &frame)
-                .unwrap();
-        }
-    }
-}
-
-/// The pose of frame `k`, solved directly from the simulator's counts.
-fn expected_pose(performer: &SimPerformer, k: usize) -> BodyPose {
-    let angles = |motion, t| -> Vec<Vec<_>> {
-        let counts = performer.all_counts(motion, t);
-        BodyPart::ALL
-            .iter()
-            .map(|p| {
-                performer
-                    .calibration(*p)
-                    .angles(&counts[p.index()])
-                    .unwrap()
-            })
-            .collect()
-    };
-    let mut model = BodyModel::new(Subject::default(), 5);
-    let homing = angles(Motion::Homing, 0.0);
-    model.capture_homing(&std::array::from_fn(|i| Some(homing[i].as_slice())));
-    let sample = angles(Motion::Walk, k as f32 / 100.0);
-    let mut pose = BodyPose::default();
-    model.solve(
-        &std::array::from_fn(|i| Some(sample[i].as_slice())),
-        &mut pose,
-    );
-    pose
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vcr-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::scratch(&format!("vcr-{name}"))
 }
 
 fn command(app: &mut App, command: TakeCommand) -> Vec<String> {
@@ -206,5 +130,108 @@ fn while_recording_only_stop_works() {
     assert!(dir.join("take.toml").exists());
     let notices = command(&mut app, TakeCommand::StartRecording(dir.clone()));
     assert!(notices[0].contains("never overwritten"), "{notices:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The joint data written from a take: each sample's time stamp and pose.
+struct Samples(std::sync::Arc<std::sync::Mutex<Vec<(f64, BodyPose)>>>);
+
+impl export::PoseWriter for Samples {
+    fn write_pose(&mut self, pose: &BodyPose, time_ms: f64) -> std::io::Result<()> {
+        self.0.lock().unwrap().push((time_ms, pose.clone()));
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// A take as the studio records one: the tapes' frames arrive one at a time, each
+/// taken in by an update of its own (eight updates a period), 10 ms apart per tape
+/// with a little jitter, and one period where the computer stalled for 35 ms.
+fn studio_take(dir: &std::path::Path, performer: &SimPerformer, samples: usize) {
+    let meta = common::walk_meta(performer);
+    let mut writers = common::take_writers(dir, performer, &meta);
+    let mut tick = 0;
+    for k in 0..samples {
+        let stall = if k >= 40 { 35_000_000 } else { 0 };
+        for (i, part) in shapewrap::BodyPart::ALL.iter().enumerate() {
+            let jitter = [0, 300_000, 700_000][(k + i) % 3];
+            let host_ns = (k as u64 * 10_000_000) + i as u64 * 1_100_000 + jitter + stall;
+            writers[i]
+                .append(tick, host_ns, &common::walk_frame(performer, *part, k))
+                .unwrap();
+            tick += 1;
+        }
+    }
+}
+
+#[test]
+fn a_frame_is_a_sample_of_the_joint_data_and_its_time_the_samples_time_stamp() {
+    let dir = scratch("samples");
+    let performer = SimPerformer::new(Subject::default(), 4);
+    studio_take(&dir, &performer, 120);
+
+    // the joint data made from it, as `shapestudio export` makes it
+    let written = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let mut recording = export::JointRecording::new(100.0);
+    recording.add(Box::new(Samples(written.clone())), "samples".into());
+    let mut app = App::new();
+    app.insert_resource(takes::Takes {
+        offline: true,
+        ..takes::Takes::new(100.0)
+    })
+    .add_plugins((ShapeWrapPlugin, TakesPlugin, export::ExportPlugin))
+    .insert_resource(recording);
+    command(&mut app, TakeCommand::Open(dir.clone()));
+    app.world_mut()
+        .resource_mut::<export::JointRecording>()
+        .start();
+    let player = |app: &App| {
+        let takes = app.world().resource::<takes::Takes>();
+        let player = takes.player.as_ref().unwrap();
+        (player.has_next_update(), player.updates(), player.len())
+    };
+    while player(&app).0 {
+        app.update();
+    }
+    let (_, updates, frames) = player(&app);
+    let samples = std::mem::take(&mut *written.lock().unwrap());
+    assert_eq!(updates, 120 * 8);
+    // frame 0, then one frame per sample (and at most one after the last sample)
+    assert!(
+        frames == samples.len() + 1 || frames == samples.len() + 2,
+        "{frames} frames, {} samples",
+        samples.len()
+    );
+    assert!(samples.len() > 100, "{} samples", samples.len());
+
+    // opened for playback: each frame's time is its sample's time stamp, and one Step
+    // lands on the next sample's pose
+    let mut app = App::new();
+    app.add_plugins((ShapeWrapPlugin, TakesPlugin));
+    command(&mut app, TakeCommand::Open(dir.clone()));
+    for (k, (time_ms, pose)) in samples.iter().enumerate() {
+        let frame = k + 1;
+        command(&mut app, TakeCommand::StepForward);
+        assert_eq!(position(&app), Some(frame));
+        let takes = app.world().resource::<takes::Takes>();
+        let player = takes.player.as_ref().unwrap();
+        let time = player.frame_time(frame).as_secs_f64() * 1000.0;
+        assert!(
+            (time - time_ms).abs() < 1e-6,
+            "frame {frame}: {time} ms, its sample {time_ms} ms"
+        );
+        let error = common::pose_error(app.world().resource::<BodyPose>(), pose);
+        assert!(error < 1e-3, "frame {frame}: {error} mm from its sample");
+    }
+    let takes = app.world().resource::<takes::Takes>();
+    let player = takes.player.as_ref().unwrap();
+    let last_sample_ms = samples.last().unwrap().0;
+    let duration_ms = player.duration().as_secs_f64() * 1000.0;
+    assert!(
+        duration_ms >= last_sample_ms && duration_ms < last_sample_ms + 10.0,
+        "{duration_ms} ms, the last sample at {last_sample_ms} ms"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,8 +1,9 @@
 //! The simulated suit on pseudo-terminals: one pty per tape, answering each poll byte
 //! with one frame, exactly as a tape does. Each tape's port is reached through a stable
-//! symbolic link (`<dir>/<part>`, e.g. `/tmp/shapestudio-sim-42/left-arm`) that any
-//! serial program can open; unplugging a tape closes its pty and removes the link,
-//! plugging it back makes a new pty behind the same link.
+//! symbolic link (`<dir>/<part>`, e.g. `/tmp/shapestudio-sim-Xq3b9Z/left-arm`, in a
+//! folder of the suit's own that only its user can enter) that any serial program can
+//! open; unplugging a tape closes its pty and removes the link, plugging it back makes a
+//! new pty behind the same link.
 
 use super::motion::Motion;
 use super::performer::SimPerformer;
@@ -47,8 +48,9 @@ pub struct SimConfig {
     pub garbage: f64,
     /// Answer no faster than this baud rate lets a real tape (None: as fast as possible).
     pub pace_baud: Option<u32>,
-    /// Where the port links go.
-    pub link_dir: PathBuf,
+    /// Where the port links go; `None`: a new folder of the suit's own (unique, owner-only,
+    /// removed with the suit), so that no other user can plant links or files in it.
+    pub link_dir: Option<PathBuf>,
 }
 
 impl Default for SimConfig {
@@ -62,7 +64,7 @@ impl Default for SimConfig {
             noise_counts: 0.0,
             garbage: 0.0,
             pace_baud: Some(115_200),
-            link_dir: fresh_link_dir(),
+            link_dir: None,
         }
     }
 }
@@ -70,6 +72,7 @@ impl Default for SimConfig {
 struct Shared {
     performer: SimPerformer,
     config: SimConfig,
+    link_dir: PathBuf,
     motion: Mutex<(Motion, Instant)>,
     trigger: AtomicBool,
     polls: AtomicU64,
@@ -94,6 +97,9 @@ impl Device {
 pub struct SimSuit {
     shared: Arc<Shared>,
     devices: Vec<Device>,
+    /// The suit's own link folder, when it made one: removed (with what was written into
+    /// it, e.g. calibration files) when the suit is dropped, after the links.
+    own_dir: Option<tempfile::TempDir>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -112,20 +118,35 @@ pub enum SimError {
 impl SimSuit {
     /// Starts one pty per configured tape.
     pub fn start(config: SimConfig) -> Result<SimSuit, SimError> {
-        std::fs::create_dir_all(&config.link_dir).map_err(|source| SimError::Link {
-            path: config.link_dir.clone(),
-            source,
-        })?;
+        let (link_dir, own_dir) = match &config.link_dir {
+            Some(dir) => {
+                std::fs::create_dir_all(dir).map_err(|source| SimError::Link {
+                    path: dir.clone(),
+                    source,
+                })?;
+                (dir.clone(), None)
+            }
+            None => {
+                let dir =
+                    private_temp_dir("shapestudio-sim-").map_err(|source| SimError::Link {
+                        path: std::env::temp_dir().join("shapestudio-sim-*"),
+                        source,
+                    })?;
+                (dir.path().to_path_buf(), Some(dir))
+            }
+        };
         let shared = Arc::new(Shared {
             performer: SimPerformer::new(config.subject.clone(), config.seed),
             motion: Mutex::new((config.motion, Instant::now())),
             config,
+            link_dir,
             trigger: AtomicBool::new(false),
             polls: AtomicU64::new(0),
         });
         let mut suit = SimSuit {
             shared,
             devices: Vec::new(),
+            own_dir,
         };
         for part in suit.shared.config.parts.clone() {
             suit.plug(part)?;
@@ -141,9 +162,14 @@ impl SimSuit {
         &self.shared.config.parts
     }
 
+    /// The folder of the port links.
+    pub fn link_dir(&self) -> &Path {
+        &self.shared.link_dir
+    }
+
     /// The stable path of a tape's port.
     pub fn port_path(&self, part: BodyPart) -> PathBuf {
-        self.shared.config.link_dir.join(part.name())
+        self.link_dir().join(part.name())
     }
 
     /// Every tape's port, as `(part, path)`.
@@ -237,7 +263,11 @@ impl Drop for SimSuit {
         for part in self.parts().to_vec() {
             self.unplug(part);
         }
-        let _ = std::fs::remove_dir(&self.shared.config.link_dir);
+        // a folder given in the config is removed if it is left empty; the suit's own
+        // goes with `own_dir` (removing it here would free its name while it is held)
+        if self.own_dir.is_none() {
+            let _ = std::fs::remove_dir(self.link_dir());
+        }
     }
 }
 
@@ -249,6 +279,9 @@ fn serve(
     shared: Arc<Shared>,
     stop: Arc<AtomicBool>,
 ) {
+    // a tape answers on its own processor, whatever keeps the host busy: the simulated
+    // one as nearly as the host allows (at normal priority where it does not)
+    let _ = crate::reader::raise_thread_priority();
     let config = &shared.config;
     let performer = &shared.performer;
     let serial = performer.calibration(part).serial;
@@ -301,7 +334,7 @@ fn serve(
                     .collect();
                 out.splice(at..at, burst);
             }
-            if let Some(baud) = config.pace_baud {
+            if let Some(baud) = config.pace_baud.filter(|b| *b > 0) {
                 // ten bits a byte on the wire: 8 data, start and stop
                 std::thread::sleep(Duration::from_secs_f64(
                     out.len() as f64 * 10.0 / baud as f64,
@@ -338,16 +371,16 @@ fn gaussian(rng: &mut rand::rngs::SmallRng) -> f32 {
     (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
 }
 
-/// A folder of its own for each simulated suit of this process (two suits in one
-/// process, as in tests, must not share their links).
-fn fresh_link_dir() -> PathBuf {
-    static SUITS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
-    let n = SUITS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let name = match n {
-        0 => format!("shapestudio-sim-{}", std::process::id()),
-        n => format!("shapestudio-sim-{}-{n}", std::process::id()),
-    };
-    std::env::temp_dir().join(name)
+/// A new folder in the temp folder for this process alone: a random name after `prefix`,
+/// made by `mkdir` (which fails on anything already there, a planted link included), mode
+/// 0700 so that no other user can plant files or links in it; removed, with what is in
+/// it, when the returned guard is dropped.
+pub fn private_temp_dir(prefix: &str) -> io::Result<tempfile::TempDir> {
+    use std::os::unix::fs::PermissionsExt;
+    tempfile::Builder::new()
+        .prefix(prefix)
+        .permissions(std::fs::Permissions::from_mode(0o700))
+        .tempdir()
 }
 
 #[cfg(test)]
@@ -361,5 +394,97 @@ mod tests {
         assert_eq!(script_sample(&script, 2, 100.0), (Motion::Walk, 0.0));
         assert_eq!(script_sample(&script, 4, 100.0), (Motion::Walk, 0.02));
         assert_eq!(script_sample(&script, 99, 100.0), (Motion::Walk, 0.02));
+    }
+
+    #[test]
+    fn private_temp_dirs_are_new_owner_only_and_never_a_planted_name() {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        // the studio's scratch folder was `shapestudio-<pid>`: plant it as a link
+        let planted = std::env::temp_dir().join(format!("shapestudio-{}", std::process::id()));
+        let _ = std::fs::remove_file(&planted);
+        std::os::unix::fs::symlink("/", &planted).unwrap();
+        let dirs = [
+            private_temp_dir("shapestudio-").unwrap(),
+            private_temp_dir("shapestudio-").unwrap(),
+        ];
+        assert_ne!(dirs[0].path(), dirs[1].path());
+        for dir in &dirs {
+            assert_ne!(dir.path(), planted);
+            assert!(dir.path().starts_with(std::env::temp_dir()));
+            let meta = std::fs::symlink_metadata(dir.path()).unwrap();
+            assert!(meta.is_dir());
+            assert_eq!(meta.permissions().mode() & 0o777, 0o700);
+            assert_eq!(meta.uid(), unsafe { libc::geteuid() });
+        }
+        let kept = dirs[0].path().to_path_buf();
+        std::fs::write(kept.join("mannequin.glb"), b"x").unwrap();
+        drop(dirs);
+        assert!(!kept.exists(), "removed with its guard, contents and all");
+        assert_eq!(std::fs::read_link(&planted).unwrap(), Path::new("/"));
+        std::fs::remove_file(&planted).unwrap();
+    }
+
+    #[test]
+    fn each_suit_makes_a_fresh_owner_only_folder_and_uses_no_planted_one() {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        // what a local user could plant at the names the folders once had: a folder of
+        // their own with a link to their own "tape", and a link to a folder of theirs
+        let pid = std::process::id();
+        let planted = std::env::temp_dir().join(format!("shapestudio-sim-{pid}"));
+        let theirs = std::env::temp_dir().join(format!("shapestudio-sim-theirs-{pid}"));
+        let planted_link = std::env::temp_dir().join(format!("shapestudio-sim-{pid}-1"));
+        for dir in [&planted, &theirs] {
+            let _ = std::fs::remove_dir_all(dir);
+            std::fs::create_dir_all(dir).unwrap();
+        }
+        let _ = std::fs::remove_file(&planted_link);
+        std::fs::write(theirs.join("impostor"), b"").unwrap();
+        std::os::unix::fs::symlink(theirs.join("impostor"), planted.join("back")).unwrap();
+        std::os::unix::fs::symlink(&theirs, &planted_link).unwrap();
+
+        let config = || SimConfig {
+            parts: vec![BodyPart::Back],
+            pace_baud: None,
+            ..SimConfig::default()
+        };
+        let suits = [
+            SimSuit::start(config()).unwrap(),
+            SimSuit::start(config()).unwrap(),
+        ];
+        let dirs: Vec<PathBuf> = suits
+            .iter()
+            .map(|s| s.port_path(BodyPart::Back).parent().unwrap().to_path_buf())
+            .collect();
+        assert_ne!(dirs[0], dirs[1], "each start has a folder of its own");
+        for dir in &dirs {
+            assert!(dir != &planted && dir != &planted_link, "{}", dir.display());
+            assert!(!dir.starts_with(&theirs), "{}", dir.display());
+            let meta = std::fs::symlink_metadata(dir).unwrap();
+            assert!(
+                meta.is_dir(),
+                "{} is a real folder, not a link",
+                dir.display()
+            );
+            assert_eq!(
+                meta.permissions().mode() & 0o777,
+                0o700,
+                "{}",
+                dir.display()
+            );
+            assert_eq!(meta.uid(), unsafe { libc::geteuid() });
+        }
+        // the planted files were left alone, and nothing went into them
+        assert_eq!(
+            std::fs::read_link(planted.join("back")).unwrap(),
+            theirs.join("impostor")
+        );
+        assert_eq!(std::fs::read_dir(&theirs).unwrap().count(), 1);
+        drop(suits);
+        for dir in &dirs {
+            assert!(!dir.exists(), "{} is removed with its suit", dir.display());
+        }
+        let _ = std::fs::remove_file(&planted_link);
+        let _ = std::fs::remove_dir_all(&planted);
+        let _ = std::fs::remove_dir_all(&theirs);
     }
 }

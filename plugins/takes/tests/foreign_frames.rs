@@ -1,0 +1,93 @@
+//! A frame of another tape on a tape's line (after a reconnect, or junk the decoder
+//! took for a frame) is skipped and counted; the tape's own frames go on being recorded.
+
+use bevy_app::App;
+use bevy_ecs::message::Messages;
+use shapewrap::protocol::{DecodeStats, TapeFrame};
+use shapewrap::reader::{ReaderEvent, ReceivedFrame};
+use shapewrap::sim::SimPerformer;
+use shapewrap::{BodyPart, Calibrations, FedEvents, ShapeWrapPlugin, Subject};
+use std::time::Instant;
+use takes::{Take, TakeCommand, TakeNotice, Takes, TakesPlugin};
+
+fn feed(app: &mut App, part: BodyPart, serial: u16, sensors: usize) -> Vec<String> {
+    let frame = TapeFrame::new(serial, &vec![2000; sensors]);
+    app.world_mut()
+        .resource_mut::<FedEvents>()
+        .0
+        .push(ReaderEvent::Frame(ReceivedFrame {
+            part,
+            frame,
+            received: Instant::now(),
+            decode: DecodeStats::default(),
+        }));
+    app.update();
+    app.world_mut()
+        .resource_mut::<Messages<TakeNotice>>()
+        .drain()
+        .map(|n| n.0)
+        .collect()
+}
+
+#[test]
+fn a_foreign_frame_is_skipped_and_the_tape_goes_on_recording() {
+    let dir = std::env::temp_dir().join(format!("foreign-frames-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let take = dir.join("take");
+    let part = BodyPart::LeftArm;
+    let performer = SimPerformer::new(Subject::default(), 2);
+    let own = performer.calibration(part).serial;
+    let sensors = 32;
+    let mut calibrations = Calibrations::default();
+    calibrations.0[part.index()] = Some(performer.calibration(part).clone());
+    let mut app = App::new();
+    app.add_plugins((ShapeWrapPlugin, TakesPlugin))
+        .insert_resource(calibrations);
+    let mut notices = feed(&mut app, part, own, sensors);
+    app.world_mut()
+        .resource_mut::<Messages<TakeCommand>>()
+        .write(TakeCommand::StartRecording(take.clone()));
+    for _ in 0..10 {
+        notices.extend(feed(&mut app, part, own, sensors));
+    }
+    assert!(
+        app.world().resource::<Takes>().is_recording(),
+        "{notices:?}"
+    );
+    // another serial, then another sensor count, then the tape's own again
+    notices.extend(feed(&mut app, part, own + 1, sensors));
+    notices.extend(feed(&mut app, part, own, 16));
+    for _ in 0..10 {
+        notices.extend(feed(&mut app, part, own, sensors));
+    }
+    app.world_mut()
+        .resource_mut::<Messages<TakeCommand>>()
+        .write(TakeCommand::Stop);
+    notices.extend(feed(&mut app, part, own, sensors));
+    assert!(!app.world().resource::<Takes>().is_recording());
+
+    let mut opened = Take::open(&take).unwrap();
+    let tape = &mut opened.tapes[0];
+    assert_eq!(tape.header().serial, own);
+    // frame 0, then the 20 frames of its own
+    assert_eq!(tape.len(), 21, "{notices:?}");
+    let scan = tape.scan();
+    assert!(scan.damaged.is_empty(), "{:?}", scan.damaged);
+    assert!(
+        !notices.iter().any(|n| n.contains("raw recording stopped")),
+        "{notices:?}"
+    );
+    let skipped: Vec<_> = notices.iter().filter(|n| n.contains("skipped")).collect();
+    assert!(
+        skipped.iter().any(|n| n.contains(&(own + 1).to_string())),
+        "{notices:?}"
+    );
+    assert!(
+        notices
+            .iter()
+            .any(|n| n.contains("2 frames of another tape skipped")),
+        "the count at the end: {notices:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
