@@ -305,8 +305,9 @@ struct LiveArgs {
     #[arg(long, value_name = "ADDR:PORT")]
     remote_trigger: Option<std::net::SocketAddr>,
     /// Take the remote trigger's packets only from this host or subnet (e.g.
-    /// 192.168.1.0/24); others are refused and counted. Default: loopback when bound to
-    /// loopback or to every address (0.0.0.0), else the bind address's /24.
+    /// 192.168.1.0/24); others are refused and counted. Default: this host's addresses
+    /// and its interfaces' subnets (each with its real netmask): bound to every address
+    /// (0.0.0.0, ::), every interface's; bound to one, its interface's and loopback.
     #[arg(long, value_name = "ADDR[/PREFIX]", requires = "remote_trigger")]
     remote_trigger_from: Option<AllowedSources>,
     /// Where remotely triggered takes go (each in a folder named by the packet).

@@ -371,9 +371,12 @@ fn a_settings_time_limit_out_of_range_is_refused_naming_the_file_and_key() {
     let (ok, _, stderr) = run(&["settings", "--file", &path]);
     assert!(!ok, "the file was taken");
     assert!(
-        stderr.contains(&file.display().to_string()) && stderr.contains("stop_after_seconds"),
+        stderr.contains(&file.display().to_string())
+            && stderr.contains("stop_after_seconds = 1e300"),
         "{stderr}"
     );
+    // printed as written, not as 301 digits
+    assert!(!stderr.contains("0000000000"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     std::fs::remove_file(&file).unwrap();
     let (ok, stdout, stderr) = run(&["settings", "--file", &path, "trigger.stop_after_seconds=30"]);
@@ -452,4 +455,104 @@ fn a_capture_that_cannot_raise_its_priority_says_so_on_the_status_line() {
     );
     let last = stdout.lines().rfind(|l| l.contains(" Hz ")).unwrap();
     assert!(last.contains("normal priority"), "{last}");
+}
+
+#[test]
+fn a_take_whose_tape_calibration_has_a_huge_coefficient_is_refused_naming_the_file() {
+    let dir = common::scratch("huge-coefficient");
+    let take = dir.join("take");
+    let take_path = common::text(&take);
+    let (ok, stdout, stderr) = run(&["live", "--headless", "--seconds", "4", "--take", &take_path]);
+    assert!(ok && take.exists(), "{stdout}{stderr}");
+    let file = std::fs::read_dir(&take)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".toml") && p.to_string_lossy().contains("tape-"))
+        .expect("a tape's calibration in the take");
+    // a hand edit: finite, so it passed the old check, and every limb of it came out zero
+    let mut calibration = shapewrap::TapeCalibration::load(&file).unwrap();
+    calibration.regions[2].bend_up_twist_pos[0] = 1e38;
+    std::fs::write(&file, calibration.to_toml()).unwrap();
+    let gpo = common::text(&dir.join("out.txt"));
+    for args in [
+        vec!["check", take_path.as_str()],
+        vec!["export", take_path.as_str(), "--gpo", gpo.as_str()],
+    ] {
+        let out = shapestudio().args(&args).output().unwrap();
+        let said = String::from_utf8_lossy(&out.stdout) + String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?}: {said}");
+        assert!(
+            said.contains(&file.display().to_string())
+                && said.contains("region 2 (counting from 0): bend_up_twist_pos[0] is 1e38"),
+            "{args:?}: {said}"
+        );
+        assert!(!said.contains("panicked"), "{args:?}: {said}");
+    }
+    // and a take whose poll rate is out of range says so as written, not in 300 digits
+    let meta = take.join("take.toml");
+    let text = std::fs::read_to_string(&meta).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("rate_hz = "))
+        .expect("the take's rate")
+        .to_string();
+    std::fs::write(&meta, text.replace(&line, "rate_hz = 1e-300")).unwrap();
+    let out = shapestudio().args(["check", &take_path]).output().unwrap();
+    let said = String::from_utf8_lossy(&out.stdout) + String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{said}");
+    assert!(
+        said.contains("rate_hz is 1e-300") && !said.contains("0000000000"),
+        "{said}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The thread each system ran on, by schedule.
+#[derive(bevy::prelude::Resource, Default)]
+struct Threads(Vec<(&'static str, std::thread::ThreadId)>);
+
+#[test]
+fn the_capture_apps_systems_run_on_the_thread_that_updates_it() {
+    use bevy::prelude::*;
+    use shapestudio::app::{headless_app, LiveOptions, Source};
+    // built here with the root crate's features, `multi_threaded` among them, as the
+    // studio's capture thread and `shapestudio live` build it
+    let mut app = headless_app(LiveOptions {
+        source: Source::Simulated {
+            motion: shapewrap::sim::Motion::Walk,
+        },
+        subject: Default::default(),
+        calibration_dir: None,
+        poll_hz: 100.0,
+        interval: 5,
+        run_for: None,
+        record: Default::default(),
+        take: None,
+        remote_trigger: None,
+        remote_trigger_from: None,
+        takes_dir: "takes".into(),
+        trigger: None,
+        stream: None,
+        output_settings: None,
+    })
+    .unwrap();
+    fn record(name: &'static str) -> impl FnMut(ResMut<Threads>) {
+        move |mut threads: ResMut<Threads>| {
+            threads.0.push((name, std::thread::current().id()));
+        }
+    }
+    app.init_resource::<Threads>()
+        .add_systems(First, record("First"))
+        .add_systems(PreUpdate, (record("PreUpdate"), record("PreUpdate 2")))
+        .add_systems(Update, (record("Update"), record("Update 2")))
+        .add_systems(PostUpdate, (record("PostUpdate"), record("PostUpdate 2")))
+        .add_systems(Last, (record("Last"), record("Last 2")));
+    let here = std::thread::current().id();
+    for _ in 0..50 {
+        app.update();
+    }
+    let threads = &app.world().resource::<Threads>().0;
+    assert_eq!(threads.len(), 50 * 9);
+    let elsewhere: Vec<_> = threads.iter().filter(|(_, t)| *t != here).collect();
+    assert!(elsewhere.is_empty(), "on other threads: {elsewhere:?}");
 }

@@ -73,7 +73,11 @@ fn toggling_options_changes_the_stream_and_they_survive_a_restart() {
     app.update();
     let line = one_line(&mut app, server, 3).expect("a line");
     // (always spaced: "Comma delimited" names the GPO and PBT files only)
-    assert_eq!(line.split(' ').count(), 256, "MotionBuilder, spaces: {line}");
+    assert_eq!(
+        line.split(' ').count(),
+        256,
+        "MotionBuilder, spaces: {line}"
+    );
 
     // the server off: nothing
     app.world_mut()
@@ -179,7 +183,10 @@ fn the_servers_caps_and_expiry_are_settings_the_server_follows() {
     assert_eq!(stream::ServerCounters::get(&counters.refused_host_full), 1);
     assert_eq!(stream::ServerCounters::get(&counters.expired), 0);
     let status = shapestudio::app::stream_status(&stream.server);
-    assert!(status.contains("1 requests refused (1 host full)"), "{status}");
+    assert!(
+        status.contains("1 requests refused (1 host full)"),
+        "{status}"
+    );
 
     // the settings command takes them, and refuses what the server cannot use
     let dir = std::env::temp_dir().join(format!("settings-server-{}", std::process::id()));
@@ -199,7 +206,11 @@ fn the_servers_caps_and_expiry_are_settings_the_server_follows() {
         "max_bytes_per_host=500000",
         "client_timeout=30",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let saved = OutputSettings::load(&file).unwrap();
     assert!(saved.trusted_network);
     assert_eq!(saved.max_clients_per_host, Some(2));
@@ -213,7 +224,10 @@ fn the_servers_caps_and_expiry_are_settings_the_server_follows() {
     ] {
         let out = run(&[bad]);
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success() && stderr.contains(says), "{bad}: {stderr}");
+        assert!(
+            !out.status.success() && stderr.contains(says),
+            "{bad}: {stderr}"
+        );
     }
     assert_eq!(OutputSettings::load(&file).unwrap(), saved, "nothing saved");
     // a file edited by hand is refused as clearly, naming the file

@@ -90,7 +90,10 @@ fn serve_caps_clients_per_host_and_says_so_on_the_status_line() {
         ("--max-bytes-per-host", "10"),
     ] {
         let (ok, _, stderr) = common::run(&["serve", flag, value]);
-        assert!(!ok && stderr.contains(flag) && stderr.contains(value), "{stderr}");
+        assert!(
+            !ok && stderr.contains(flag) && stderr.contains(value),
+            "{stderr}"
+        );
     }
     let port = free_port();
     let bind = format!("127.0.0.1:{port}");
@@ -118,7 +121,11 @@ fn serve_caps_clients_per_host_and_says_so_on_the_status_line() {
     // the first client stays (on loopback none expires, whatever the timeout): it
     // renews only every 10 s, and gets lines all along
     let first = std::thread::spawn(move || {
-        lines_from(port, "first", &["--count", "300", "--renew", "10", "--seconds", "15"])
+        lines_from(
+            port,
+            "first",
+            &["--count", "300", "--renew", "10", "--seconds", "15"],
+        )
     });
     std::thread::sleep(std::time::Duration::from_secs(1));
     let second = lines_from(port, "second", &["--seconds", "2"]);
@@ -128,7 +135,10 @@ fn serve_caps_clients_per_host_and_says_so_on_the_status_line() {
         .iter()
         .find(|l| l.contains("host full"))
         .expect("a status line naming the refusals");
-    assert!(refused.contains("(") && refused.contains("host full"), "{refused}");
+    assert!(
+        refused.contains("(") && refused.contains("host full"),
+        "{refused}"
+    );
     server.kill().unwrap();
     server.wait().unwrap();
 }

@@ -30,12 +30,14 @@ use common::{free_port, run, scratch, text};
 fn dialog_harness(path: PathBuf) -> Harness<'static, SettingsDialog> {
     let dialog = SettingsDialog::open(path).unwrap();
     // tall enough for every option at once, as the studio's scrolled panel shows them
-    let mut harness = Harness::builder().with_size((800.0, 1600.0)).build_ui_state(
-        |ui, dialog: &mut SettingsDialog| {
-            dialog.show(ui);
-        },
-        dialog,
-    );
+    let mut harness = Harness::builder()
+        .with_size((800.0, 1600.0))
+        .build_ui_state(
+            |ui, dialog: &mut SettingsDialog| {
+                dialog.show(ui);
+            },
+            dialog,
+        );
     harness.run();
     harness
 }
@@ -62,11 +64,16 @@ fn type_into(harness: &mut Harness<'_, SettingsDialog>, label: &str, text: &str)
 }
 
 fn record_take(take: &Path) {
+    record_take_for(take, 3);
+}
+
+/// A take of about `seconds` of live capture (calibration included).
+fn record_take_for(take: &Path, seconds: u32) {
     let (ok, _, stderr) = run(&[
         "live",
         "--headless",
         "--seconds",
-        "3",
+        &seconds.to_string(),
         "--take",
         &text(take),
     ]);
@@ -147,12 +154,13 @@ fn data_lines(text: &str) -> usize {
 fn an_export_from_the_studio_stops_part_way_with_complete_files() {
     let dir = scratch("studio-export-stop");
     let take = dir.join("stopped");
-    record_take(&take);
+    // long enough that the export cannot finish between the first frames and the Stop
+    record_take_for(&take, 8);
     let settings = OutputSettings::default();
     assert!(settings.bvh && settings.global_position_and_orientation);
     let export = start_export(&take, &settings);
     // stopped soon after it starts (the Stop button beside its progress)
-    while export.progress.done.load(Ordering::Relaxed) < 200 && !export.is_finished() {
+    while export.progress.done.load(Ordering::Relaxed) < 10 && !export.is_finished() {
         std::hint::spin_loop();
     }
     export.stop();
@@ -169,8 +177,18 @@ fn an_export_from_the_studio_stops_part_way_with_complete_files() {
     assert_eq!(bvh.frames().len() as u64, stopped);
     let gpo = std::fs::read_to_string(take.join("stopped.txt")).unwrap();
     assert_eq!(data_lines(&gpo) as u64, stopped);
-    // shorter than the whole take's
-    let whole = start_export(&take, &settings).join().unwrap().unwrap();
+    // shorter than the whole take's, whose progress counts every frame of it
+    let export = start_export(&take, &settings);
+    let progress = export.progress.clone();
+    let whole = export.join().unwrap().unwrap();
+    let (done, frames) = (
+        progress.done.load(Ordering::Relaxed),
+        progress.frames.load(Ordering::Relaxed),
+    );
+    assert_eq!(
+        done, frames,
+        "a finished export shows {done}/{frames} frames"
+    );
     assert!(stopped < whole, "{stopped} of {whole} samples");
     let gpo = std::fs::read_to_string(take.join("stopped.txt")).unwrap();
     assert_eq!(data_lines(&gpo) as u64, whole);
@@ -305,7 +323,10 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     harness.run();
     let settings = harness.state().settings.clone();
     assert!(settings.serial_port_triggered && settings.trigger.stop_on_second_transition);
-    assert!(settings.trigger.save_cartesian, "the Save Cartesian box was not ticked");
+    assert!(
+        settings.trigger.save_cartesian,
+        "the Save Cartesian box was not ticked"
+    );
     assert_eq!(settings.trigger.port.as_deref(), Some(line.path()));
     commands.send(StudioCommand::Settings(settings)).unwrap();
     for _ in 0..50 {
@@ -558,11 +579,24 @@ fn assert_uncovered(shot: &str, width: usize, mask: &[bool], places: &Places) {
 /// options; its standard output, and each screenshot's mask of avatar pixels (checked:
 /// a figure, in view and uncovered).
 fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Vec<bool>>) {
+    render_at(dir, (1280, 800), motion, at, extra)
+}
+
+/// [`render`] in a window of `size` (the default, 1280×800, or a smaller one); the 3-D
+/// view keeps most of the window's width beside the side panels.
+fn render_at(
+    dir: &Path,
+    size: (usize, usize),
+    motion: &str,
+    at: &str,
+    extra: &[&str],
+) -> (String, Vec<Vec<bool>>) {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(env!("CARGO_BIN_EXE_shapestudio"))
         .args(["live", "--motion", motion, "--screenshot", &text(dir)])
         .args(["--screenshot-at", at])
+        .args(["--window-size", &format!("{}x{}", size.0, size.1)])
         .args(extra)
         .args(["--settings", &text(&dir.join("output-settings.toml"))])
         .args(["--takes-dir", &text(&dir.join("takes")), "--seconds", "180"])
@@ -576,7 +610,7 @@ fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Ve
         .map(|k| {
             let shot = format!("{motion} shot-{k}");
             let (width, height, pixels) = decode(&dir.join(format!("shot-{k}.png")));
-            assert_eq!((width, height), (1280, 800));
+            assert_eq!((width, height), size);
             let colours: std::collections::HashSet<[u8; 3]> = pixels.iter().copied().collect();
             assert!(
                 colours.len() > 200,
@@ -584,6 +618,19 @@ fn render(dir: &Path, motion: &str, at: &str, extra: &[&str]) -> (String, Vec<Ve
                 colours.len()
             );
             let places = places(&dir.join(format!("shot-{k}.places.txt")));
+            // the side panels at their first widths leave the view most of the window:
+            // 720 of 1280 points, 464 of 1024
+            let [left, top, right, bottom] = places.view;
+            assert!(
+                right - left >= width as f32 - 2.0 * 290.0 && top == 0.0,
+                "{shot}: the 3-D view {:?} in {width}×{height}",
+                places.view
+            );
+            assert!(
+                bottom - top >= height as f32 - 200.0,
+                "{shot}: the transport below the view is no taller than its rows: {:?}",
+                places.view
+            );
             let mask = avatar_mask(width, &pixels, places.view);
             let avatar = mask.iter().filter(|m| **m).count();
             assert!(
@@ -643,6 +690,23 @@ fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
         "squat",
         "1.5",
         &["--avatar", &text(&mixamo), "--mirror"],
+    );
+    // a small window: the 3-D view between the side panels still shows both characters
+    // whole (the camera stands back as far as the narrower view needs)
+    let small_dir = shots.join("small");
+    let _ = std::fs::remove_dir_all(&small_dir);
+    std::fs::create_dir_all(&small_dir).unwrap();
+    render_at(
+        &small_dir,
+        (1024, 768),
+        "walk",
+        "1",
+        &[
+            "--avatar",
+            &text(&mixamo),
+            "--screenshot-click",
+            "LeftWrist",
+        ],
     );
     let moved = differing(&walk[0], &walk[1]);
     assert!(

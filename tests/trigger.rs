@@ -71,14 +71,22 @@ fn triggers_make_numbered_takes_with_their_joint_data() {
         let take = dir.join(format!("shot{n}"));
         let gpo = std::fs::read_to_string(take.join(format!("shot{n}.txt"))).unwrap();
         let samples = gpo.lines().count();
-        // joint data is sampled at 100 Hz of the take's own time, at most once a frame
-        // (a loaded machine polls slower)
+        // joint data is sampled at 100 Hz of the take's own time, at most once an update
+        // of the recording: on a loaded machine, which polls slower and takes in several
+        // frames of a tape at once, fewer than the grid holds. The take's frames are its
+        // joint data's samples (frame 0 the state before; the last one may be the
+        // updates after the last sample)
         let player = takes::TakePlayer::new(takes::Take::open(&take).unwrap());
         let span = player.frame_time(player.len() - 1) - player.frame_time(1);
         let on_the_grid = (span.as_secs_f64() * 100.0) as usize + 1;
         assert!(
-            samples + 3 >= on_the_grid.min(60) && samples <= on_the_grid.max(61) + 3,
+            samples <= on_the_grid.max(61) + 3,
             "shot{n}: {samples} samples over {span:?}"
+        );
+        assert!(
+            samples + 2 == player.len() || samples + 1 == player.len(),
+            "shot{n}: {samples} samples, {} frames in the take",
+            player.len()
         );
         let bvh = std::fs::read_to_string(take.join(format!("shot{n}.bvh"))).unwrap();
         let parsed = bvh_anim::from_str(&bvh).unwrap();
@@ -100,7 +108,8 @@ struct Session {
     lines: mpsc::Receiver<String>,
     seen: Vec<String>,
     dir: PathBuf,
-    last_pulse: Option<Instant>,
+    /// Lines seen when the last break was written.
+    pulsed_at_line: Option<usize>,
 }
 
 impl Session {
@@ -133,7 +142,7 @@ impl Session {
             lines,
             seen: Vec::new(),
             dir,
-            last_pulse: None,
+            pulsed_at_line: None,
         };
         session.wait_for("trigger armed");
         session
@@ -143,14 +152,24 @@ impl Session {
         wait_for(&self.lines, &mut self.seen, what);
     }
 
-    /// A break, past the debounce gap after the last one.
+    /// A break, well past the debounce gap after the last one. The gap is timed from
+    /// when the studio's reader read the last break, so the caller first waits for what
+    /// that trigger did (a take started or closed: checked here), and the next break
+    /// comes three gaps after that, however late the reader was on a loaded machine.
     fn pulse(&mut self) {
-        if let Some(last) = self.last_pulse {
-            let gap = takes::trigger::DEBOUNCE + Duration::from_millis(20);
-            std::thread::sleep(gap.saturating_sub(last.elapsed()));
+        if let Some(at) = self.pulsed_at_line {
+            let taken = self.seen[at..]
+                .iter()
+                .any(|l| l.contains("recording raw data to") || l.contains(" raw frames"));
+            assert!(
+                taken,
+                "the last trigger was not seen taken before the next:\n{}",
+                self.seen.join("\n")
+            );
+            std::thread::sleep(3 * takes::trigger::DEBOUNCE);
         }
         self.line.pulse().unwrap();
-        self.last_pulse = Some(Instant::now());
+        self.pulsed_at_line = Some(self.seen.len());
     }
 
     fn take(&self, n: u32) -> PathBuf {
@@ -256,6 +275,9 @@ fn the_second_trigger_closes_a_take_before_its_samples() {
         session.take(2).display()
     ));
     assert!(!session.take(3).exists());
+    // the status line counts what the line carried
+    session
+        .wait_for("trigger port 3 triggers (0 debounced), 64 data bytes, 0 framing/parity errors");
 }
 
 #[test]

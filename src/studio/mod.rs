@@ -139,6 +139,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
         Update,
         (
             scene::orbit_camera.run_if(not(bevy_egui::input::egui_wants_any_pointer_input)),
+            scene::place_camera.after(scene::orbit_camera),
             scene::apply_mirror,
             scene::draw_gizmos,
             ui::watch_takes,

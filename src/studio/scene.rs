@@ -74,11 +74,25 @@ pub struct OrbitCamera {
 }
 
 impl OrbitCamera {
-    fn transform(&self) -> Transform {
+    /// Where it is, `fit` times farther than `distance` (see [`fit_to_width`]).
+    fn transform(&self, fit: f32) -> Transform {
         let rotation = Quat::from_euler(EulerRot::YXZ, self.yaw, self.pitch, 0.0);
-        Transform::from_translation(self.focus + rotation * Vec3::Z * self.distance)
+        Transform::from_translation(self.focus + rotation * Vec3::Z * self.distance * fit)
             .looking_at(self.focus, Vec3::Y)
     }
+}
+
+/// How wide (m) the characters stand with their tapes, at the camera's focus: the
+/// mannequin alone, or with the user's character beside it.
+const SCENE_WIDTH_M: [f32; 2] = [1.9, 3.1];
+
+/// How much farther the camera must stand than `distance` for `width` metres to fit
+/// across a view of this `aspect` (width / height) with this vertical field of view:
+/// 1 when the view is wide enough (the characters' height is what fits then), more in
+/// a narrow view, so that nothing is cut off at its sides.
+pub fn fit_to_width(distance: f32, fov_y: f32, aspect: f32, width: f32) -> f32 {
+    let across = 2.0 * distance * (fov_y / 2.0).tan() * aspect.max(0.01);
+    (width / across).max(1.0)
 }
 
 pub fn spawn_scene(
@@ -90,14 +104,14 @@ pub fn spawn_scene(
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
     let orbit = OrbitCamera {
-        focus: Vec3::new(0.0, 0.95, 0.0),
+        focus: Vec3::new(0.0, 0.9, 0.0),
         yaw: 0.0,
         pitch: -0.12,
-        distance: 4.2,
+        distance: 3.7,
     };
     commands.spawn((
         Camera3d::default(),
-        orbit.transform(),
+        orbit.transform(1.0),
         orbit,
         MeshPickingCamera,
     ));
@@ -282,14 +296,37 @@ pub fn orbit_camera(
     buttons: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
-    mut cameras: Query<(&mut OrbitCamera, &mut Transform)>,
+    mut cameras: Query<&mut OrbitCamera>,
 ) {
-    for (mut orbit, mut transform) in &mut cameras {
+    for mut orbit in &mut cameras {
         if buttons.pressed(MouseButton::Left) || buttons.pressed(MouseButton::Right) {
             orbit.yaw -= motion.delta.x * 0.005;
             orbit.pitch = (orbit.pitch - motion.delta.y * 0.005).clamp(-1.4, 1.4);
         }
-        orbit.distance = (orbit.distance * (1.0 - scroll.delta.y * 0.1)).clamp(0.8, 20.0);
-        *transform = orbit.transform();
+        if scroll.delta.y != 0.0 {
+            orbit.distance = (orbit.distance * (1.0 - scroll.delta.y * 0.1)).clamp(0.8, 20.0);
+        }
+    }
+}
+
+/// The camera where the orbit puts it, moved back as far as the 3-D view's width needs
+/// for the characters to fit across it (the panels beside it leave it narrow in a small
+/// window, or when the user widens them), every frame: the view follows the panels.
+pub fn place_camera(
+    mut cameras: Query<(&OrbitCamera, &Camera, &Projection, &mut Transform)>,
+    users: Query<(), With<UserCharacter>>,
+) {
+    let width = SCENE_WIDTH_M[usize::from(!users.is_empty())];
+    for (orbit, camera, projection, mut transform) in &mut cameras {
+        let fit = match (projection, camera.logical_viewport_size()) {
+            (Projection::Perspective(p), Some(size)) if size.y > 0.0 => {
+                fit_to_width(orbit.distance, p.fov, size.x / size.y, width)
+            }
+            _ => 1.0,
+        };
+        let placed = orbit.transform(fit);
+        if *transform != placed {
+            *transform = placed;
+        }
     }
 }

@@ -107,7 +107,7 @@ pub fn watch_takes(mut folder: ResMut<TakesFolder>) {
         let stopped = handle.progress.stop.load(Ordering::Relaxed) && done < frames;
         let message = match handle.join() {
             Ok(Ok(samples)) if stopped => format!(
-                "export of {} stopped at raw frame {done} of {frames}: {samples} samples, files complete",
+                "export of {} stopped at frame {done} of {frames}: {samples} samples, files complete",
                 take.display()
             ),
             Ok(Ok(samples)) => format!("exported {}: {samples} samples", take.display()),
@@ -119,12 +119,19 @@ pub fn watch_takes(mut folder: ResMut<TakesFolder>) {
     }
 }
 
-/// The panels' widths at the window's sides, and the Transport's height below the 3-D
-/// view (points): fixed, so that no button moves under the pointer as what the panels
-/// show changes.
-pub const SUIT_WIDTH: f32 = 350.0;
-pub const STUDIO_WIDTH: f32 = 320.0;
-pub const TRANSPORT_HEIGHT: f32 = 190.0;
+/// The side panels' widths at first (points); the user drags their inner edges to
+/// resize them, between [`SIDE_MIN_WIDTH`] and [`SIDE_MAX_WIDTH`], and never so wide
+/// that the 3-D view between them is narrower than [`MIN_VIEW_WIDTH`].
+pub const SUIT_WIDTH: f32 = 280.0;
+pub const STUDIO_WIDTH: f32 = 280.0;
+pub const SIDE_MIN_WIDTH: f32 = 200.0;
+pub const SIDE_MAX_WIDTH: f32 = 520.0;
+pub const MIN_VIEW_WIDTH: f32 = 320.0;
+/// The takes list in the Transport panel shows this many takes (it scrolls for more),
+/// so that the panel's height never changes with what it shows.
+pub const TAKES_SHOWN: f32 = 3.0;
+/// The Suit panel's notices scroll past this height (points).
+pub const NOTICES_HEIGHT: f32 = 220.0;
 
 /// The user's character and its bone map, for the Character section.
 #[derive(bevy::ecs::system::SystemParam)]
@@ -160,48 +167,76 @@ pub fn panels(
             .layer_id(egui::LayerId::background())
             .max_rect(ctx.viewport_rect()),
     );
-    // added first, the side panels run the window's full height
-    egui::Panel::left("suit")
-        .resizable(false)
-        .exact_size(SUIT_WIDTH)
-        .show(&mut root, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                ui.heading("Suit");
-                suit_section(ui, capture, &link, &mut inspector, mirrored);
-            });
+    // added first, the side panels run the window's full height; each is resizable by
+    // its inner edge, as wide at the most as leaves the 3-D view MIN_VIEW_WIDTH between
+    // them; their contents scroll, and wrap to the panel's width
+    let window = ctx.viewport_rect().width();
+    let widest = |other: &str| {
+        let other = ctx
+            .data(|d| d.get_temp::<f32>(egui::Id::new(other)))
+            .unwrap_or(SIDE_MIN_WIDTH);
+        (window - other - MIN_VIEW_WIDTH).clamp(SIDE_MIN_WIDTH, SIDE_MAX_WIDTH)
+    };
+    let side = |id: &str, width: f32, max: f32, left: bool| {
+        let panel = if left {
+            egui::Panel::left(id.to_string())
+        } else {
+            egui::Panel::right(id.to_string())
+        };
+        panel
+            .resizable(true)
+            .default_size(width.min(max))
+            .size_range(SIDE_MIN_WIDTH..=max)
+    };
+    let suit = side("suit", SUIT_WIDTH, widest("studio width"), true).show(&mut root, |ui| {
+        exactly_its_room(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show(ui, |ui| {
+                    ui.heading("Suit");
+                    suit_section(ui, capture, &link, &mut inspector, mirrored);
+                });
         });
-    egui::Panel::right("studio")
-        .resizable(false)
-        .exact_size(STUDIO_WIDTH)
-        .show(&mut root, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                egui::CollapsingHeader::new("Output Settings")
-                    .default_open(true)
-                    .show(ui, |ui| {
-                        if dialog.0.show(ui) {
-                            link.send(StudioCommand::Settings(dialog.0.settings.clone()));
-                        }
-                    });
-                egui::CollapsingHeader::new("View")
-                    .default_open(true)
-                    .show(ui, |ui| {
-                        // written back only when changed: the mirror system follows changes
-                        let mut v = view.clone();
-                        ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
-                        ui.checkbox(&mut v.tapes, "Tapes");
-                        ui.checkbox(&mut v.grid, "Grid");
-                        if v != *view {
-                            *view = v;
-                        }
-                    });
-                character_section(ui, &mut editing);
-            });
+    });
+    let suit = suit.response.rect.width();
+    ctx.data_mut(|d| d.insert_temp(egui::Id::new("suit width"), suit));
+    let studio = side("studio", STUDIO_WIDTH, widest("suit width"), false).show(&mut root, |ui| {
+        exactly_its_room(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show(ui, |ui| {
+                    // View and Character first, short, where they are seen at once; the long
+                    // Output Settings after them
+                    egui::CollapsingHeader::new("View")
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            // written back only when changed: the mirror system follows changes
+                            let mut v = view.clone();
+                            ui.checkbox(&mut v.mirror, "Mirror (left and right swapped)");
+                            ui.checkbox(&mut v.tapes, "Tapes");
+                            ui.checkbox(&mut v.grid, "Grid");
+                            if v != *view {
+                                *view = v;
+                            }
+                        });
+                    character_section(ui, &mut editing);
+                    egui::CollapsingHeader::new("Output Settings")
+                        .default_open(true)
+                        .show(ui, |ui| {
+                            if dialog.0.show(ui) {
+                                link.send(StudioCommand::Settings(dialog.0.settings.clone()));
+                            }
+                        });
+                });
         });
+    });
+    let studio = studio.response.rect.width();
+    ctx.data_mut(|d| d.insert_temp(egui::Id::new("studio width"), studio));
+    // as tall as its rows, which keep their heights whatever they show: its top, and
+    // the buttons along it, stay where they are
     egui::Panel::bottom("transport")
         .resizable(false)
-        .exact_size(TRANSPORT_HEIGHT)
         .show(&mut root, |ui| {
-            ui.heading("Transport");
             transport_section(ui, capture, &link, &mut folder, &dialog);
         });
     // the 3-D view: what the panels leave
@@ -224,6 +259,16 @@ pub fn panels(
         }
     }
     Ok(())
+}
+
+/// Shows `add` in exactly the room `ui` has left, clipped to it: a panel's width is the
+/// user's (its edge dragged), never pushed wider by a row too long for it.
+fn exactly_its_room(ui: &mut egui::Ui, add: impl FnOnce(&mut egui::Ui)) {
+    let room = ui.available_rect_before_wrap();
+    let mut inside = ui.new_child(egui::UiBuilder::new().max_rect(room));
+    inside.set_clip_rect(room.intersect(ui.clip_rect()));
+    add(&mut inside);
+    ui.allocate_rect(room, egui::Sense::hover());
 }
 
 /// The Suit panel: the tapes, the calibration, the inspected joint, the output server
@@ -273,9 +318,16 @@ fn suit_section(
         ui.label(format!("output server:{stream}"));
     }
     ui.separator();
-    for notice in &capture.notices {
-        ui.small(notice);
-    }
+    // the latest at the bottom, in view; the older ones scrolled to
+    egui::ScrollArea::vertical()
+        .id_salt("notices")
+        .max_height(NOTICES_HEIGHT)
+        .stick_to_bottom(true)
+        .show(ui, |ui| {
+            for notice in &capture.notices {
+                ui.add(egui::Label::new(egui::RichText::new(notice).small()).wrap());
+            }
+        });
 }
 
 /// The Transport panel: the VCR buttons first (they stay where they are), then the open
@@ -301,11 +353,26 @@ fn transport_section(
         None => {}
     }
     ui.separator();
-    egui::ScrollArea::vertical().show(ui, |ui| takes_list(ui, link, folder, dialog));
+    // a fixed height: the panel does not grow or shrink with the takes
+    let row = ui.spacing().interact_size.y + ui.spacing().item_spacing.y;
+    egui::ScrollArea::vertical()
+        .id_salt("takes")
+        .auto_shrink([false, false])
+        .max_height(TAKES_SHOWN * row)
+        .show(ui, |ui| {
+            let recording = capture.transport.recording.as_deref();
+            takes_list(ui, link, folder, dialog, recording)
+        });
 }
 
 /// The takes, each with Open and Export (or its export's progress and Stop).
-fn takes_list(ui: &mut egui::Ui, link: &StudioLink, folder: &mut TakesFolder, dialog: &Dialog) {
+fn takes_list(
+    ui: &mut egui::Ui,
+    link: &StudioLink,
+    folder: &mut TakesFolder,
+    dialog: &Dialog,
+    recording: Option<&Path>,
+) {
     let running: Vec<ExportShown> = folder
         .exports
         .iter()
@@ -315,7 +382,10 @@ fn takes_list(ui: &mut egui::Ui, link: &StudioLink, folder: &mut TakesFolder, di
             frames: export.progress.frames.load(Ordering::Relaxed),
         })
         .collect();
-    match panels::takes_panel(ui, &folder.takes, &running) {
+    if let Some(message) = &folder.last_message {
+        ui.small(message);
+    }
+    match panels::takes_panel(ui, &folder.takes, &running, recording) {
         Some(TakesAction::Open(take)) => link.send(StudioCommand::Take(TakeCommand::Open(take))),
         Some(TakesAction::Export(take)) => {
             let handle = start_export(&take, &dialog.0.settings);
@@ -327,9 +397,6 @@ fn takes_list(ui: &mut egui::Ui, link: &StudioLink, folder: &mut TakesFolder, di
             }
         }
         None => {}
-    }
-    if let Some(message) = &folder.last_message {
-        ui.small(message);
     }
 }
 

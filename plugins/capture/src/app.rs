@@ -60,8 +60,8 @@ pub struct LiveOptions {
     /// recorded into `takes_dir/<Name>`.
     pub remote_trigger: Option<std::net::SocketAddr>,
     /// The sources the remote trigger takes packets from (`--remote-trigger-from`); none:
-    /// the Output Settings' `remote_trigger_from` when the capture follows them, else
-    /// the bind address's host or subnet ([`AllowedSources::default_for`]).
+    /// the Output Settings' `remote_trigger_from` when the capture follows them, else this
+    /// host's addresses and interface subnets ([`takes::remote::SourceFilter::default_for`]).
     pub remote_trigger_from: Option<AllowedSources>,
     pub takes_dir: PathBuf,
     /// Serial-port triggered recording, armed once homing is captured.
@@ -328,7 +328,23 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
                 stop_when_done,
             ),
         );
+    run_schedules_on_this_thread(&mut app);
     Ok(app)
+}
+
+/// Runs every schedule of `app` with the single-threaded executor, so that each system
+/// runs on the thread that calls `update()`. The root crate enables Bevy's
+/// `multi_threaded` (the studio window needs it), under which the systems would run on
+/// the shared compute task pool at normal priority (in the studio, behind rendering
+/// tasks): the capture thread's raised priority ([`run_on_frames`]) would reach none of
+/// them. The pipeline is a chain of small systems, which gain nothing from the pool.
+/// Schedules added afterwards keep the default executor: call it again after them.
+pub fn run_schedules_on_this_thread(app: &mut App) {
+    use bevy::ecs::schedule::{Schedules, SingleThreadedExecutor};
+    let mut schedules = app.world_mut().resource_mut::<Schedules>();
+    for (_, schedule) in schedules.iter_mut() {
+        schedule.set_executor(SingleThreadedExecutor::new());
+    }
 }
 
 /// Whether the capture's thread runs at a raised priority (`Err`: why not).
@@ -354,6 +370,8 @@ fn run_on_frames(mut app: App) -> AppExit {
     }
     app.finish();
     app.cleanup();
+    // again, for the schedules of plugins added after `headless_app` (the studio's link)
+    run_schedules_on_this_thread(&mut app);
     update_on_frames(&mut app)
 }
 
@@ -398,10 +416,11 @@ fn run_session(
         .iter()
         .filter(|s| s.connected && s.frames > 5)
         .count();
-    let captured_now = notices
-        .read()
-        .filter(|n| n.0.contains("flat offsets captured"))
-        .count();
+    let (mut captured_now, mut refused) = (0, false);
+    for notice in notices.read() {
+        captured_now += usize::from(notice.0.contains("flat offsets captured"));
+        refused |= notice.0.starts_with("flat offsets not captured");
+    }
     let next = match (&*session, &sim) {
         (Session::WaitingForTapes, Some(_)) if ready == tapes => {
             commands.write(SuitCommand::CaptureFlat {
@@ -415,6 +434,14 @@ fn run_session(
                 until: options.started + options.home_after,
                 last_said: u64::MAX,
             })
+        }
+        (Session::CapturingFlat { .. }, Some(_)) if refused => {
+            // a capture refused (a tape slow to answer on a busy machine): try again,
+            // rather than wait for good for offsets that will never come
+            commands.write(SuitCommand::CaptureFlat {
+                frames: SIM_FLAT_FRAMES,
+            });
+            Some(Session::CapturingFlat { captured: 0 })
         }
         (Session::CapturingFlat { captured }, Some(sim)) => {
             let captured = captured + captured_now;
@@ -514,6 +541,7 @@ fn print_status(
     model: Res<BodyModel>,
     stream: Option<Res<OutputStream>>,
     remote: Option<Res<RemoteTakes>>,
+    trigger: Option<Res<SerialTrigger>>,
     priority: Option<Res<CapturePriority>>,
     mut next: Local<Option<Instant>>,
 ) {
@@ -535,6 +563,9 @@ fn print_status(
     }
     if let Some(remote) = remote {
         line += &format!("  | remote trigger {} refused", remote.refused());
+    }
+    if let Some(line_in) = trigger.as_ref().and_then(|t| t.line.as_ref()) {
+        line += &format!("  | trigger port {}", line_in.counters().summary());
     }
     println!("{line}");
 }
@@ -609,7 +640,10 @@ pub fn status_line(
         line += &format!("  problems {problems}");
     }
     // polls may come late under load: say so while it lasts (the notice said why)
-    let normal_priority = statuses.0.iter().any(|s| matches!(s.priority, Some(Err(_))))
+    let normal_priority = statuses
+        .0
+        .iter()
+        .any(|s| matches!(s.priority, Some(Err(_))))
         || capture_priority.is_some_and(|p| p.is_err());
     if normal_priority {
         line += "  normal priority";

@@ -132,36 +132,35 @@ impl JointFiles {
                 File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
             Ok(BufWriter::new(file))
         };
-        let open = |format: JointFormat,
-                    path: &PathBuf|
-         -> Result<Box<dyn PoseWriter + Send + Sync>> {
-            let writing = || format!("writing {}", path.display());
-            Ok(match format {
-                JointFormat::Bvh => {
-                    let skeleton = BvhSkeleton::new(model, self.toes);
-                    Box::new(
-                        BvhWriter::new(create(path)?, skeleton, 1.0 / rate_hz)
+        let open =
+            |format: JointFormat, path: &PathBuf| -> Result<Box<dyn PoseWriter + Send + Sync>> {
+                let writing = || format!("writing {}", path.display());
+                Ok(match format {
+                    JointFormat::Bvh => {
+                        let skeleton = BvhSkeleton::new(model, self.toes);
+                        Box::new(
+                            BvhWriter::new(create(path)?, skeleton, 1.0 / rate_hz)
+                                .with_context(writing)?,
+                        )
+                    }
+                    JointFormat::C3d => Box::new(
+                        C3dWriter::new(create(path)?, Joint::ALL.to_vec(), rate_hz as f32)
                             .with_context(writing)?,
-                    )
-                }
-                JointFormat::C3d => Box::new(
-                    C3dWriter::new(create(path)?, Joint::ALL.to_vec(), rate_hz as f32)
-                        .with_context(writing)?,
-                ),
-                JointFormat::Gpo => Box::new(GpoWriter::new(
-                    create(path)?,
-                    GpoLayout::new(parts),
-                    self.delimiter,
-                )),
-                // always the manual's 256 columns, space-delimited
-                JointFormat::Mobu => Box::new(MobuWriter::new(create(path)?, model)),
-                JointFormat::Pbt => Box::new(PbtWriter::new(
-                    create(path)?,
-                    PbtLayout::new(model, parts),
-                    self.delimiter,
-                )),
-            })
-        };
+                    ),
+                    JointFormat::Gpo => Box::new(GpoWriter::new(
+                        create(path)?,
+                        GpoLayout::new(parts),
+                        self.delimiter,
+                    )),
+                    // always the manual's 256 columns, space-delimited
+                    JointFormat::Mobu => Box::new(MobuWriter::new(create(path)?, model)),
+                    JointFormat::Pbt => Box::new(PbtWriter::new(
+                        create(path)?,
+                        PbtLayout::new(model, parts),
+                        self.delimiter,
+                    )),
+                })
+            };
         let mut writers: Vec<OpenWriter> = Vec::new();
         let mut failures = Vec::new();
         let formats = [
@@ -319,7 +318,8 @@ pub fn export_in_background(
 #[derive(Debug, Default)]
 pub struct ExportProgress {
     pub stop: AtomicBool,
-    /// Frames of the take replayed so far (see `takes::player`), of `frames`.
+    /// Frames of the take replayed so far (see `takes::player`), of `frames`: `frames`
+    /// when it has replayed them all.
     pub done: AtomicUsize,
     pub frames: AtomicUsize,
 }
@@ -396,9 +396,9 @@ impl ExportQueue {
                             quiet: true,
                         };
                         // a panic in one export must not take the queue with it
-                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
-                            || export_take(&job, &AtomicBool::new(false)),
-                        ))
+                        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                            export_take(&job, &AtomicBool::new(false))
+                        }))
                         .unwrap_or_else(|_| Err(anyhow::anyhow!("the export failed")));
                         if report.send((take, result)).is_err() {
                             return;
@@ -450,7 +450,7 @@ pub fn export_take(job: &TakeExport, stop: &AtomicBool) -> Result<u64> {
     export_take_watched(job, stop, None)
 }
 
-/// [`export_take`], counting the raw frames replayed into `progress`.
+/// [`export_take`], counting the frames replayed into `progress`.
 fn export_take_watched(
     job: &TakeExport,
     stop: &AtomicBool,
@@ -474,6 +474,8 @@ fn export_take_watched(
             export::ExportPlugin,
         ))
         .insert_resource(recording);
+    // the export's systems on its own thread, not the task pool that renders the studio
+    crate::app::run_schedules_on_this_thread(&mut app);
     app.world_mut()
         .write_message(TakeCommand::Open(job.take.clone()));
     // the first update opens the take and shows frame 0, the state the live solve was
@@ -515,7 +517,9 @@ fn export_take_watched(
             .is_some_and(|until| player.has_next_update() && player.update_time(next) > until);
         let shown = player.position().unwrap_or(0);
         if let Some(out) = progress_out {
-            out.done.store(shown, Ordering::Relaxed);
+            // frames replayed, frame 0 included: `frames` once the last is shown
+            out.done
+                .store(player.position().map_or(0, |p| p + 1), Ordering::Relaxed);
         }
         if !player.has_next_update() || past_until || stop.load(Ordering::Relaxed) {
             break;

@@ -8,7 +8,7 @@ use bevy::prelude::*;
 pub use console::settings::{OutputSettings, TriggeredOutput};
 use shapewrap::{BodyModel, BodyPart};
 use stream::{OutputStream, ServerConfig, StreamFormat};
-use takes::remote::AllowedSources;
+use takes::remote::{AllowedSources, SourceFilter};
 use takes::trigger::{StopRules, TriggerLine, TriggerSettings, TriggeredTakes};
 use takes::{RemoteTakes, SerialTrigger, TakeCommand, TakeNotice, Takes};
 
@@ -182,26 +182,29 @@ pub(crate) fn follow_trigger_settings(
 pub(crate) fn follow_remote_trigger_settings(
     settings: Res<OutputSettings>,
     remote: Option<Res<RemoteTakes>>,
-    mut applied: Local<Option<AllowedSources>>,
+    mut applied: Local<Option<Option<AllowedSources>>>,
     mut notices: MessageWriter<TakeNotice>,
 ) {
     let Some(remote) = remote else {
         return;
     };
     let trigger = &remote.trigger;
-    let wanted = settings
-        .remote_trigger_from
-        .unwrap_or_else(|| AllowedSources::default_for(trigger.address()));
-    if *applied == Some(wanted) {
+    // the default (the interfaces read) worked out only when the field changes
+    let chosen = settings.remote_trigger_from;
+    if *applied == Some(chosen) {
         return;
     }
+    let wanted = chosen.map_or_else(
+        || SourceFilter::default_for(trigger.address()),
+        SourceFilter::from,
+    );
     if applied.is_some() || trigger.allowed() != wanted {
-        trigger.set_allowed(wanted);
         notices.write(TakeNotice(format!(
             "remote trigger: capture packets taken from {wanted}"
         )));
+        trigger.set_allowed(wanted);
     }
-    *applied = Some(wanted);
+    *applied = Some(chosen);
 }
 
 /// Applies the settings as they change: the output server is (re)started or stopped.
@@ -257,6 +260,7 @@ mod tests {
     fn the_remote_trigger_follows_the_settings_field() {
         let trigger =
             takes::remote::RemoteTrigger::start("127.0.0.1:0".parse().unwrap(), None).unwrap();
+        let default = SourceFilter::default_for(trigger.address());
         let mut app = App::new();
         app.add_message::<TakeNotice>()
             .insert_resource(OutputSettings::default())
@@ -264,19 +268,19 @@ mod tests {
             .add_systems(Update, follow_remote_trigger_settings);
         app.update();
         let allowed = |app: &App| app.world().resource::<RemoteTakes>().trigger.allowed();
-        assert_eq!(allowed(&app), AllowedSources::loopback());
+        assert_eq!(allowed(&app), default);
         let one: AllowedSources = "127.0.0.1".parse().unwrap();
         app.world_mut()
             .resource_mut::<OutputSettings>()
             .remote_trigger_from = Some(one);
         app.update();
-        assert_eq!(allowed(&app), one);
+        assert_eq!(allowed(&app), SourceFilter::from(one));
         // emptied: the default for the bind address again
         app.world_mut()
             .resource_mut::<OutputSettings>()
             .remote_trigger_from = None;
         app.update();
-        assert_eq!(allowed(&app), AllowedSources::loopback());
+        assert_eq!(allowed(&app), default);
     }
 
     #[test]

@@ -94,7 +94,9 @@ pub fn output_settings_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
 }
 
 /// Where the remote trigger (`--remote-trigger`) takes capture packets from, as
-/// `ADDR[/PREFIX]` text, taken once it parses; empty is the default.
+/// `ADDR[/PREFIX]` text; empty is the default. Applied on Enter or when the field loses
+/// focus (never while typing: "192.168.1.0/2" on the way to "/24" is not applied); a
+/// parse error is shown meanwhile.
 fn remote_trigger_from_field(ui: &mut Ui, allowed: &mut Option<AllowedSources>) -> bool {
     let id = ui.id().with("remote trigger from");
     let mut text = ui
@@ -103,15 +105,20 @@ fn remote_trigger_from_field(ui: &mut Ui, allowed: &mut Option<AllowedSources>) 
     let mut changed = false;
     ui.horizontal(|ui| {
         let label = ui.label("Remote trigger accepted from");
-        ui.text_edit_singleline(&mut text).labelled_by(label.id);
+        let response = ui.text_edit_singleline(&mut text).labelled_by(label.id);
+        // a single-line field loses focus on Enter
+        let commit = response.lost_focus();
         let parsed = match text.trim() {
             "" => Ok(None),
             text => text.parse::<AllowedSources>().map(Some),
         };
         match parsed {
-            Ok(parsed) if parsed != *allowed => {
+            Ok(parsed) if parsed != *allowed && commit => {
                 *allowed = parsed;
                 changed = true;
+            }
+            Ok(parsed) if parsed != *allowed => {
+                ui.label("Enter applies it");
             }
             Ok(_) => {}
             Err(e) => {
@@ -121,8 +128,9 @@ fn remote_trigger_from_field(ui: &mut Ui, allowed: &mut Option<AllowedSources>) 
     });
     ui.label(
         "CaptureStart / CaptureStop packets from other sources are refused and counted. \
-         Empty: the listener's own host or /24 (loopback only when it listens on every \
-         address). ADDR or ADDR/PREFIX, e.g. 192.168.1.0/24.",
+         Empty: this computer's own addresses and the subnets of its network interfaces \
+         (listening on every address: all of them; on one address: its interface's, and \
+         loopback). ADDR or ADDR/PREFIX, e.g. 192.168.1.0/24.",
     );
     ui.data_mut(|d| d.insert_temp(id, text));
     changed
@@ -214,16 +222,20 @@ fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         crate::settings::MIN_BYTES_PER_HOST,
     );
     if s.max_clients_per_host.is_none() || s.max_bytes_per_host.is_none() {
-        ui.weak(format!(
-            "Unchecked: {} clients and {} B/s per host bound off loopback, no cap on loopback.",
-            stream::server::DEFAULT_CLIENTS_PER_HOST,
-            stream::server::DEFAULT_BYTES_PER_HOST
-        ));
+        explanation(
+            ui,
+            format!(
+                "Unchecked: {} clients and {} B/s per host bound off loopback, no cap on loopback.",
+                stream::server::DEFAULT_CLIENTS_PER_HOST,
+                stream::server::DEFAULT_BYTES_PER_HOST
+            ),
+        );
     }
     changed |= ui
         .checkbox(&mut s.trusted_network, "Trusted network")
         .changed();
-    ui.weak(
+    explanation(
+        ui,
         "Continuous clients stream until the server stops when it is bound to loopback \
          (only this computer can ask). Bound to a network address they are dropped unless \
          they renew their request, since anyone who can send this computer a packet can \
@@ -231,7 +243,7 @@ fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
          nobody would: clients then stream until the server stops there too.",
     );
     ui.add_enabled_ui(!loopback && !s.trusted_network, |ui| {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             let label = ui.label("Drop clients that stop renewing after");
             let range = crate::settings::CLIENT_TIMEOUT_SECONDS;
             changed |= ui
@@ -246,6 +258,18 @@ fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         });
     });
     changed
+}
+
+/// Text that explains the fields round it: small, in the normal text colour, and as
+/// readable while those fields are greyed out (a disabled `Ui` fades what it paints).
+pub fn explanation(ui: &mut Ui, text: impl Into<String>) {
+    ui.scope(|ui| {
+        ui.set_opacity(1.0);
+        let text = egui::RichText::new(text.into())
+            .small()
+            .color(ui.visuals().text_color());
+        ui.add(egui::Label::new(text).wrap());
+    });
 }
 
 /// A cap that is off (the default for the bind address) or a number from `min` up.
@@ -364,7 +388,19 @@ mod remote_trigger_tests {
         harness.key_press(egui::Key::Backspace);
         harness
             .get_by_role_and_label(Role::TextInput, label)
-            .type_text("24");
+            .type_text("2");
+        harness.run();
+        // "10.0.0.1/2" parses, but is not applied while typing
+        assert_eq!(harness.state().settings.remote_trigger_from, None);
+        let saved = OutputSettings::load(&path).unwrap();
+        assert_eq!(saved.remote_trigger_from, None);
+        harness
+            .get_by_role_and_label(Role::TextInput, label)
+            .type_text("4");
+        harness.run();
+        assert_eq!(harness.state().settings.remote_trigger_from, None);
+        // Enter applies it
+        harness.key_press(egui::Key::Enter);
         harness.run();
         let saved = OutputSettings::load(&path).unwrap();
         assert_eq!(

@@ -10,30 +10,36 @@ use shapewrap::{BodyPart, Joint, TapeStatuses};
 use std::path::PathBuf;
 use takes::TakeCommand;
 
-/// The tapes' status: connected, rate, frames, dropped, and why one is not delivering.
+/// The tapes' status: connected (on) or not (off, with why on hover), serial, rate,
+/// frames and dropped frames; narrow enough for a side panel about 270 points wide.
 pub fn tapes_panel(ui: &mut Ui, parts: &[BodyPart], statuses: &TapeStatuses) {
-    egui::Grid::new("tapes").striped(true).show(ui, |ui| {
-        for heading in ["tape", "serial", "", "Hz", "frames", "dropped"] {
-            ui.strong(heading);
-        }
-        ui.end_row();
-        for part in parts {
-            let status = statuses.get(*part);
-            ui.label(part.name());
-            ui.label(status.serial.map_or("–".to_string(), |s| s.to_string()));
-            let (colour, word) = if status.connected {
-                (Color32::LIGHT_GREEN, "connected")
-            } else {
-                (Color32::LIGHT_RED, "not connected")
-            };
-            ui.colored_label(colour, word)
-                .on_hover_text(status.problem.clone().unwrap_or_default());
-            ui.label(format!("{:.0}", status.rate_hz));
-            ui.label(status.frames.to_string());
-            ui.label(status.dropped.to_string());
+    egui::Grid::new("tapes")
+        .striped(true)
+        .spacing([6.0, ui.spacing().item_spacing.y])
+        .min_col_width(0.0)
+        .show(ui, |ui| {
+            for heading in ["tape", "serial", "", "Hz", "frames", "dropped"] {
+                ui.strong(heading);
+            }
             ui.end_row();
-        }
-    });
+            for part in parts {
+                let status = statuses.get(*part);
+                ui.label(part.name());
+                ui.label(status.serial.map_or("–".to_string(), |s| s.to_string()));
+                let (colour, word, hover) = if status.connected {
+                    (Color32::LIGHT_GREEN, "on", "connected".to_string())
+                } else {
+                    let why = status.problem.clone().unwrap_or_default();
+                    (Color32::LIGHT_RED, "off", format!("not connected {why}"))
+                };
+                ui.colored_label(colour, word)
+                    .on_hover_text(hover.trim_end());
+                ui.label(format!("{:.0}", status.rate_hz));
+                ui.label(status.frames.to_string());
+                ui.label(status.dropped.to_string());
+                ui.end_row();
+            }
+        });
 }
 
 /// Where the calibration is.
@@ -84,7 +90,9 @@ pub fn calibration_panel(ui: &mut Ui, phase: &CalibrationPhase) -> Option<Calibr
     // a flat capture overwrites every tape's calibration: asked for twice, the second
     // time knowing what it does
     let confirming_id = ui.id().with("confirm flat capture");
-    let mut confirming = ui.data(|d| d.get_temp::<bool>(confirming_id)).unwrap_or(false);
+    let mut confirming = ui
+        .data(|d| d.get_temp::<bool>(confirming_id))
+        .unwrap_or(false);
     if confirming {
         ui.colored_label(
             Color32::YELLOW,
@@ -96,7 +104,7 @@ pub fn calibration_panel(ui: &mut Ui, phase: &CalibrationPhase) -> Option<Calibr
         // Cancel where the capture button was, so that a double click cancels; ids of
         // their own, so that no click meant for the panel's buttons lands on these
         ui.push_id("confirm flat capture", |ui| {
-            ui.horizontal(|ui| {
+            ui.horizontal_wrapped(|ui| {
                 if ui.button("Cancel").clicked() {
                     confirming = false;
                 }
@@ -107,7 +115,8 @@ pub fn calibration_panel(ui: &mut Ui, phase: &CalibrationPhase) -> Option<Calibr
             });
         });
     } else {
-        ui.horizontal(|ui| {
+        // wrapped: a narrow panel puts the buttons on two rows rather than cut them off
+        ui.horizontal_wrapped(|ui| {
             if ui.button("Capture flat offsets").clicked() {
                 confirming = true;
             }
@@ -122,7 +131,11 @@ pub fn calibration_panel(ui: &mut Ui, phase: &CalibrationPhase) -> Option<Calibr
             action = Some(CalibrationAction::RestorePreviousFlat);
         }
     }
-    if ui.data(|d| d.get_temp::<bool>(confirming_id)).unwrap_or(false) != confirming {
+    if ui
+        .data(|d| d.get_temp::<bool>(confirming_id))
+        .unwrap_or(false)
+        != confirming
+    {
         // the question shows (or goes) at once, not at the next input
         ui.ctx().request_repaint();
     }
@@ -151,9 +164,28 @@ pub struct PlaybackView {
     pub playing: bool,
 }
 
+/// What the transport's status line says while a take is open: the live suit is not
+/// shown meanwhile (an open take replaces the live tapes in the pipeline).
+pub fn open_take_message(take: &str) -> String {
+    format!("Take {take} open: the live suit is paused. Close take to go live again.")
+}
+
+/// A take's name as the panels show it: its folder's name.
+fn take_name(take: &std::path::Path) -> String {
+    take.file_name().map_or_else(
+        || take.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
 /// ShapeRecorder's VCR transport (rewind, step back, record, step forward, play,
-/// fast-forward, stop) and a timeline to seek on. `new_take` is the folder a recording
-/// goes to.
+/// fast-forward, stop) with Close take beside them, a status line (recording, the take
+/// open and that the live suit is paused meanwhile, or live), the new take's name and
+/// the timeline to seek on. `new_take` is the folder a recording goes to.
+///
+/// Its rows keep their heights whatever it shows (the status line is as tall as the
+/// open take's message needs at this width, open or not), so that the panel's height,
+/// and every button in it, stays where it is.
 pub fn transport_panel(
     ui: &mut Ui,
     view: &TransportView,
@@ -162,7 +194,9 @@ pub fn transport_panel(
     let mut command = None;
     let playing = view.playing.as_ref();
     let can_move = view.recording.is_none() && playing.is_some();
+    let row = ui.spacing().interact_size.y;
     ui.horizontal(|ui| {
+        ui.set_min_height(row);
         let mut button = |ui: &mut Ui, enabled: bool, text: &str, hover: &str, c: TakeCommand| {
             if ui
                 .add_enabled(enabled, egui::Button::new(text))
@@ -189,35 +223,79 @@ pub fn transport_panel(
         button(ui, can_move, "⏵⏵", "Fast forward", TakeCommand::FastForward);
         let stop = view.recording.is_some() || playing.is_some_and(|p| p.playing);
         button(ui, stop, "⏹", "Stop", TakeCommand::Stop);
+        ui.separator();
+        button(
+            ui,
+            playing.is_some(),
+            "Close take",
+            "Close the open take: the live suit is shown again",
+            TakeCommand::Close,
+        );
     });
-    if let Some(recording) = &view.recording {
-        ui.colored_label(
-            Color32::LIGHT_RED,
-            format!("⏺ recording {}", recording.display()),
-        );
-    } else {
-        ui.horizontal(|ui| {
-            ui.label("new take");
-            ui.text_edit_singleline(new_take);
+    // the status line, as tall as the open take's message needs here
+    let width = ui.available_width();
+    let open = open_take_message(&match (playing, &view.recording) {
+        (Some(p), _) => take_name(&p.take),
+        (None, Some(recording)) => take_name(recording),
+        (None, None) => new_take.trim().to_string(),
+    });
+    let status: egui::WidgetText = match (&view.recording, playing) {
+        (Some(recording), _) => egui::RichText::new(format!("⏺ recording {}", recording.display()))
+            .color(Color32::LIGHT_RED)
+            .into(),
+        (None, Some(_)) => egui::RichText::new(open.clone())
+            .color(Color32::YELLOW)
+            .into(),
+        (None, None) => "Live: the suit is shown. Open a take below to play it back.".into(),
+    };
+    let height = egui::WidgetText::from(open)
+        .into_galley(
+            ui,
+            Some(egui::TextWrapMode::Wrap),
+            width,
+            egui::TextStyle::Body,
+        )
+        .size()
+        .y;
+    let (rect, _) = ui.allocate_exact_size(Vec2::new(width, height), Sense::hover());
+    ui.scope_builder(egui::UiBuilder::new().max_rect(rect), |ui| {
+        ui.add(egui::Label::new(status).wrap());
+    });
+    ui.horizontal(|ui| {
+        ui.set_min_height(row);
+        ui.add_enabled_ui(view.recording.is_none(), |ui| {
+            let label = ui.label("new take");
+            ui.text_edit_singleline(new_take).labelled_by(label.id);
         });
-    }
-    if let Some(p) = playing {
-        ui.label(p.take.display().to_string());
-        let mut frame = p.position.unwrap_or(0);
-        let last = p.frames.saturating_sub(1);
-        let time = format!(
-            "{:.2} s of {:.2} s",
-            p.time.as_secs_f64(),
-            p.duration.as_secs_f64()
-        );
-        let slider = egui::Slider::new(&mut frame, 0..=last).text(time);
-        if ui.add_enabled(view.recording.is_none(), slider).changed() {
+    });
+    // the timeline: the open take's frames (its samples), greyed out with none open
+    ui.horizontal(|ui| {
+        ui.set_min_height(row);
+        let (mut frame, last, time) = match playing {
+            Some(p) => (
+                p.position.unwrap_or(0),
+                p.frames.saturating_sub(1),
+                format!(
+                    "{:.2} s of {:.2} s",
+                    p.time.as_secs_f64(),
+                    p.duration.as_secs_f64()
+                ),
+            ),
+            // the handle at the start, as an open take's is before it plays
+            None => (0, 1, "no take open".to_string()),
+        };
+        // as long as the row leaves it beside its text
+        ui.spacing_mut().slider_width = (ui.available_width() - 220.0).max(100.0);
+        let slider = egui::Slider::new(&mut frame, 0..=last)
+            .prefix("frame ")
+            .text(time);
+        if ui
+            .add_enabled(view.recording.is_none() && playing.is_some(), slider)
+            .changed()
+        {
             command = Some(TakeCommand::Seek(frame));
         }
-        if ui.button("Close take").clicked() {
-            command = Some(TakeCommand::Close);
-        }
-    }
+    });
     command
 }
 
@@ -243,31 +321,38 @@ pub enum TakesAction {
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExportShown {
     pub take: PathBuf,
-    /// Raw frames replayed, of `frames`.
+    /// Frames of the take replayed (a take's frames are its samples, as on the
+    /// transport's timeline: see `takes::player`), of `frames`: `frames` once it is done.
     pub done: usize,
     pub frames: usize,
 }
 
 /// The takes, each with Open (for playback) and Export (joint data); an export running
-/// shows its progress and a button that stops it.
+/// shows its progress and a button that stops it. The take being recorded (`recording`)
+/// is listed as recording, with neither: it is not complete yet.
 pub fn takes_panel(
     ui: &mut Ui,
     takes: &[TakeEntry],
     running: &[ExportShown],
+    recording: Option<&std::path::Path>,
 ) -> Option<TakesAction> {
     let mut action = None;
     if takes.is_empty() {
         ui.label("no takes yet");
     }
+    // the recorder's folder as it was asked for, the list's as the folder reads: the
+    // same take when their names are (the list is one folder's)
+    let is_recording = |take: &TakeEntry| {
+        recording.is_some_and(|r| r == take.folder || r.file_name() == take.folder.file_name())
+    };
     egui::Grid::new("takes").striped(true).show(ui, |ui| {
         for take in takes {
-            let name = take
-                .folder
-                .file_name()
-                .unwrap_or_default()
-                .to_string_lossy();
-            ui.label(name.as_ref());
-            if ui.button("Open").clicked() {
+            ui.label(take_name(&take.folder));
+            let recorded = !is_recording(take);
+            if ui
+                .add_enabled(recorded, egui::Button::new("Open"))
+                .clicked()
+            {
                 action = Some(TakesAction::Open(take.folder.clone()));
             }
             if let Some(export) = running.iter().find(|e| e.take == take.folder) {
@@ -284,10 +369,17 @@ pub fn takes_panel(
                 {
                     action = Some(TakesAction::StopExport(take.folder.clone()));
                 }
-            } else if ui.button("Export").clicked() {
+            } else if ui
+                .add_enabled(recorded, egui::Button::new("Export"))
+                .clicked()
+            {
                 action = Some(TakesAction::Export(take.folder.clone()));
             }
-            ui.label(take.exported.join(" "));
+            if recorded {
+                ui.label(take.exported.join(" "));
+            } else {
+                ui.colored_label(Color32::LIGHT_RED, "recording");
+            }
             ui.end_row();
         }
     });
@@ -306,10 +398,20 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
         let [x, y, z] = now.position;
         // in the order `roll_pitch_yaw` gives them, as the GPO file writes them
         let [roll, pitch, yaw] = now.angles;
-        ui.monospace(format!("x {x:8.1}  y {y:8.1}  z {z:8.1} mm"));
-        ui.monospace(format!(
-            "roll {roll:6.1}°  pitch {pitch:6.1}°  yaw {yaw:6.1}°"
-        ));
+        // a position and an angle a row, so that it fits a narrow panel
+        egui::Grid::new("joint values").show(ui, |ui| {
+            for ((axis, mm), (angle, degrees)) in [("x", x), ("y", y), ("z", z)].into_iter().zip([
+                ("roll", roll),
+                ("pitch", pitch),
+                ("yaw", yaw),
+            ]) {
+                ui.label(axis);
+                ui.monospace(format!("{mm:7.1} mm"));
+                ui.label(angle);
+                ui.monospace(format!("{degrees:6.1}°"));
+                ui.end_row();
+            }
+        });
     }
     let samples: Vec<(f32, [f32; 3])> = inspector
         .history()
@@ -318,8 +420,10 @@ pub fn joint_panel(ui: &mut Ui, inspector: &JointInspector) {
     plot(ui, &samples, inspector.span.as_secs_f32());
 }
 
-/// The plot's width (points): fixed, so that a panel sized to its content stays put.
+/// The plot's widest (points); it is as wide as the panel leaves it, down to
+/// [`PLOT_MIN_WIDTH`].
 const PLOT_WIDTH: f32 = 300.0;
+const PLOT_MIN_WIDTH: f32 = 160.0;
 const PLOT_HEIGHT: f32 = 120.0;
 /// Below the plot: the time axis's ticks and their seconds.
 const AXIS_HEIGHT: f32 = 16.0;
@@ -338,9 +442,10 @@ const AXES: [(&str, Color32); 3] = [
 /// each in its own colour and scaled to its own range (at least [`MIN_RANGE_MM`]); the
 /// legend under it names each line and the range it spans, bottom to top.
 fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
-    let size = Vec2::new(PLOT_WIDTH, PLOT_HEIGHT + AXIS_HEIGHT);
+    let width = ui.available_width().clamp(PLOT_MIN_WIDTH, PLOT_WIDTH);
+    let size = Vec2::new(width, PLOT_HEIGHT + AXIS_HEIGHT);
     let (response, painter) = ui.allocate_painter(size, Sense::hover());
-    let area = egui::Rect::from_min_size(response.rect.min, Vec2::new(PLOT_WIDTH, PLOT_HEIGHT));
+    let area = egui::Rect::from_min_size(response.rect.min, Vec2::new(width, PLOT_HEIGHT));
     painter.rect_filled(area, 2.0, Color32::from_gray(24));
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         return;
@@ -363,7 +468,7 @@ fn plot(ui: &mut Ui, samples: &[(f32, [f32; 3])], span_s: f32) {
         ranges[axis] = (low, low + height);
         let y = |v: f32| rect.bottom() - (v - low) / height * rect.height();
         // two points a pixel at the most
-        let step = samples.len().div_ceil(2 * PLOT_WIDTH as usize).max(1);
+        let step = samples.len().div_ceil(2 * width as usize).max(1);
         let line: Vec<Pos2> = samples
             .iter()
             .step_by(step)
@@ -415,6 +520,10 @@ fn time_axis(painter: &egui::Painter, rect: egui::Rect, bottom: f32, start: f32,
     }
 }
 
+/// The bone map's column of joint names (points), with the spacing after it and the
+/// scroll bar's room.
+const BONE_MAP_NAMES_WIDTH: f32 = 120.0;
+
 /// What the bone map panel asks for.
 #[derive(Clone, Debug, PartialEq)]
 pub enum BoneMapAction {
@@ -434,6 +543,9 @@ pub fn bone_map_panel(
     save_to: &mut String,
 ) -> Option<BoneMapAction> {
     let mut action = None;
+    // as wide as the panel leaves them beside the joints' names (the longest bone names
+    // are cut short in the box, whole in its list), so that a narrow panel holds a row
+    let combo_width = (ui.available_width() - BONE_MAP_NAMES_WIDTH).max(90.0);
     egui::ScrollArea::vertical()
         .max_height(260.0)
         .show(ui, |ui| {
@@ -443,6 +555,8 @@ pub fn bone_map_panel(
                     let current = map.bones.iter().position(|b| b.joint == joint.name());
                     let mut chosen = current.map(|i| map.bones[i].bone.clone());
                     egui::ComboBox::from_id_salt(joint.name())
+                        .width(combo_width)
+                        .truncate()
                         .selected_text(chosen.as_deref().unwrap_or("(none)"))
                         .show_ui(ui, |ui| {
                             ui.selectable_value(&mut chosen, None, "(none)");
@@ -477,7 +591,10 @@ pub fn bone_map_panel(
         });
     ui.horizontal(|ui| {
         let label = ui.label("Map file");
-        ui.text_edit_singleline(save_to).labelled_by(label.id);
+        // room left for the button beside it
+        let width = (ui.available_width() - 80.0).max(60.0);
+        ui.add(egui::TextEdit::singleline(save_to).desired_width(width))
+            .labelled_by(label.id);
         if ui
             .add_enabled(!save_to.trim().is_empty(), egui::Button::new("Save map"))
             .clicked()

@@ -50,8 +50,8 @@ pub struct OutputSettings {
     pub serial_port_triggered: bool,
     pub trigger: TriggeredOutput,
     /// The remote trigger (`--remote-trigger`) takes capture packets only from these
-    /// sources (`ADDR[/PREFIX]`); none: the bind address's host or subnet (see
-    /// `takes::remote::AllowedSources::default_for`). `--remote-trigger-from` overrides it.
+    /// sources (`ADDR[/PREFIX]`); none: this host's addresses and interface subnets (see
+    /// `takes::remote::SourceFilter::default_for`). `--remote-trigger-from` overrides it.
     pub remote_trigger_from: Option<takes::remote::AllowedSources>,
 }
 
@@ -103,7 +103,7 @@ fn stop_after_seconds_in_range<'de, D: serde::Deserializer<'de>>(
     match Option::<f64>::deserialize(d)? {
         Some(seconds) if !STOP_AFTER_SECONDS.contains(&seconds) => {
             Err(serde::de::Error::custom(format!(
-                "stop_after_seconds = {seconds}: not from {} to {} seconds",
+                "stop_after_seconds = {seconds:?}: not from {} to {} seconds",
                 STOP_AFTER_SECONDS.start(),
                 STOP_AFTER_SECONDS.end()
             )))
@@ -190,7 +190,20 @@ impl OutputSettings {
     /// The saved settings, or the defaults if there is no file yet.
     pub fn load(path: &Path) -> Result<Self> {
         match std::fs::read_to_string(path) {
-            Ok(text) => toml::from_str(&text).with_context(|| format!("{}", path.display())),
+            Ok(text) => {
+                let settings: Self =
+                    toml::from_str(&text).with_context(|| format!("{}", path.display()))?;
+                // TOML reads an integer up to u64::MAX but holds one only up to i64::MAX:
+                // such a number would make every later change (`with`) fail
+                toml::Table::try_from(&settings).map_err(|e| {
+                    anyhow::anyhow!(
+                        "{}: a number is too large for the file (at most {}): {e}",
+                        path.display(),
+                        i64::MAX
+                    )
+                })?;
+                Ok(settings)
+            }
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Self::default()),
             Err(e) => Err(e).with_context(|| format!("cannot read {}", path.display())),
         }

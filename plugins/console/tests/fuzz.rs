@@ -66,6 +66,8 @@ fn value() -> impl Strategy<Value = String> {
     prop_oneof![
         any::<bool>().prop_map(|b| b.to_string()),
         any::<i64>().prop_map(|n| n.to_string()),
+        // past i64::MAX: TOML reads these into u64 options but cannot hold them
+        any::<u64>().prop_map(|n| n.to_string()),
         prop_oneof![
             Just(0i64),
             Just(1),
@@ -233,4 +235,34 @@ fn fuzz_settings_long() {
     file_arbitrary(long_cases());
     file_structured(long_cases());
     assignments(long_cases());
+}
+
+/// Found by the fuzz: TOML reads an integer up to u64::MAX into a u64 option, but holds
+/// only up to i64::MAX, so such a file loaded and then `settings KEY=VALUE` on it
+/// panicked ("settings always serialise"). It is refused at load, naming the file.
+#[test]
+fn a_number_too_large_for_the_file_is_refused_at_load() {
+    let path = scratch_file("settings-huge");
+    std::fs::write(
+        &path,
+        "[trigger]\nstop_after_samples = 10000000000000000000\n",
+    )
+    .unwrap();
+    let loaded = OutputSettings::load(&path);
+    let changed = loaded
+        .as_ref()
+        .ok()
+        .map(|s| s.with("bvh=false").map(|_| ()));
+    let error = format!("{:#}", loaded.unwrap_err());
+    assert!(error.contains("output-settings.toml"), "{error}");
+    assert!(error.contains("too large"), "{error}");
+    assert!(changed.is_none());
+    std::fs::write(
+        &path,
+        "[trigger]\nstop_after_samples = 9223372036854775807\n",
+    )
+    .unwrap();
+    let settings = OutputSettings::load(&path).expect("the largest TOML integer");
+    assert!(settings.with("bvh=false").is_ok());
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
 }

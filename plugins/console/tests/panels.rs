@@ -178,7 +178,7 @@ fn a_takes_export_button_asks_for_that_take() {
                 done: 10,
                 frames: 100,
             }];
-            asked.extend(takes_panel(ui, &takes, &running));
+            asked.extend(takes_panel(ui, &takes, &running, None));
         },
         Vec::new(),
     );
@@ -420,12 +420,8 @@ fn the_joint_window_names_roll_pitch_and_yaw_as_the_gpo_file_does() {
     pose.rotations[Joint::LeftElbow.index()] = export::gpo::from_roll_pitch_yaw([10.0, 20.0, 30.0]);
     let inspector = inspecting(Joint::LeftElbow, &pose);
     let harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
-    let texts = painted_texts(harness.output());
-    let angles = texts
-        .iter()
-        .find(|t| t.contains("pitch"))
-        .unwrap_or_else(|| panic!("the angles in {texts:?}"))
-        .clone();
+    // each name beside its value, in painting order
+    let angles = painted_texts(harness.output()).join(" ");
     assert!(
         (number_after(&angles, "roll") - 10.0).abs() < 0.05,
         "{angles}"
@@ -500,7 +496,7 @@ fn a_running_export_shows_its_progress_and_can_be_stopped() {
     }];
     let mut harness = Harness::new_ui_state(
         move |ui, asked: &mut Vec<TakesAction>| {
-            asked.extend(takes_panel(ui, &takes, &running));
+            asked.extend(takes_panel(ui, &takes, &running, None));
         },
         Vec::new(),
     );
@@ -644,14 +640,18 @@ fn the_dialog_keeps_the_servers_caps_and_explains_the_trusted_network() {
     harness.get_by(|n| n.id() == address).focus();
     harness.run();
     harness.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    harness.get_by(|n| n.id() == address).type_text("0.0.0.0:7000");
+    harness
+        .get_by(|n| n.id() == address)
+        .type_text("0.0.0.0:7000");
     harness.run();
     assert!(!timeout_off(&harness), "bound to every address, it applies");
     harness.get_by_label("Trusted network").click();
     harness.run();
     assert!(timeout_off(&harness), "a trusted network keeps its clients");
     harness.get_by_label("Clients per host at most").click();
-    harness.get_by_label("Bytes per second per host at most").click();
+    harness
+        .get_by_label("Bytes per second per host at most")
+        .click();
     harness.run();
     let saved = console::settings::OutputSettings::load(&path).unwrap();
     assert_eq!(saved.server_address.to_string(), "0.0.0.0:7000");
@@ -659,5 +659,193 @@ fn the_dialog_keeps_the_servers_caps_and_explains_the_trusted_network() {
     assert_eq!(saved.max_clients_per_host, Some(4));
     assert_eq!(saved.max_bytes_per_host, Some(2_000_000));
     assert_eq!(saved.client_timeout, 10.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The transport with a take open at frame 50 of 300.
+fn open_take() -> TransportView {
+    TransportView {
+        recording: None,
+        playing: Some(PlaybackView {
+            take: PathBuf::from("takes/walk-01"),
+            position: Some(50),
+            frames: 300,
+            time: std::time::Duration::from_millis(500),
+            duration: std::time::Duration::from_millis(2990),
+            playing: false,
+        }),
+    }
+}
+
+#[test]
+fn an_open_take_says_the_live_suit_is_paused_beside_close_take() {
+    let mut harness = transport(open_take());
+    let message = harness
+        .get_by_label_contains("Take walk-01 open: the live suit is paused")
+        .rect();
+    let again = harness
+        .get_by_label_contains("Close take to go live again")
+        .rect();
+    assert_eq!(message, again, "one line says both");
+    assert!(enabled(&harness, "Close take"));
+    let close = harness
+        .get_by_role_and_label(Role::Button, "Close take")
+        .rect();
+    // next to each other: the button on the row just above the line
+    assert!(
+        message.top() - close.bottom() < 10.0,
+        "{close:?} above {message:?}"
+    );
+    harness
+        .get_by_role_and_label(Role::Button, "Close take")
+        .click();
+    harness.run();
+    assert_eq!(harness.state().asked, [TakeCommand::Close]);
+    // live, nothing to close, and nothing says it is paused
+    let harness = transport(TransportView::default());
+    assert!(!enabled(&harness, "Close take"));
+    assert!(harness.query_by_label_contains("paused").is_none());
+    harness.get_by_label_contains("Live");
+}
+
+/// The panel's height, and where each button is, as it shows `view`.
+fn transport_layout(view: TransportView) -> (f32, Vec<egui::Rect>) {
+    let mut harness = Harness::new_ui_state(
+        |ui, (view, height): &mut (TransportView, f32)| {
+            let mut name = "walk-02".to_string();
+            let response = ui.scope(|ui| transport_panel(ui, view, &mut name)).response;
+            *height = response.rect.height();
+        },
+        (view, 0.0),
+    );
+    harness.run();
+    let rects = BUTTONS
+        .iter()
+        .chain(&["Close take"])
+        .map(|b| harness.get_by_role_and_label(Role::Button, b).rect())
+        .collect();
+    (harness.state().1, rects)
+}
+
+#[test]
+fn the_transports_buttons_and_height_stay_put_whatever_it_shows() {
+    let live = transport_layout(TransportView::default());
+    let recording = transport_layout(TransportView {
+        recording: Some(PathBuf::from(
+            "takes/a-take-with-a-long-name-being-recorded",
+        )),
+        playing: None,
+    });
+    let open = transport_layout(open_take());
+    assert_eq!(live, recording, "live, then recording");
+    assert_eq!(live, open, "live, then a take open");
+    // no taller than its rows: buttons, status line, name, timeline
+    let (height, _) = live;
+    assert!(height < 4.0 * 30.0, "{height}");
+}
+
+#[test]
+fn the_take_being_recorded_cannot_be_opened_or_exported() {
+    let takes = vec![
+        TakeEntry {
+            folder: PathBuf::from("/studio/takes/walk-01"),
+            exported: vec!["walk-01.bvh".into()],
+        },
+        TakeEntry {
+            folder: PathBuf::from("/studio/takes/walk-02"),
+            exported: Vec::new(),
+        },
+    ];
+    let mut harness = Harness::new_ui_state(
+        move |ui, asked: &mut Vec<TakesAction>| {
+            // the recorder's folder as it was asked for
+            let recording = PathBuf::from("takes/walk-02");
+            asked.extend(takes_panel(ui, &takes, &[], Some(&recording)));
+        },
+        Vec::new(),
+    );
+    harness.run();
+    let disabled = |role: &str| -> Vec<bool> {
+        harness
+            .get_all_by_role_and_label(Role::Button, role)
+            .map(|n| n.accesskit_node().is_disabled())
+            .collect()
+    };
+    assert_eq!(disabled("Open"), [false, true]);
+    assert_eq!(disabled("Export"), [false, true]);
+    harness.get_by_label("recording");
+    for button in harness.get_all_by_role_and_label(Role::Button, "Open") {
+        button.click();
+    }
+    harness.run();
+    assert_eq!(
+        harness.state(),
+        &[TakesAction::Open(PathBuf::from("/studio/takes/walk-01"))]
+    );
+}
+
+#[test]
+fn a_finished_export_counts_every_frame_as_the_timeline_names_them() {
+    use console::panels::ExportShown;
+    let takes = vec![TakeEntry {
+        folder: PathBuf::from("takes/a"),
+        exported: Vec::new(),
+    }];
+    let running = vec![ExportShown {
+        take: PathBuf::from("takes/a"),
+        done: 1000,
+        frames: 1000,
+    }];
+    let harness = Harness::new_ui(move |ui| {
+        takes_panel(ui, &takes, &running, None);
+    });
+    harness.get_by_label_contains("1000/1000 frames");
+    // the timeline counts the same frames
+    let harness = transport(open_take());
+    let texts = painted_texts(harness.output());
+    assert!(texts.concat().contains("frame 50"), "{texts:?}");
+}
+
+/// The colour a painted text containing `needle` is drawn in.
+fn text_colour(output: &egui::FullOutput, needle: &str) -> Option<egui::Color32> {
+    fn find(shape: &egui::Shape, needle: &str) -> Option<egui::Color32> {
+        match shape {
+            egui::Shape::Text(text) if text.galley.text().contains(needle) => {
+                let vertex = text.galley.rows.iter().find_map(|r| {
+                    r.visuals
+                        .mesh
+                        .vertices
+                        .iter()
+                        .find(|v| v.color != egui::Color32::PLACEHOLDER)
+                });
+                Some(vertex.map_or(text.fallback_color, |v| v.color))
+            }
+            egui::Shape::Vec(shapes) => shapes.iter().find_map(|s| find(s, needle)),
+            _ => None,
+        }
+    }
+    output.shapes.iter().find_map(|c| find(&c.shape, needle))
+}
+
+#[test]
+fn the_output_servers_explanations_stay_readable_while_its_fields_are_greyed_out() {
+    let dir = scratch("dialog-readable");
+    let mut harness = Harness::new_ui_state(
+        |ui, dialog: &mut SettingsDialog| {
+            dialog.show(ui);
+        },
+        SettingsDialog::open(dir.join("output-settings.toml")).unwrap(),
+    );
+    harness.run();
+    assert!(!harness.state().settings.output_server, "unticked at first");
+    let normal = harness.ctx.global_style().visuals.text_color();
+    for explanation in ["can forge a request naming another machine", "Unchecked:"] {
+        let colour = text_colour(harness.output(), explanation)
+            .unwrap_or_else(|| panic!("{explanation} is painted"));
+        assert_eq!(colour, normal, "{explanation}: in the normal text colour");
+    }
+    // the fields themselves are greyed out
+    let field = text_colour(harness.output(), "Clients per host at most").unwrap();
+    assert_ne!(field, normal);
     let _ = std::fs::remove_dir_all(&dir);
 }

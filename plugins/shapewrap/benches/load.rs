@@ -1,9 +1,11 @@
 //! Capture under load: the simulated suit (eight tapes, paced at 115200 baud, polled at
 //! 100 Hz), its reader threads and a capture app (the suit pipeline updated as each
 //! frame arrives, as the live capture runs it) while 0, 2, 4 and 8 busy processes
-//! (`yes > /dev/null`) keep the cores full: every thread at normal priority, as before
-//! `raise_thread_priority`, then as they run now (readers, capture and the simulator's
-//! threads raised). Prints, per case, the poll rate each tape achieved
+//! (`yes > /dev/null`) keep the cores full: the readers and the capture at normal
+//! priority, as before `raise_thread_priority`, then raised, as they run now. The
+//! simulator's threads stand in for the tapes' own processors, which never wait for the
+//! host: they raise themselves in both cases alike, so that only the capture side
+//! differs. Prints, per case, the poll rate each tape achieved
 //! (mean and slowest), the frames dropped on the line or the queue, the polls missing
 //! against 100 Hz and the longest wait between two frames of one tape.
 //!
@@ -56,34 +58,6 @@ struct Outcome {
     priority: String,
 }
 
-/// Puts this process's simulator threads (`sim-<part>`, which raise their own priority
-/// as the tapes' own processors never wait for the host) back to normal priority, for
-/// the case "as before": how many were.
-fn simulator_threads_to_normal() -> usize {
-    let mut done = 0;
-    for task in std::fs::read_dir("/proc/self/task")
-        .into_iter()
-        .flatten()
-        .flatten()
-    {
-        let comm = std::fs::read_to_string(task.path().join("comm")).unwrap_or_default();
-        let Ok(tid) = task.file_name().to_string_lossy().parse::<libc::pid_t>() else {
-            continue;
-        };
-        if comm.starts_with("sim-") {
-            let param = libc::sched_param { sched_priority: 0 };
-            // SAFETY: `param` outlives the call; plain integers otherwise, and a thread
-            // of this process
-            let normal = unsafe {
-                libc::sched_setscheduler(tid, libc::SCHED_OTHER, &param) == 0
-                    && libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, 0) == 0
-            };
-            done += usize::from(normal);
-        }
-    }
-    done
-}
-
 /// One case: a fresh suit, readers and capture app for `seconds`, measured after a
 /// second to connect.
 fn run_case(raised: bool, seconds: f64) -> Outcome {
@@ -94,11 +68,6 @@ fn run_case(raised: bool, seconds: f64) -> Outcome {
     })
     .unwrap();
     sim.write_calibrations(cal.path()).unwrap();
-    if !raised {
-        // give the simulator's threads a moment to raise themselves first
-        std::thread::sleep(Duration::from_millis(100));
-        assert_eq!(simulator_threads_to_normal(), 8);
-    }
     let ports = sim.port_configs();
     let cal_dir = cal.path().to_path_buf();
     // the capture on a thread of its own, as the studio runs it, so that its priority

@@ -14,7 +14,9 @@ fn suit(parts: Vec<BodyPart>, pace: Option<u32>, tag: &str) -> (SimSuit, SuitRea
         parts,
         pace_baud: pace,
         motion: Motion::Walk,
-        link_dir: Some(std::env::temp_dir().join(format!("bench-serial-{tag}-{}", std::process::id()))),
+        link_dir: Some(
+            std::env::temp_dir().join(format!("bench-serial-{tag}-{}", std::process::id())),
+        ),
         ..SimConfig::default()
     })
     .unwrap();

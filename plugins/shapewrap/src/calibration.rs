@@ -25,6 +25,13 @@ use crate::skeleton::BodyPart;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// The largest coefficient a calibration file may hold, either sign: 1 radian per count.
+/// A tape's coefficients are about 1e-4 radian per count (the simulated suit's factory
+/// calibrations are 0.8e-4 to 1.4e-4: a region bends a radian or so
+/// over some 10,000 counts), so this is 10,000 times theirs, and still far below what
+/// makes the sums overflow (`1e38` would: every angle infinite, every limb lost).
+pub const MAX_COEFFICIENT: f32 = 1.0;
+
 /// Bend and twist of one region, radians over the region.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RegionAngles {
@@ -250,21 +257,29 @@ impl TapeCalibration {
             .position(|o| !(0.0..=65535.0).contains(o))
         {
             return Err(invalid(format!(
-                "flat offset {i} is {} (counts are 0 to 65535)",
+                "flat_offsets[{i}] is {:?} (counts are 0 to 65535)",
                 self.flat_offsets[i]
             )));
         }
         for (r, region) in self.regions.iter().enumerate() {
             let sets = [
-                region.bend_up_twist_pos,
-                region.bend_up_twist_neg,
-                region.bend_down_twist_pos,
-                region.bend_down_twist_neg,
+                ("bend_up_twist_pos", &region.bend_up_twist_pos),
+                ("bend_up_twist_neg", &region.bend_up_twist_neg),
+                ("bend_down_twist_pos", &region.bend_down_twist_pos),
+                ("bend_down_twist_neg", &region.bend_down_twist_neg),
             ];
-            if sets.iter().flatten().any(|c| !c.is_finite()) {
-                return Err(invalid(format!(
-                    "region {r} has a coefficient that is not a number"
-                )));
+            for (field, set) in sets {
+                if let Some((k, c)) = set
+                    .iter()
+                    .enumerate()
+                    .find(|(_, c)| c.is_nan() || c.abs() > MAX_COEFFICIENT)
+                {
+                    return Err(invalid(format!(
+                        "region {r} (counting from 0): {field}[{k}] is {c:?} (a coefficient \
+                         is at most {MAX_COEFFICIENT:?} radian per count either way; a tape's \
+                         are about 1e-4)"
+                    )));
+                }
             }
         }
         Ok(())
@@ -480,6 +495,56 @@ mod tests {
     }
 
     #[test]
+    fn coefficients_and_flat_offsets_out_of_range_are_refused_naming_the_field() {
+        let path = Path::new("/cal/tape-5001.toml");
+        let good = tape();
+        assert!(TapeCalibration::from_toml(&good.to_toml(), path).is_ok());
+        // the largest allowed, either sign, passes
+        let mut edge = tape();
+        edge.regions[1].bend_down_twist_neg = [MAX_COEFFICIENT, -MAX_COEFFICIENT, 0.0, 0.0];
+        assert!(TapeCalibration::from_toml(&edge.to_toml(), path).is_ok());
+        type Spoil = fn(&mut TapeCalibration);
+        let cases: [(Spoil, &str); 6] = [
+            (
+                |c| c.regions[0].bend_up_twist_pos[0] = 1e38,
+                "region 0 (counting from 0): bend_up_twist_pos[0] is 1e38",
+            ),
+            (
+                |c| c.regions[1].bend_up_twist_neg[3] = -2.0,
+                "region 1 (counting from 0): bend_up_twist_neg[3] is -2.0",
+            ),
+            (
+                |c| c.regions[1].bend_down_twist_pos[2] = 1.5,
+                "region 1 (counting from 0): bend_down_twist_pos[2] is 1.5",
+            ),
+            (
+                |c| c.regions[0].bend_down_twist_neg[1] = f32::NAN,
+                "region 0 (counting from 0): bend_down_twist_neg[1] is NaN",
+            ),
+            (
+                |c| c.flat_offsets[3] = 1e30,
+                "flat_offsets[3] is 1e30 (counts are 0 to 65535)",
+            ),
+            (
+                |c| c.flat_offsets[0] = -1.0,
+                "flat_offsets[0] is -1.0 (counts are 0 to 65535)",
+            ),
+        ];
+        for (spoil, expected) in cases {
+            let mut cal = tape();
+            spoil(&mut cal);
+            // the file as a hand edit leaves it (TOML writes NaN as `nan`)
+            let err = TapeCalibration::from_toml(&cal.to_toml(), path)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("/cal/tape-5001.toml") && err.contains(expected),
+                "{err}"
+            );
+        }
+    }
+
+    #[test]
     fn quadrant_sets_round_trip_in_every_quadrant() {
         let cal = tape();
         for (bend, twist) in [
@@ -615,7 +680,7 @@ mod tests {
         let err = TapeCalibration::from_toml(&text, path)
             .unwrap_err()
             .to_string();
-        assert!(err.contains("flat offset 0 is 70000"), "{err}");
+        assert!(err.contains("flat_offsets[0] is 70000"), "{err}");
 
         let mut cal = tape();
         cal.flat_offsets.pop();

@@ -16,8 +16,9 @@ pub mod subject;
 pub use body::{BodyModel, BodyPose};
 pub use calibration::{RegionAngles, TapeCalibration};
 pub use plugin::{
-    CalibrationDir, Calibrations, FedEvents, HomingCounts, ReadersMuted, ShapeWrapPlugin,
-    SuitCommand, SuitInput, SuitNotice, SuitSystems, TapeReadings, TapeStatus, TapeStatuses,
+    CalibrationDir, Calibrations, FedEvents, FlatCaptureLimit, HomingCounts, ReadersMuted,
+    ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice, SuitSystems, TapeReadings, TapeStatus,
+    TapeStatuses,
 };
 pub use skeleton::{BodyPart, Joint};
 pub use subject::Subject;

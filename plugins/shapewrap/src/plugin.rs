@@ -61,8 +61,9 @@ pub enum SuitCommand {
     /// Average this many frames of every connected tape, lying flat, into its flat
     /// offsets, and save its calibration file (the one it replaces kept as
     /// `tape-<serial>.toml.previous`). Refused, every file left as it was, unless every
-    /// tape lay still ([`crate::calibration::MAX_FLAT_SPREAD`]); once captured, homing
-    /// is stale.
+    /// tape lay still ([`crate::calibration::MAX_FLAT_SPREAD`]) and every tape gave its
+    /// frames in time ([`FlatCaptureLimit`]); once captured, homing is stale. Cancelled
+    /// if a take is opened (or the calibration folder changes) meanwhile.
     CaptureFlat { frames: usize },
     /// Put back the calibrations the last flat capture (or restore) replaced, keeping
     /// those as the previous ones in turn; homing is stale after.
@@ -166,10 +167,27 @@ impl TapeReadings {
 #[derive(Resource, Clone, Debug, Default)]
 pub struct Calibrations(pub [Option<TapeCalibration>; PARTS]);
 
+/// How long a flat capture waits for a tape's next frame (from the start, then from its
+/// last frame) before it is refused, naming the silent tapes: a tape whose port opens but
+/// never answers (switched off, the wrong port) must not keep the capture waiting for
+/// good. 3 s by default.
+#[derive(Resource, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FlatCaptureLimit(pub Duration);
+
+impl Default for FlatCaptureLimit {
+    fn default() -> Self {
+        FlatCaptureLimit(Duration::from_secs(3))
+    }
+}
+
 #[derive(Resource, Default)]
 struct FlatCaptureState {
     /// A capture is under way: nothing is stored until every tape in it is done.
     active: bool,
+    /// The calibration folder it was asked for in: it saves there or not at all.
+    dir: Option<PathBuf>,
+    /// When each tape last gave a frame (at first, when the capture started).
+    last_frame: [Option<Instant>; PARTS],
     /// The tapes in it (those connected when it was asked for).
     taking_part: [bool; PARTS],
     /// Tapes that went away before their frames were in.
@@ -193,6 +211,7 @@ impl Plugin for ShapeWrapPlugin {
             .init_resource::<TapeReadings>()
             .init_resource::<Calibrations>()
             .init_resource::<FlatCaptureState>()
+            .init_resource::<FlatCaptureLimit>()
             .init_resource::<BodyPose>()
             .init_resource::<FedEvents>()
             .init_resource::<ReadersMuted>()
@@ -442,11 +461,26 @@ fn capture_flat(
     mut calibrations: ResMut<Calibrations>,
     mut model: ResMut<BodyModel>,
     muted: Res<ReadersMuted>,
+    limit: Res<FlatCaptureLimit>,
     mut notices: MessageWriter<SuitNotice>,
 ) {
     let mut say = |text: String| {
         notices.write(SuitNotice(text));
     };
+    let now = Instant::now();
+    // a take opened (or the calibration folder changed) under a capture: its frames are
+    // not the live tapes', and its folder is not the one to save into
+    if state.active && (muted.0 || state.dir != dir.0) {
+        state.active = false;
+        let why = if muted.0 {
+            "a take was opened"
+        } else {
+            "the calibration folder changed"
+        };
+        say(format!(
+            "flat capture cancelled: {why}; the calibration files are unchanged"
+        ));
+    }
     for command in commands.read() {
         match command {
             // an open take's tapes are not the live ones, and its calibrations are its own
@@ -466,7 +500,9 @@ fn capture_flat(
                     state.lost[i] = false;
                     state.remaining[i] = if connected { (*frames).max(1) } else { 0 };
                     state.captures[i] = FlatCapture::default();
+                    state.last_frame[i] = Some(now);
                 }
+                state.dir.clone_from(&dir.0);
                 state.active = state.taking_part.iter().any(|t| *t);
                 if !state.active {
                     say("flat offsets not captured: no tape is connected".into());
@@ -502,6 +538,38 @@ fn capture_flat(
         };
         state.captures[i].add(received.frame.counts());
         state.remaining[i] -= 1;
+        state.last_frame[i] = Some(now);
+    }
+    // a tape connected but silent (switched off, or another device on its port) would
+    // keep the capture waiting for good
+    let silent: Vec<String> = BodyPart::ALL
+        .iter()
+        .filter(|p| state.remaining[p.index()] > 0)
+        .filter(|p| state.last_frame[p.index()].is_some_and(|t| now.duration_since(t) > limit.0))
+        .map(|part| {
+            let i = part.index();
+            let secs = limit.0.as_secs_f64();
+            match state.captures[i].frames() {
+                0 => format!("{part}: no frames in {secs} s (is the tape switched on?)"),
+                got => format!(
+                    "{part}: no frames in {secs} s after {got} of {} (is the tape switched on?)",
+                    got + state.remaining[i]
+                ),
+            }
+        })
+        .collect();
+    if !silent.is_empty() {
+        state.active = false;
+        for refusal in silent {
+            say(refusal);
+        }
+        say(
+            "flat offsets not captured: a tape gave no frames; check that every configured \
+             tape is switched on and on its port, then capture again; the calibration files \
+             are unchanged"
+                .into(),
+        );
+        return;
     }
     if state.remaining.iter().any(|r| *r > 0) {
         return;
@@ -555,7 +623,7 @@ fn capture_flat(
         };
         let previous = cal.clone();
         state.captures[i].apply_to(cal);
-        let saved = match &dir.0 {
+        let saved = match &state.dir {
             Some(dir) => match previous
                 .save_previous(dir)
                 .and_then(|kept| cal.save(dir).map(|path| (path, kept)))

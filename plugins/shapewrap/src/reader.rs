@@ -78,7 +78,8 @@ pub enum Raised {
 /// `benches/load.rs`: a niceness of -10 still left 50 to 90 Hz of 100 under 4 to 8
 /// busy processes, the real-time class kept 100 Hz). These threads sleep between polls
 /// and frames, and the kernel's real-time throttling keeps a share of every second for
-/// the rest even if one looped. Where the real-time class is not allowed
+/// the rest even if one looped. With `SCHED_RESET_ON_FORK`, so that the threads and
+/// processes it starts do not inherit the class. Where the real-time class is not allowed
 /// (`CAP_SYS_NICE` or `RLIMIT_RTPRIO`), niceness [`RAISED_NICE`] (`RLIMIT_NICE`);
 /// where neither is, an error saying so, and the thread runs at normal priority.
 pub fn raise_thread_priority() -> Result<Raised, String> {
@@ -87,9 +88,12 @@ pub fn raise_thread_priority() -> Result<Raised, String> {
         let param = libc::sched_param {
             sched_priority: RAISED_RT_PRIORITY,
         };
+        // reset on fork: threads and processes started from a raised thread (a task
+        // pool, a child) run at normal priority unless they raise themselves
+        let policy = libc::SCHED_RR | libc::SCHED_RESET_ON_FORK;
         // SAFETY: `param` is a valid sched_param that outlives the call; pid 0 is the
         // calling thread.
-        if unsafe { libc::sched_setscheduler(0, libc::SCHED_RR, &param) } == 0 {
+        if unsafe { libc::sched_setscheduler(0, policy, &param) } == 0 {
             return Ok(Raised::RealTime);
         }
         let real_time = io::Error::last_os_error();
@@ -373,6 +377,29 @@ pub fn list_ports() -> Result<Vec<(String, String)>, serialport::Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn threads_started_from_a_raised_thread_do_not_inherit_the_real_time_class() {
+        std::thread::spawn(|| {
+            if raise_thread_priority() != Ok(Raised::RealTime) {
+                // not permitted here (no CAP_SYS_NICE nor RLIMIT_RTPRIO): nothing to check
+                return;
+            }
+            // SAFETY: pid 0 is the calling thread; no memory is touched
+            let raised = unsafe { libc::sched_getscheduler(0) };
+            assert_eq!(raised, libc::SCHED_RR | libc::SCHED_RESET_ON_FORK);
+            let child = std::thread::spawn(|| {
+                // SAFETY: as above
+                unsafe { libc::sched_getscheduler(0) }
+            })
+            .join()
+            .unwrap();
+            assert_eq!(child, libc::SCHED_OTHER, "the child thread's policy");
+        })
+        .join()
+        .unwrap();
+    }
 
     #[test]
     fn any_rate_gives_a_poll_period_a_thread_can_wait() {

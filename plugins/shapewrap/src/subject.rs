@@ -159,6 +159,20 @@ impl Subject {
                 reason: format!("{field} is {value} mm (a length is above 0 and below 3000)"),
             });
         }
+        // the glove's digit bases (mm) and splay angles (degrees): a NaN or a huge value
+        // would reach every finger joint
+        let hand = &subject.hand_geometry;
+        let angles = hand.splay_degrees.iter().map(|v| ("splay_degrees", *v));
+        let bases = hand.bases.iter().flatten().map(|v| ("bases", *v));
+        if let Some((field, value)) = angles
+            .chain(bases)
+            .find(|(_, v)| !(v.is_finite() && v.abs() <= 1000.0))
+        {
+            return Err(SubjectError::Invalid {
+                path: path.to_owned(),
+                reason: format!("hand_geometry.{field} has {value} (finite, within ±1000)"),
+            });
+        }
         Ok(subject)
     }
 
@@ -182,6 +196,20 @@ impl Subject {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_hand_geometry_that_is_not_a_number_is_refused_naming_the_field() {
+        let path = Path::new("performer.toml");
+        let text = "[hand_geometry]\nsplay_degrees = [45.0, nan, 0.0, -6.0, -12.0]\n";
+        let e = Subject::from_toml(text, path).unwrap_err().to_string();
+        assert!(
+            e.contains("performer.toml") && e.contains("splay_degrees"),
+            "{e}"
+        );
+        let text = "[hand_geometry]\nbases = [[0.0, 0.0], [1e9, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]\n";
+        let e = Subject::from_toml(text, path).unwrap_err().to_string();
+        assert!(e.contains("hand_geometry.bases has 1000000000"), "{e}");
+    }
 
     #[test]
     fn a_file_names_only_what_differs() {

@@ -434,3 +434,149 @@ fn a_poll_rate_too_small_for_a_duration_does_not_stop_the_reader() {
         }
     }
 }
+
+#[test]
+fn a_silent_tape_refuses_the_flat_capture_and_a_later_one_can_start() {
+    use serialport::SerialPort;
+    use shapewrap::reader::PortConfig;
+    use shapewrap::FlatCaptureLimit;
+    let cal_dir = temp_dir("pipeline-silent-cal");
+    let sim = SimSuit::start(SimConfig {
+        link_dir: Some(temp_dir("pipeline-silent-ports")),
+        parts: vec![BodyPart::Back, BodyPart::LeftLeg],
+        motion: Motion::Flat,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.write_calibrations(&cal_dir).unwrap();
+    // the right leg's port opens, but nothing answers on it (the tape switched off)
+    let (_master, silent) = serialport::TTYPort::pair().unwrap();
+    let mut ports = sim.port_configs();
+    ports.push(PortConfig {
+        part: BodyPart::RightLeg,
+        path: silent.name().unwrap().into(),
+    });
+    let mut app = App::new();
+    app.add_plugins(ShapeWrapPlugin)
+        .insert_resource(SuitInput(SuitReader::start(ports, ReaderConfig::default())))
+        .insert_resource(CalibrationDir(Some(cal_dir.clone())))
+        .insert_resource(FlatCaptureLimit(Duration::from_millis(500)))
+        .init_resource::<Said>()
+        .add_systems(Update, keep_notices);
+    run_until(&mut app, Duration::from_secs(20), "the tapes", |app| {
+        let s = statuses(app);
+        s.get(BodyPart::RightLeg).connected
+            && [BodyPart::Back, BodyPart::LeftLeg]
+                .iter()
+                .all(|p| s.get(*p).connected && s.get(*p).frames > 5)
+    });
+    let before = calibration_files(&cal_dir);
+    for attempt in 0..2 {
+        notices(&mut app);
+        app.world_mut()
+            .write_message(SuitCommand::CaptureFlat { frames: 20 });
+        let mut said = Vec::new();
+        run_until(&mut app, Duration::from_secs(10), "the refusal", |app| {
+            said.extend(notices(app));
+            said.iter()
+                .any(|n| n.starts_with("flat offsets not captured"))
+        });
+        assert!(
+            said.iter()
+                .any(|n| n == "right-leg: no frames in 0.5 s (is the tape switched on?)"),
+            "attempt {attempt}: {said:?}"
+        );
+        assert!(
+            !said.iter().any(|n| n.contains("under way already")
+                || n.starts_with("back:")
+                || n.starts_with("left-leg:")
+                || n.contains("flat offsets captured")),
+            "attempt {attempt}: {said:?}"
+        );
+        assert_eq!(calibration_files(&cal_dir), before, "no file touched");
+    }
+    drop(silent);
+    let _ = std::fs::remove_dir_all(cal_dir);
+}
+
+/// Every frame the pipeline took in, as a take records them.
+#[derive(Resource, Default)]
+struct Taken(Vec<shapewrap::reader::ReceivedFrame>);
+
+fn keep_frames(readings: Res<shapewrap::TapeReadings>, mut taken: ResMut<Taken>) {
+    taken.0.extend(readings.received.iter().copied());
+}
+
+#[test]
+fn opening_a_take_cancels_a_flat_capture_under_way() {
+    use shapewrap::reader::ReaderEvent;
+    use shapewrap::{FedEvents, ReadersMuted};
+    let cal_dir = temp_dir("pipeline-take-cancel-cal");
+    let take_dir = temp_dir("pipeline-take-cancel-take");
+    let sim = SimSuit::start(SimConfig {
+        link_dir: Some(temp_dir("pipeline-take-cancel-ports")),
+        parts: vec![BodyPart::Back, BodyPart::RightArm],
+        motion: Motion::Flat,
+        ..SimConfig::default()
+    })
+    .unwrap();
+    sim.write_calibrations(&cal_dir).unwrap();
+    // the take's own calibration files, their offsets unlike the live ones
+    std::fs::create_dir_all(&take_dir).unwrap();
+    for part in sim.parts() {
+        let mut cal = sim.performer().calibration(*part).clone();
+        cal.flat_offsets.iter_mut().for_each(|o| *o += 123.0);
+        cal.save(&take_dir).unwrap();
+    }
+    let take_files = calibration_files(&take_dir);
+    let live_files = calibration_files(&cal_dir);
+    let mut app = app_on(&sim, cal_dir.clone());
+    app.init_resource::<Taken>()
+        .add_systems(Update, keep_frames);
+    run_until(&mut app, Duration::from_secs(20), "frames", |app| {
+        let s = statuses(app);
+        [BodyPart::Back, BodyPart::RightArm]
+            .iter()
+            .all(|p| s.get(*p).frames > 60)
+    });
+    let recorded = std::mem::take(&mut app.world_mut().resource_mut::<Taken>().0);
+    notices(&mut app);
+    app.world_mut()
+        .write_message(SuitCommand::CaptureFlat { frames: 20 });
+    app.update();
+    // the next update opens a take, as the takes plugin does: the readers muted, the
+    // take's folder for the calibrations, its frames fed
+    {
+        let world = app.world_mut();
+        world.resource_mut::<ReadersMuted>().0 = true;
+        world.resource_mut::<CalibrationDir>().0 = Some(take_dir.clone());
+        world
+            .resource_mut::<FedEvents>()
+            .0
+            .extend(recorded.into_iter().map(ReaderEvent::Frame));
+    }
+    let mut said = Vec::new();
+    for _ in 0..60 {
+        app.update();
+        said.extend(notices(&mut app));
+    }
+    assert_eq!(calibration_files(&take_dir), take_files, "the take's files");
+    assert_eq!(calibration_files(&cal_dir), live_files, "the live files");
+    let previous: Vec<_> = std::fs::read_dir(&take_dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with(".previous"))
+        .collect();
+    assert!(previous.is_empty(), "{previous:?}");
+    assert!(
+        said.iter()
+            .any(|n| n.starts_with("flat capture cancelled: a take was opened")),
+        "{said:?}"
+    );
+    assert!(
+        !said.iter().any(|n| n.contains("flat offsets captured")),
+        "{said:?}"
+    );
+    let _ = std::fs::remove_dir_all(cal_dir);
+    let _ = std::fs::remove_dir_all(take_dir);
+}

@@ -262,6 +262,20 @@ pub struct OutputServer {
 
 impl OutputServer {
     pub fn start(config: ServerConfig) -> io::Result<OutputServer> {
+        if let IpAddr::V6(ip) = config.bind.ip() {
+            // an IPv6 address of its own could never send to an IPv4 client
+            if !ip.is_unspecified() && ip.to_ipv4_mapped().is_none() {
+                return Err(io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    format!(
+                        "{}: the output server's clients are IPv4 (a request names an \
+                         IPv4 address): bind an IPv4 address, or [::] (dual-stack, which \
+                         serves them too)",
+                        config.bind
+                    ),
+                ));
+            }
+        }
         let socket = UdpSocket::bind(config.bind)?;
         socket.set_read_timeout(Some(Duration::from_millis(50)))?;
         icmp::report_errors(&socket)?;

@@ -22,14 +22,26 @@ fn server(config: ServerConfig) -> OutputServer {
 
 fn client(ip: &str) -> (UdpSocket, SocketAddrV4) {
     let socket = UdpSocket::bind(format!("{ip}:0")).unwrap();
-    socket
-        .set_read_timeout(Some(Duration::from_millis(200)))
-        .unwrap();
+    socket.set_read_timeout(Some(PATIENCE)).unwrap();
     let SocketAddr::V4(address) = socket.local_addr().unwrap() else {
         panic!("IPv4")
     };
     (socket, address)
 }
+
+/// What arrives next, if anything comes within 200 ms: for what should not come (or
+/// has stopped coming).
+fn receive_soon(socket: &UdpSocket) -> Option<Vec<u8>> {
+    socket
+        .set_read_timeout(Some(Duration::from_millis(200)))
+        .unwrap();
+    let got = receive(socket);
+    socket.set_read_timeout(Some(PATIENCE)).unwrap();
+    got
+}
+
+/// How long a client waits for a datagram that should come (the machine may be busy).
+const PATIENCE: Duration = Duration::from_secs(2);
 
 fn receive(socket: &UdpSocket) -> Option<Vec<u8>> {
     let mut buffer = vec![0u8; 65_536];
@@ -183,7 +195,7 @@ fn per_sample_mode_answers_each_request_with_the_latest() {
     }
     // samples alone go nowhere
     server.publish(b"third\n".to_vec());
-    assert!(receive(&a).is_none());
+    assert!(receive_soon(&a).is_none());
     a.send_to(&encode_request(address), server.address())
         .unwrap();
     assert_eq!(receive(&a).unwrap(), b"third\n");
@@ -202,7 +214,7 @@ fn a_request_naming_another_host_gets_it_nothing() {
     for _ in 0..5 {
         server.publish(b"pose\n".to_vec());
     }
-    assert!(receive(&victim).is_none(), "reflected to another host");
+    assert!(receive_soon(&victim).is_none(), "reflected to another host");
     assert_eq!(get(&server.counters().refused_forwarding), 1);
     assert_eq!(server.clients(), 0);
     let logged: Vec<String> = server.log().try_iter().collect();
@@ -306,7 +318,7 @@ fn clients_expire_unless_they_renew_and_the_cap_holds() {
     counted(&server.counters().refused_full, 1, "refused");
     server.publish(b"0\n".to_vec());
     assert!(receive(&lapsing).is_some() && receive(&renewing).is_some());
-    assert!(receive(&third).is_none());
+    assert!(receive_soon(&third).is_none());
     // one renews every 100 ms for 1.5 s; the other does not
     for _ in 0..15 {
         std::thread::sleep(Duration::from_millis(100));
@@ -326,7 +338,7 @@ fn clients_expire_unless_they_renew_and_the_cap_holds() {
     }
     assert_eq!(renewing_got, 16);
     let mut lapsing_got = 0;
-    while receive(&lapsing).is_some() {
+    while receive_soon(&lapsing).is_some() {
         lapsing_got += 1;
     }
     assert!(lapsing_got < 15, "{lapsing_got}: it never lapsed");
@@ -392,7 +404,7 @@ fn lines_equal_the_writers(format: StreamFormat) {
     }
     // an unchanged pose is not sent again
     app.update();
-    assert!(receive(&socket).is_none());
+    assert!(receive_soon(&socket).is_none());
 }
 
 #[test]
@@ -433,7 +445,7 @@ fn clients_become(server: &OutputServer, n: usize) {
 
 /// Every datagram that arrives at `socket` until none comes for a while.
 fn drain(socket: &UdpSocket) -> Vec<Vec<u8>> {
-    std::iter::from_fn(|| receive(socket)).collect()
+    std::iter::from_fn(|| receive_soon(socket)).collect()
 }
 
 #[test]
@@ -645,8 +657,7 @@ fn dual_stack_works() -> bool {
     let Ok(v6) = UdpSocket::bind("[::]:0") else {
         return false;
     };
-    v6.set_read_timeout(Some(Duration::from_millis(500)))
-        .unwrap();
+    v6.set_read_timeout(Some(PATIENCE)).unwrap();
     let (v4, _) = client("127.0.0.1");
     let port = v6.local_addr().unwrap().port();
     v4.send_to(b"?", ("127.0.0.1", port)).is_ok() && receive(&v6).is_some()
@@ -654,6 +665,17 @@ fn dual_stack_works() -> bool {
 
 #[test]
 fn ipv4_clients_are_served_on_a_dual_stack_bind() {
+    // an IPv6 address of its own ([::1]) could never reach them: refused, saying why
+    let error = OutputServer::start(ServerConfig {
+        bind: "[::1]:0".parse().unwrap(),
+        ..ServerConfig::default()
+    })
+    .err()
+    .expect("refused");
+    assert!(
+        error.to_string().contains("[::1]:0") && error.to_string().contains("[::] (dual-stack"),
+        "{error}"
+    );
     if !dual_stack_works() {
         eprintln!("skipped: no dual-stack sockets on this machine");
         return;

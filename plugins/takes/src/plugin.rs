@@ -91,7 +91,9 @@ impl Plugin for TakesPlugin {
             .add_message::<TakeNotice>()
             .add_message::<TakeClosed>()
             .configure_sets(PreUpdate, TakeSystems::Feed.before(SuitSystems::Receive))
-            .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Receive))
+            // after the calibrations follow the frames just taken in: a tape calibrated only
+            // now is recorded from this frame on
+            .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Calibrate))
             .add_systems(
                 PreUpdate,
                 (
@@ -363,10 +365,13 @@ fn feed_take(mut takes: ResMut<Takes>, mut fed: ResMut<FedEvents>) {
 fn record_raw(
     mut takes: ResMut<Takes>,
     readings: Res<TapeReadings>,
+    calibrations: Res<Calibrations>,
     mut notices: MessageWriter<TakeNotice>,
 ) {
     if let Some(recorder) = &mut takes.recorder {
-        for problem in recorder.record(&readings.received) {
+        let mut problems = recorder.calibrated(&calibrations);
+        problems.extend(recorder.record(&readings.received));
+        for problem in problems {
             notices.write(TakeNotice(problem));
         }
     }

@@ -230,6 +230,40 @@ impl RawRecorder {
         self.frames
     }
 
+    /// A tape that had no calibration when the take started (its port's latest frame was
+    /// another tape's, or none) is recorded once the pipeline has loaded one for it: that
+    /// calibration is copied into the take, and its tape's frames go in from then on.
+    pub fn calibrated(&mut self, calibrations: &Calibrations) -> Vec<String> {
+        let mut problems = Vec::new();
+        for part in BodyPart::ALL {
+            let i = part.index();
+            let Some(calibration) = &calibrations.0[i] else {
+                continue;
+            };
+            if self.expected[i] != Expected::Uncalibrated {
+                continue;
+            }
+            match calibration.save(&self.dir) {
+                Ok(_) => {
+                    self.expected[i] = Expected::Tape {
+                        serial: calibration.serial,
+                        sensors: calibration.flat_offsets.len(),
+                        exact: false,
+                    };
+                    self.told[i] = false;
+                }
+                Err(e) => {
+                    let reason = format!("{part}: raw recording stopped: {e}");
+                    problems.push(reason.clone());
+                    self.failed[i] = Some(reason);
+                    // tried once
+                    self.expected[i] = Expected::InTake;
+                }
+            }
+        }
+        problems
+    }
+
     /// Records one update's frames; returns the problems met (a tape whose file
     /// failed stops being recorded, the others go on).
     pub fn record(&mut self, frames: &[ReceivedFrame]) -> Vec<String> {

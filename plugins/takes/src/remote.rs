@@ -9,12 +9,22 @@
 //! seen already is ignored (they are often sent more than once), malformed ones are
 //! counted and dropped.
 //!
-//! Packets are taken only from [`AllowedSources`] (`--remote-trigger-from`), since a
-//! forged `CaptureStop` would end a running take. Others are refused unread and
-//! counted. By default ([`AllowedSources::default_for`]): bound to a loopback address,
-//! loopback only; bound to a specific address, the hosts of its subnet (its /24, or /64
-//! for IPv6); bound to every address (`0.0.0.0`, `::`), loopback only, since nothing
-//! says which network the optical system is on: name it.
+//! Packets are taken only from the sources allowed ([`SourceFilter`]), since a forged
+//! `CaptureStop` would end a running take; others are refused unread and counted. The
+//! user names them with `--remote-trigger-from ADDR[/PREFIX]` or the Output Settings'
+//! "Remote trigger accepted from" ([`AllowedSources`]). By default
+//! ([`SourceFilter::default_for`]) they are this host's own addresses and the subnets
+//! of its interfaces, each interface address with its real netmask (as `getifaddrs`
+//! reads them when the listener starts, or the setting changes):
+//!
+//! - bound to every address (`0.0.0.0` or `::`, the usual binding for an optical
+//!   system's broadcasts): the subnet of every local interface, loopback included;
+//! - bound to one address: the subnet of the interface that has that address, and
+//!   loopback (`127.0.0.0/8`, `::1`).
+//!
+//! An interface whose netmask is not contiguous, or `/0`, contributes its address alone.
+//! Where the interfaces cannot be read (not Linux), the default is loopback and the
+//! address bound.
 
 use crossbeam_channel::{Receiver, Sender};
 use std::collections::VecDeque;
@@ -195,14 +205,9 @@ impl AllowedSources {
         }
     }
 
-    /// The default for a listener bound to `bind`: loopback bound, loopback only; a
-    /// specific address, its /24 (IPv6: /64); every address, loopback only.
-    pub fn default_for(bind: SocketAddr) -> Self {
-        match bind.ip().to_canonical() {
-            ip if ip.is_loopback() || ip.is_unspecified() => AllowedSources::loopback(),
-            ip @ IpAddr::V4(_) => AllowedSources::new(ip, 24).expect("24 ≤ 32"),
-            ip @ IpAddr::V6(_) => AllowedSources::new(ip, 64).expect("64 ≤ 128"),
-        }
+    /// The network's address (host bits clear) and prefix length.
+    pub fn network(&self) -> (IpAddr, u8) {
+        (self.network, self.prefix)
     }
 
     /// Whether a packet from `source` is taken.
@@ -221,6 +226,183 @@ impl AllowedSources {
             }
             _ => false,
         }
+    }
+}
+
+/// The prefix length of a netmask (`255.255.252.0` is 22): its leading one bits, none
+/// when they are not contiguous (`255.0.255.0`).
+pub fn prefix_of_netmask(netmask: IpAddr) -> Option<u8> {
+    let (ones, contiguous) = match netmask {
+        IpAddr::V4(mask) => {
+            let bits = u32::from(mask);
+            let ones = bits.leading_ones();
+            (ones, bits == mask32(ones as u8))
+        }
+        IpAddr::V6(mask) => {
+            let bits = u128::from(mask);
+            let ones = bits.leading_ones();
+            (ones, bits == mask128(ones as u8))
+        }
+    };
+    contiguous.then_some(ones as u8)
+}
+
+/// One address of a local network interface, with its netmask.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct InterfaceAddress {
+    pub address: IpAddr,
+    pub netmask: IpAddr,
+}
+
+impl InterfaceAddress {
+    /// The interface's subnet: the address with its netmask's prefix; the address alone
+    /// when the netmask is of another family, not contiguous, or `/0` (not a subnet).
+    pub fn subnet(&self) -> AllowedSources {
+        let address = self.address.to_canonical();
+        let prefix = match (address, self.netmask) {
+            (IpAddr::V4(_), IpAddr::V4(_)) | (IpAddr::V6(_), IpAddr::V6(_)) => {
+                prefix_of_netmask(self.netmask).filter(|p| *p > 0)
+            }
+            _ => None,
+        };
+        prefix.map_or(AllowedSources::host(address), |prefix| {
+            AllowedSources::new(address, prefix).expect("a netmask's prefix fits its address")
+        })
+    }
+}
+
+/// This host's interface addresses and netmasks (`getifaddrs`).
+#[cfg(any(target_os = "linux", target_os = "android"))]
+pub fn local_interfaces() -> std::io::Result<Vec<InterfaceAddress>> {
+    let mut list: *mut libc::ifaddrs = std::ptr::null_mut();
+    // SAFETY: getifaddrs writes a list it allocated to `list` when it returns 0.
+    if unsafe { libc::getifaddrs(&mut list) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    let mut interfaces = Vec::new();
+    let mut at = list;
+    while !at.is_null() {
+        // SAFETY: `at` is a node of the list getifaddrs made, freed only below.
+        let entry = unsafe { &*at };
+        // SAFETY: each is null or points at a sockaddr of the family it names, whole
+        // (Linux stores a full sockaddr_in / sockaddr_in6, netmasks included).
+        let (address, netmask) = unsafe { (ip_of(entry.ifa_addr), ip_of(entry.ifa_netmask)) };
+        if let (Some(address), Some(netmask)) = (address, netmask) {
+            interfaces.push(InterfaceAddress { address, netmask });
+        }
+        at = entry.ifa_next;
+    }
+    // SAFETY: the list getifaddrs made, not used after this.
+    unsafe { libc::freeifaddrs(list) };
+    Ok(interfaces)
+}
+
+/// Elsewhere the netmasks' layout differs: not read.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+pub fn local_interfaces() -> std::io::Result<Vec<InterfaceAddress>> {
+    Err(std::io::Error::new(
+        std::io::ErrorKind::Unsupported,
+        "reading the network interfaces is supported on Linux only",
+    ))
+}
+
+/// The IP address of an IPv4 or IPv6 `sockaddr`; none for a null one or another family.
+///
+/// # Safety
+/// `addr` is null or points at a whole sockaddr of the family it names.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+unsafe fn ip_of(addr: *const libc::sockaddr) -> Option<IpAddr> {
+    if addr.is_null() {
+        return None;
+    }
+    // SAFETY: as the caller promises; the family says which struct it is.
+    unsafe {
+        match i32::from((*addr).sa_family) {
+            libc::AF_INET => {
+                let v4 = &*addr.cast::<libc::sockaddr_in>();
+                Some(IpAddr::V4(Ipv4Addr::from(u32::from_be(v4.sin_addr.s_addr))))
+            }
+            libc::AF_INET6 => {
+                let v6 = &*addr.cast::<libc::sockaddr_in6>();
+                Some(IpAddr::V6(Ipv6Addr::from(v6.sin6_addr.s6_addr)))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// The sources a listener takes packets from: one or more networks, a packet from any
+/// of them taken. The user's choice is one [`AllowedSources`]; the default is
+/// [`SourceFilter::default_for`] the address bound.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SourceFilter {
+    networks: Vec<AllowedSources>,
+}
+
+impl From<AllowedSources> for SourceFilter {
+    fn from(allowed: AllowedSources) -> Self {
+        SourceFilter {
+            networks: vec![allowed],
+        }
+    }
+}
+
+impl SourceFilter {
+    /// The default for a listener bound to `bind`, from this host's interfaces as they
+    /// are now (see the module's documentation).
+    pub fn default_for(bind: SocketAddr) -> Self {
+        let interfaces = local_interfaces().unwrap_or_default();
+        SourceFilter::default_among(bind, &interfaces)
+    }
+
+    /// The default for `bind` on a host with these interface addresses: bound to every
+    /// address, loopback and every interface's subnet; bound to one, loopback and the
+    /// subnet of its interface (the address alone if no interface has it).
+    pub fn default_among(bind: SocketAddr, interfaces: &[InterfaceAddress]) -> Self {
+        let bind = bind.ip().to_canonical();
+        let mut networks = vec![
+            AllowedSources::loopback(),
+            AllowedSources::host(IpAddr::V6(Ipv6Addr::LOCALHOST)),
+        ];
+        let mut add = |network: AllowedSources| {
+            if !networks.contains(&network) {
+                networks.push(network);
+            }
+        };
+        if bind.is_unspecified() {
+            interfaces.iter().for_each(|i| add(i.subnet()));
+        } else {
+            let mut own = interfaces
+                .iter()
+                .filter(|i| i.address.to_canonical() == bind)
+                .peekable();
+            if own.peek().is_none() {
+                add(AllowedSources::host(bind));
+            }
+            own.for_each(|i| add(i.subnet()));
+        }
+        SourceFilter { networks }
+    }
+
+    pub fn networks(&self) -> &[AllowedSources] {
+        &self.networks
+    }
+
+    /// Whether a packet from `source` is taken: it is in one of the networks.
+    pub fn contains(&self, source: IpAddr) -> bool {
+        self.networks.iter().any(|n| n.contains(source))
+    }
+}
+
+impl fmt::Display for SourceFilter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, network) in self.networks.iter().enumerate() {
+            if k > 0 {
+                f.write_str(", ")?;
+            }
+            write!(f, "{network}")?;
+        }
+        Ok(())
     }
 }
 
@@ -292,7 +474,7 @@ pub struct RemoteCounters {
 pub struct RemoteTrigger {
     events: Receiver<RemoteCapture>,
     counters: Arc<RemoteCounters>,
-    allowed: Arc<Mutex<AllowedSources>>,
+    allowed: Arc<Mutex<SourceFilter>>,
     /// The last refused packet's source.
     last_refused: Arc<Mutex<Option<IpAddr>>>,
     stop: Arc<AtomicBool>,
@@ -302,7 +484,7 @@ pub struct RemoteTrigger {
 
 impl RemoteTrigger {
     /// Listens on `bind` (for broadcasts, `0.0.0.0:PORT`), taking packets from
-    /// `allowed` (by default [`AllowedSources::default_for`] the address bound).
+    /// `allowed` (by default [`SourceFilter::default_for`] the address bound).
     pub fn start(
         bind: SocketAddr,
         allowed: Option<AllowedSources>,
@@ -310,7 +492,8 @@ impl RemoteTrigger {
         let socket = UdpSocket::bind(bind)?;
         socket.set_read_timeout(Some(Duration::from_millis(100)))?;
         let address = socket.local_addr()?;
-        let allowed = allowed.unwrap_or_else(|| AllowedSources::default_for(address));
+        let allowed =
+            allowed.map_or_else(|| SourceFilter::default_for(address), SourceFilter::from);
         let allowed = Arc::new(Mutex::new(allowed));
         let last_refused = Arc::new(Mutex::new(None));
         let (tx, events) = crossbeam_channel::bounded(256);
@@ -351,13 +534,13 @@ impl RemoteTrigger {
     }
 
     /// The sources whose packets are taken.
-    pub fn allowed(&self) -> AllowedSources {
-        *lock(&self.allowed)
+    pub fn allowed(&self) -> SourceFilter {
+        lock(&self.allowed).clone()
     }
 
     /// Takes packets from these sources from now on.
-    pub fn set_allowed(&self, allowed: AllowedSources) {
-        *lock(&self.allowed) = allowed;
+    pub fn set_allowed(&self, allowed: impl Into<SourceFilter>) {
+        *lock(&self.allowed) = allowed.into();
     }
 
     /// The source of the last packet refused, if any was.
@@ -366,7 +549,7 @@ impl RemoteTrigger {
     }
 }
 
-/// A lock whose holder cannot leave it inconsistent (a `Copy` value written whole).
+/// A lock whose holder cannot leave it inconsistent (a value written whole).
 fn lock<T>(mutex: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     mutex
         .lock()
@@ -385,7 +568,7 @@ impl Drop for RemoteTrigger {
 /// The listening thread's share of the trigger.
 struct Listener {
     counters: Arc<RemoteCounters>,
-    allowed: Arc<Mutex<AllowedSources>>,
+    allowed: Arc<Mutex<SourceFilter>>,
     last_refused: Arc<Mutex<Option<IpAddr>>>,
     stop: Arc<AtomicBool>,
 }
@@ -528,13 +711,89 @@ mod tests {
     }
 
     #[test]
-    fn the_default_is_the_bind_address_host_or_subnet() {
-        let default = |s: &str| AllowedSources::default_for(s.parse().unwrap()).to_string();
-        assert_eq!(default("127.0.0.1:30000"), "127.0.0.0/8");
-        assert_eq!(default("0.0.0.0:30000"), "127.0.0.0/8");
-        assert_eq!(default("[::]:30000"), "127.0.0.0/8");
-        assert_eq!(default("192.168.1.20:30000"), "192.168.1.0/24");
-        assert_eq!(default("[2001:db8::5]:30000"), "2001:db8::/64");
+    fn netmasks_are_prefix_lengths() {
+        let prefix = |mask: &str| prefix_of_netmask(mask.parse().unwrap());
+        assert_eq!(prefix("255.255.255.0"), Some(24));
+        assert_eq!(prefix("255.255.252.0"), Some(22));
+        assert_eq!(prefix("255.0.0.0"), Some(8));
+        assert_eq!(prefix("255.255.255.255"), Some(32));
+        assert_eq!(prefix("0.0.0.0"), Some(0));
+        assert_eq!(prefix("255.0.255.0"), None, "not contiguous");
+        assert_eq!(prefix("ffff:ffff:ffff:ffff::"), Some(64));
+        assert_eq!(prefix("ffff:ffff:ffff:fff0::"), Some(60));
+        assert_eq!(prefix("ffff:ffff:ffff:ffff:ffff:ffff:ffff:ffff"), Some(128));
+        assert_eq!(prefix("ffff::ffff"), None);
+        let subnet = |address: &str, netmask: &str| {
+            InterfaceAddress {
+                address: address.parse().unwrap(),
+                netmask: netmask.parse().unwrap(),
+            }
+            .subnet()
+            .to_string()
+        };
+        assert_eq!(subnet("192.168.1.20", "255.255.252.0"), "192.168.0.0/22");
+        assert_eq!(subnet("10.1.2.3", "255.255.255.255"), "10.1.2.3/32");
+        assert_eq!(
+            subnet("fe80::fc:ff:fe00:1", "ffff:ffff:ffff:ffff::"),
+            "fe80::/64"
+        );
+        // not a subnet: the address alone
+        assert_eq!(subnet("10.1.2.3", "0.0.0.0"), "10.1.2.3/32");
+        assert_eq!(subnet("10.1.2.3", "255.0.255.0"), "10.1.2.3/32");
+        assert_eq!(subnet("10.1.2.3", "ffff::"), "10.1.2.3/32");
+    }
+
+    #[test]
+    fn the_default_is_the_hosts_own_addresses_and_subnets() {
+        let interface = |address: &str, netmask: &str| InterfaceAddress {
+            address: address.parse().unwrap(),
+            netmask: netmask.parse().unwrap(),
+        };
+        let host = [
+            interface("127.0.0.1", "255.0.0.0"),
+            interface("::1", "ffff:ffff:ffff:ffff:ffff:ffff:ffff:ffff"),
+            interface("192.168.1.20", "255.255.252.0"),
+            interface("10.5.0.9", "255.255.0.0"),
+            interface("fe80::1", "ffff:ffff:ffff:ffff::"),
+        ];
+        let default =
+            |bind: &str| SourceFilter::default_among(bind.parse().unwrap(), &host).to_string();
+        let everything = "127.0.0.0/8, ::1/128, 192.168.0.0/22, 10.5.0.0/16, fe80::/64";
+        assert_eq!(default("0.0.0.0:30000"), everything);
+        assert_eq!(default("[::]:30000"), everything);
+        assert_eq!(
+            default("192.168.1.20:30000"),
+            "127.0.0.0/8, ::1/128, 192.168.0.0/22"
+        );
+        assert_eq!(
+            default("[::ffff:10.5.0.9]:30000"),
+            "127.0.0.0/8, ::1/128, 10.5.0.0/16"
+        );
+        assert_eq!(default("127.0.0.1:30000"), "127.0.0.0/8, ::1/128");
+        // an address no interface has (the interfaces unread): itself and loopback
+        assert_eq!(
+            default("10.9.9.9:30000"),
+            "127.0.0.0/8, ::1/128, 10.9.9.9/32"
+        );
+        let ip = |s: &str| s.parse::<IpAddr>().unwrap();
+        let all = SourceFilter::default_among("0.0.0.0:1".parse().unwrap(), &host);
+        for source in [
+            "127.0.0.1",
+            "::1",
+            "::ffff:127.0.0.1",
+            "192.168.3.254",
+            "::ffff:192.168.0.1",
+            "10.5.200.1",
+            "fe80::99",
+        ] {
+            assert!(all.contains(ip(source)), "{source}");
+        }
+        for source in ["192.168.4.1", "10.6.0.1", "203.0.113.7", "fe81::1", "::2"] {
+            assert!(!all.contains(ip(source)), "{source}");
+        }
+        let one = SourceFilter::default_among("192.168.1.20:1".parse().unwrap(), &host);
+        assert!(one.contains(ip("192.168.2.7")) && one.contains(ip("127.0.0.1")));
+        assert!(!one.contains(ip("10.5.0.1")), "another interface's subnet");
         let loopback = AllowedSources::loopback();
         for source in ["127.0.0.1", "127.9.9.9", "::1", "::ffff:127.0.0.1"] {
             assert!(loopback.contains(source.parse().unwrap()), "{source}");

@@ -67,7 +67,7 @@ impl TakeMeta {
         };
         if !RATE_HZ.contains(&self.rate_hz) {
             return Err(invalid(format!(
-                "rate_hz is {} (a poll rate is {} to {} Hz)",
+                "rate_hz is {:?} (a poll rate is {} to {} Hz)",
                 self.rate_hz,
                 RATE_HZ.start(),
                 RATE_HZ.end()
@@ -89,17 +89,6 @@ impl TakeMeta {
             }
             other => invalid(format!("subject: {other}")),
         })?;
-        let hand = &self.subject.hand_geometry;
-        let angles = hand.splay_degrees.iter().map(|v| ("splay_degrees", *v));
-        let bases = hand.bases.iter().flatten().map(|v| ("bases", *v));
-        if let Some((field, value)) = angles
-            .chain(bases)
-            .find(|(_, v)| !(v.is_finite() && v.abs() <= 1000.0))
-        {
-            return Err(invalid(format!(
-                "subject: hand_geometry.{field} has {value} (finite, within ±1000)"
-            )));
-        }
         let mut seen = Vec::new();
         for homing in &self.homing {
             let Some(part) = BodyPart::from_name(&homing.part) else {

@@ -14,14 +14,21 @@
 //! line) cannot carry a break, and its line discipline would escape a 0xFF that the
 //! simulator writes, so on a pty `PARMRK` is left off and the simulator writes the
 //! marker bytes themselves, which the same parser reads. Breaks less than [`DEBOUNCE`]
-//! after the last trigger are ignored (a bouncing contact, a noisy line).
+//! after the last trigger are ignored (a bouncing contact, a noisy line); the gap is
+//! timed from when the reader reads each break.
+//!
+//! What the line carries is counted ([`TriggerCounters`]: breaks, triggers, breaks
+//! debounced, data bytes, framing/parity errors) and shown on the status line; data bytes
+//! on a line that has had no break are told of ([`TriggerEvent::Noise`], at most every
+//! [`TELL_NOISE_EVERY`]), since some USB serial adapters deliver a break as a plain 0x00
+//! byte, which is no trigger.
 
 use crossbeam_channel::{Receiver, Sender};
 use shapewrap::reader::ReceivedFrame;
 use shapewrap::BodyPart;
 use std::io::{self, Read};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -32,6 +39,8 @@ const REOPEN_EVERY: Duration = Duration::from_millis(250);
 /// The shortest gap between two triggers: a break sooner after the last trigger is
 /// the same one bouncing. Far shorter than any take (5 samples at 100 Hz).
 pub const DEBOUNCE: Duration = Duration::from_millis(50);
+/// Data bytes on a line that has had no break are told of at most this often.
+pub const TELL_NOISE_EVERY: Duration = Duration::from_secs(10);
 /// How Linux delivers a break with `PARMRK` set; what the simulated line writes.
 pub use shapewrap::sim::trigger::BREAK_MARKER;
 
@@ -42,6 +51,38 @@ pub enum TriggerEvent {
     Pulse,
     Connected(PathBuf),
     Disconnected(String),
+    /// Data bytes on a line that has had no break: what to tell the user.
+    Noise(String),
+}
+
+/// What the trigger line has carried since it was started (over reopens).
+#[derive(Debug, Default)]
+pub struct TriggerCounters {
+    /// Breaks read.
+    pub breaks: AtomicU64,
+    /// Breaks that were triggers.
+    pub triggers: AtomicU64,
+    /// Breaks less than [`DEBOUNCE`] after the last trigger, ignored.
+    pub debounced: AtomicU64,
+    /// Data bytes (noise, or a device talking on the line): no triggers.
+    pub data: AtomicU64,
+    /// Framing or parity errors.
+    pub errors: AtomicU64,
+}
+
+impl TriggerCounters {
+    /// For the status line: "3 triggers (1 debounced), 12 data bytes, 0 framing/parity
+    /// errors".
+    pub fn summary(&self) -> String {
+        let n = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        format!(
+            "{} triggers ({} debounced), {} data bytes, {} framing/parity errors",
+            n(&self.triggers),
+            n(&self.debounced),
+            n(&self.data),
+            n(&self.errors)
+        )
+    }
 }
 
 /// Where [`BreakParser`] is in a `PARMRK` escape.
@@ -131,6 +172,7 @@ impl Debounce {
 /// The thread reading the trigger port; reopens it when it fails.
 pub struct TriggerLine {
     events: Receiver<TriggerEvent>,
+    counters: Arc<TriggerCounters>,
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
 }
@@ -139,15 +181,17 @@ impl TriggerLine {
     pub fn start(path: PathBuf) -> TriggerLine {
         let (tx, events) = crossbeam_channel::bounded(256);
         let stop = Arc::new(AtomicBool::new(false));
+        let counters = Arc::new(TriggerCounters::default());
         let thread = {
-            let stop = stop.clone();
+            let (stop, counters) = (stop.clone(), counters.clone());
             std::thread::Builder::new()
                 .name("trigger port".into())
-                .spawn(move || watch(&path, &tx, &stop))
+                .spawn(move || watch(&path, &tx, &stop, &counters))
                 .expect("spawning the trigger thread")
         };
         TriggerLine {
             events,
+            counters,
             stop,
             thread: Some(thread),
         }
@@ -155,6 +199,11 @@ impl TriggerLine {
 
     pub fn events(&self) -> &Receiver<TriggerEvent> {
         &self.events
+    }
+
+    /// What the line has carried so far.
+    pub fn counters(&self) -> &TriggerCounters {
+        &self.counters
     }
 }
 
@@ -234,9 +283,76 @@ fn is_pty(fd: std::os::fd::RawFd) -> io::Result<bool> {
     Ok(cfg!(target_os = "linux") && ((136..144).contains(&major) || major == 3))
 }
 
-fn watch(path: &Path, tx: &Sender<TriggerEvent>, stop: &AtomicBool) {
+/// The reader's count of one read's bytes, and the notice of data on a line without
+/// breaks.
+struct LineWatch<'a> {
+    path: &'a Path,
+    counters: &'a TriggerCounters,
+    debounce: Debounce,
+    /// When the noise was last told of, and the data count then.
+    noise_told: Option<(Instant, u64)>,
+}
+
+impl LineWatch<'_> {
+    /// Counts what `parser` made of a read at `now`, the breaks it completed (`breaks`)
+    /// debounced: the triggers to send, and a notice of noise if one is due.
+    fn read(
+        &mut self,
+        before: &BreakParser,
+        parser: &BreakParser,
+        breaks: u32,
+        now: Instant,
+    ) -> (u32, Option<String>) {
+        let counters = self.counters;
+        counters
+            .data
+            .fetch_add(parser.data - before.data, Ordering::Relaxed);
+        counters
+            .errors
+            .fetch_add(parser.errors - before.errors, Ordering::Relaxed);
+        let mut triggers = 0;
+        for _ in 0..breaks {
+            if self.debounce.accept(now) {
+                triggers += 1;
+                counters.triggers.fetch_add(1, Ordering::Relaxed);
+            } else {
+                counters.debounced.fetch_add(1, Ordering::Relaxed);
+            }
+            counters.breaks.fetch_add(1, Ordering::Relaxed);
+        }
+        let data = counters.data.load(Ordering::Relaxed);
+        let breakless = counters.breaks.load(Ordering::Relaxed) == 0;
+        let due = match self.noise_told {
+            None => data > 0,
+            Some((at, told)) => {
+                data > told && now.saturating_duration_since(at) >= TELL_NOISE_EVERY
+            }
+        };
+        let notice = (breakless && due).then(|| {
+            self.noise_told = Some((now, data));
+            noise_notice(self.path, data)
+        });
+        (triggers, notice)
+    }
+}
+
+/// What data bytes on a line that has had no break mean.
+pub fn noise_notice(path: &Path, data: u64) -> String {
+    format!(
+        "trigger port {}: {data} data bytes and no break — a trigger must hold the line \
+         low ≥ 10 bit times (some USB adapters deliver a break as a plain 0x00 byte)",
+        path.display()
+    )
+}
+
+fn watch(path: &Path, tx: &Sender<TriggerEvent>, stop: &AtomicBool, counters: &TriggerCounters) {
     let mut last_problem = None;
-    let mut debounce = Debounce::new(DEBOUNCE);
+    let mut line = LineWatch {
+        path,
+        counters,
+        debounce: Debounce::new(DEBOUNCE),
+        noise_told: None,
+    };
     while !stop.load(Ordering::Relaxed) {
         let mut port = match open_trigger_port(path) {
             Ok(port) => port,
@@ -259,10 +375,14 @@ fn watch(path: &Path, tx: &Sender<TriggerEvent>, stop: &AtomicBool) {
                 Ok(0) => {}
                 Ok(n) => {
                     let now = Instant::now();
-                    for _ in 0..parser.feed(&buffer[..n]) {
-                        if debounce.accept(now) {
-                            let _ = tx.send(TriggerEvent::Pulse);
-                        }
+                    let before = parser.clone();
+                    let breaks = parser.feed(&buffer[..n]);
+                    let (triggers, notice) = line.read(&before, &parser, breaks, now);
+                    for _ in 0..triggers {
+                        let _ = tx.send(TriggerEvent::Pulse);
+                    }
+                    if let Some(notice) = notice {
+                        let _ = tx.send(TriggerEvent::Noise(notice));
                     }
                 }
                 Err(e) if e.kind() == io::ErrorKind::TimedOut => {}
@@ -345,7 +465,7 @@ pub enum TriggerAction {
 pub enum TriggerError {
     #[error(
         "{}: the highest take number there is {}, the last a take can have; \
-         choose another base name or move those takes away",
+         choose another base name or move those takes away (the next trigger looks again)",
         base.display(),
         u32::MAX
     )]
@@ -398,6 +518,10 @@ impl TriggeredTakes {
                 let dir = if self.settings.append {
                     self.settings.base.clone()
                 } else {
+                    // used up: look again (the takes may have been moved away since)
+                    if self.next_number.is_none() {
+                        self.next_number = first_free_number(&self.settings.base);
+                    }
                     let Some(number) = self.next_number else {
                         let error = TriggerError::NumbersUsedUp {
                             base: self.settings.base.clone(),
@@ -595,6 +719,62 @@ mod tests {
     }
 
     #[test]
+    fn the_line_is_counted_and_noise_without_breaks_told_of_now_and_then() {
+        let counters = TriggerCounters::default();
+        let mut line = LineWatch {
+            path: Path::new("/dev/ttyS0"),
+            counters: &counters,
+            debounce: Debounce::new(DEBOUNCE),
+            noise_told: None,
+        };
+        let mut parser = BreakParser::default();
+        let mut read = |bytes: &[u8], at: Instant| {
+            let before = parser.clone();
+            let breaks = parser.feed(bytes);
+            line.read(&before, &parser, breaks, at)
+        };
+        let t = Instant::now();
+        let (triggers, notice) = read(&[0; 12], t);
+        assert_eq!(triggers, 0);
+        let notice = notice.expect("told at the first data bytes");
+        assert!(
+            notice.starts_with("trigger port /dev/ttyS0: 12 data bytes and no break")
+                && notice.contains("≥ 10 bit times")
+                && notice.contains("0x00"),
+            "{notice}"
+        );
+        // not again until TELL_NOISE_EVERY has passed, and then only if more came
+        assert_eq!(read(&[0; 3], t + TELL_NOISE_EVERY / 2), (0, None));
+        let (_, again) = read(&[0; 1], t + TELL_NOISE_EVERY);
+        assert!(again.unwrap().contains(": 16 data bytes"));
+        assert_eq!(read(&[], t + 3 * TELL_NOISE_EVERY), (0, None));
+        // a framing error, two breaks at once (one debounced), then noise: not told
+        // (the line has breaks)
+        let (triggers, notice) = read(
+            &[0xFF, 0, b'X', 0xFF, 0, 0, 0xFF, 0, 0],
+            t + 4 * TELL_NOISE_EVERY,
+        );
+        assert_eq!((triggers, notice), (1, None));
+        assert_eq!(read(&[0; 5], t + 6 * TELL_NOISE_EVERY), (0, None));
+        let n = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        assert_eq!(
+            [
+                &counters.breaks,
+                &counters.triggers,
+                &counters.debounced,
+                &counters.data,
+                &counters.errors
+            ]
+            .map(n),
+            [2, 1, 1, 21, 1]
+        );
+        assert_eq!(
+            counters.summary(),
+            "1 triggers (1 debounced), 21 data bytes, 1 framing/parity errors"
+        );
+    }
+
+    #[test]
     fn triggers_closer_than_the_gap_are_one() {
         let mut debounce = Debounce::new(DEBOUNCE);
         let t = Instant::now();
@@ -649,12 +829,27 @@ mod tests {
             machine.pulse(now),
             Some(TriggerAction::Start(dir.join("take4294967295")))
         );
+        // as the recorder makes it
+        std::fs::create_dir_all(dir.join("take4294967295")).unwrap();
         assert_eq!(machine.pulse(now), Some(TriggerAction::Stop));
         match machine.pulse(now) {
             Some(TriggerAction::Refused(why)) => assert!(why.contains("4294967295"), "{why}"),
             other => panic!("{other:?}"),
         }
         assert!(!machine.is_recording());
+        // still there: refused again; moved away: the next trigger numbers on from
+        // what is left
+        assert!(matches!(
+            machine.pulse(now),
+            Some(TriggerAction::Refused(_))
+        ));
+        std::fs::remove_dir(dir.join("take4294967295")).unwrap();
+        std::fs::remove_dir(dir.join("take4294967294")).unwrap();
+        std::fs::create_dir_all(dir.join("take12")).unwrap();
+        assert_eq!(
+            machine.pulse(now),
+            Some(TriggerAction::Start(dir.join("take13")))
+        );
         let _ = std::fs::remove_dir_all(dir);
     }
 

@@ -59,8 +59,9 @@ pub(crate) fn remote_trigger(
             .last_refused()
             .map_or(String::new(), |ip| format!(", the last from {ip}"));
         notices.write(TakeNotice(format!(
-            "remote trigger: {refused} packets refused from sources outside {}{last} \
-             (--remote-trigger-from)",
+            "remote trigger: {refused} packets refused from sources outside {}{last}; \
+             name the optical system's address or network in Output Settings › \
+             \"Remote trigger accepted from\" (or --remote-trigger-from ADDR[/PREFIX])",
             remote.trigger.allowed()
         )));
         remote.refused_told = (refused, Some(now));
@@ -146,7 +147,7 @@ pub(crate) fn serial_trigger(
             TriggerEvent::Connected(path) => {
                 notices.write(TakeNotice(format!("trigger port {} open", path.display())));
             }
-            TriggerEvent::Disconnected(problem) => {
+            TriggerEvent::Disconnected(problem) | TriggerEvent::Noise(problem) => {
                 notices.write(TakeNotice(problem));
             }
         }

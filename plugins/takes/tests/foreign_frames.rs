@@ -91,3 +91,120 @@ fn a_foreign_frame_is_skipped_and_the_tape_goes_on_recording() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A take started on a suit with `part` calibrated, frames fed by `steps`, stopped; the
+/// notices, and the take opened.
+fn record(
+    name: &str,
+    setup: impl FnOnce(&mut App, &std::path::Path),
+    before: &[(u16, usize)],
+    after: &[(u16, usize)],
+) -> (Vec<String>, Result<Take, takes::TakeError>) {
+    let dir = std::env::temp_dir().join(format!("foreign-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let take = dir.join("take");
+    let part = BodyPart::LeftArm;
+    let mut app = App::new();
+    app.add_plugins((ShapeWrapPlugin, TakesPlugin));
+    setup(&mut app, &dir);
+    let mut notices = Vec::new();
+    for (serial, sensors) in before {
+        notices.extend(feed(&mut app, part, *serial, *sensors));
+    }
+    app.world_mut()
+        .resource_mut::<Messages<TakeCommand>>()
+        .write(TakeCommand::StartRecording(take.clone()));
+    for (serial, sensors) in after {
+        notices.extend(feed(&mut app, part, *serial, *sensors));
+    }
+    assert!(
+        app.world().resource::<Takes>().is_recording(),
+        "{notices:?}"
+    );
+    app.world_mut()
+        .resource_mut::<Messages<TakeCommand>>()
+        .write(TakeCommand::Stop);
+    app.update();
+    notices.extend(
+        app.world_mut()
+            .resource_mut::<Messages<TakeNotice>>()
+            .drain()
+            .map(|n| n.0),
+    );
+    assert!(!app.world().resource::<Takes>().is_recording());
+    let opened = Take::open(&take);
+    let _ = std::fs::remove_dir_all(&dir);
+    (notices, opened)
+}
+
+/// The first frame after Start is another tape's (the tape was reconnecting when the take
+/// started): the file is the calibrated tape's all the same, and the take opens.
+#[test]
+fn a_foreign_first_frame_is_skipped_and_the_take_opens() {
+    let part = BodyPart::LeftArm;
+    let performer = SimPerformer::new(Subject::default(), 2);
+    let own = performer.calibration(part).serial;
+    let mut calibrations = Calibrations::default();
+    calibrations.0[part.index()] = Some(performer.calibration(part).clone());
+    let mut after = vec![(own + 1, 32)];
+    after.extend([(own, 32); 10]);
+    let (notices, opened) = record(
+        "first",
+        |app, _| {
+            app.insert_resource(calibrations);
+        },
+        &[],
+        &after,
+    );
+    let mut opened = opened.unwrap_or_else(|e| panic!("{e}: {notices:?}"));
+    let tape = &mut opened.tapes[0];
+    assert_eq!((tape.header().serial, tape.header().sensors), (own, 32));
+    // the 10 frames of its own, not the other tape's
+    assert_eq!(tape.len(), 10, "{notices:?}");
+    assert!(tape.scan().damaged.is_empty());
+    assert!(
+        notices
+            .iter()
+            .any(|n| n.contains("skipped") && n.contains(&(own + 1).to_string())),
+        "{notices:?}"
+    );
+    assert!(
+        notices
+            .iter()
+            .any(|n| n.contains("1 frames of another tape skipped")),
+        "the count at the end: {notices:?}"
+    );
+}
+
+/// The port's latest frame when the take started was another tape's, so the pipeline
+/// had no calibration for it: the tape is recorded once its own calibration is loaded
+/// again (copied into the take then), and the take opens.
+#[test]
+fn a_tape_calibrated_after_the_start_is_recorded_from_then() {
+    let part = BodyPart::LeftArm;
+    let performer = SimPerformer::new(Subject::default(), 2);
+    let own = performer.calibration(part).serial;
+    let calibration = performer.calibration(part).clone();
+    let mut after = vec![(own + 1, 32)];
+    after.extend([(own, 32); 10]);
+    let (notices, opened) = record(
+        "later",
+        |app, dir| {
+            let calibrations_dir = dir.join("calibrations");
+            std::fs::create_dir_all(&calibrations_dir).unwrap();
+            calibration.save(&calibrations_dir).unwrap();
+            app.insert_resource(shapewrap::CalibrationDir(Some(calibrations_dir)));
+        },
+        &[(own, 32), (own + 1, 32)],
+        &after,
+    );
+    let mut opened = opened.unwrap_or_else(|e| panic!("{e}: {notices:?}"));
+    let tape = &mut opened.tapes[0];
+    assert_eq!((tape.header().serial, tape.header().sensors), (own, 32));
+    assert_eq!(tape.len(), 10, "{notices:?}");
+    assert!(
+        notices.iter().any(|n| n.contains("not recorded")),
+        "{notices:?}"
+    );
+}

@@ -4,10 +4,10 @@
 use bevy_app::App;
 use bevy_ecs::message::Messages;
 use shapewrap::ShapeWrapPlugin;
-use std::net::UdpSocket;
+use std::net::{IpAddr, SocketAddr, UdpSocket};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
-use takes::remote::{AllowedSources, RemoteTrigger};
+use takes::remote::{AllowedSources, RemoteTrigger, SourceFilter};
 use takes::{RemoteTakes, TakeNotice, Takes, TakesPlugin};
 
 fn update_until(app: &mut App, what: &str, done: impl Fn(&App) -> bool) -> Vec<String> {
@@ -137,7 +137,10 @@ fn packets_from_a_source_not_allowed_are_refused_and_counted() {
     assert!(
         notices.iter().any(|n| n.contains("refused")
             && n.contains("127.0.0.1/32")
-            && n.contains("127.0.0.2")),
+            && n.contains("127.0.0.2")
+            // where to change it: the dialog's field, and the flag
+            && n.contains("\"Remote trigger accepted from\"")
+            && n.contains("--remote-trigger-from")),
         "{notices:?}"
     );
 
@@ -149,5 +152,93 @@ fn packets_from_a_source_not_allowed_are_refused_and_counted() {
     assert_eq!(counters.refused.load(Ordering::Relaxed), 4);
     assert_eq!(counters.duplicates.load(Ordering::Relaxed), 0);
     assert_eq!(counters.packets.load(Ordering::Relaxed), 6);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// This machine's interface addresses with their prefix lengths, as `ip -o addr` lists
+/// them (read independently of the trigger's own getifaddrs); none without `ip`.
+fn interface_addresses() -> Vec<(IpAddr, u8)> {
+    let Ok(out) = std::process::Command::new("ip")
+        .args(["-o", "addr"])
+        .output()
+    else {
+        return Vec::new();
+    };
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|line| {
+            // "4: eth0    inet 192.0.2.2/24 brd ..."
+            let mut fields = line.split_whitespace();
+            fields.find(|f| *f == "inet" || *f == "inet6")?;
+            let (address, prefix) = fields.next()?.split_once('/')?;
+            Some((address.parse().ok()?, prefix.parse().ok()?))
+        })
+        .collect()
+}
+
+#[test]
+fn by_default_every_local_address_and_subnet_is_taken_and_others_refused() {
+    let all = SourceFilter::default_for("0.0.0.0:30000".parse().unwrap());
+    let v6 = SourceFilter::default_for("[::]:30000".parse().unwrap());
+    let localhost: IpAddr = "127.0.0.1".parse().unwrap();
+    assert!(all.contains(localhost) && v6.contains(localhost), "{all}");
+    let interfaces = interface_addresses();
+    if interfaces.is_empty() {
+        eprintln!("no `ip -o addr` here: only loopback checked");
+    }
+    let in_a_subnet = |ip: IpAddr| {
+        interfaces.iter().any(|(address, prefix)| {
+            AllowedSources::new(*address, *prefix).is_ok_and(|net| net.contains(ip))
+        })
+    };
+    for (address, prefix) in &interfaces {
+        assert!(all.contains(*address), "{address} not in {all}");
+        assert!(v6.contains(*address), "{address} not in {v6}");
+        // the address's own subnet, with its real prefix
+        let subnet = AllowedSources::new(*address, *prefix).unwrap();
+        assert!(all.networks().contains(&subnet), "{subnet} not in {all}");
+        // bound to that address: its subnet and loopback
+        let one = SourceFilter::default_for(SocketAddr::new(*address, 30000));
+        assert!(one.contains(*address) && one.contains(localhost), "{one}");
+        assert!(one.networks().contains(&subnet), "{subnet} not in {one}");
+    }
+    let outside: IpAddr = "203.0.113.7".parse().unwrap();
+    if !in_a_subnet(outside) {
+        assert!(!all.contains(outside), "{all}");
+        assert!(!v6.contains(outside), "{v6}");
+    }
+}
+
+/// Bound to every address (as for an optical system's broadcasts), a packet from this
+/// host's own LAN address starts a take by default.
+#[test]
+fn bound_to_every_address_a_lan_source_is_taken_by_default() {
+    let Some(lan) = interface_addresses()
+        .into_iter()
+        .map(|(address, _)| address)
+        .find(|a| a.is_ipv4() && !a.is_loopback())
+    else {
+        eprintln!("no IPv4 LAN address here: nothing to check");
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("remote-lan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let trigger = RemoteTrigger::start("0.0.0.0:0".parse().unwrap(), None).unwrap();
+    let to = SocketAddr::new(lan, trigger.address().port());
+    let mut app = App::new();
+    app.add_plugins((ShapeWrapPlugin, TakesPlugin))
+        .insert_resource(RemoteTakes::new(trigger, dir.clone()));
+    let optical = UdpSocket::bind(SocketAddr::new(lan, 0)).unwrap();
+    optical
+        .send_to(
+            br#"<CaptureStart><Name VALUE="lan"/><PacketID VALUE="1"/></CaptureStart>"#,
+            to,
+        )
+        .unwrap();
+    update_until(&mut app, "the LAN source's start", |app| {
+        app.world().resource::<Takes>().is_recording()
+    });
+    assert_eq!(app.world().resource::<RemoteTakes>().refused(), 0);
+    assert!(dir.join("lan").join("take.toml").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,8 +9,11 @@ use shapewrap::reader::{ReaderEvent, ReceivedFrame};
 use shapewrap::sim::{SimPerformer, SimTriggerLine};
 use shapewrap::{BodyPart, Calibrations, FedEvents, ShapeWrapPlugin, Subject};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
-use takes::trigger::{StopRules, TriggerLine, TriggerSettings, TriggeredTakes, DEBOUNCE};
+use takes::trigger::{
+    StopRules, TriggerCounters, TriggerLine, TriggerSettings, TriggeredTakes, DEBOUNCE,
+};
 use takes::{SerialTrigger, Take, TakeClosed, TakeNotice, TakePlayer, Takes, TakesPlugin};
 
 const TAPES: [BodyPart; 2] = [BodyPart::LeftArm, BodyPart::Back];
@@ -23,7 +26,8 @@ struct Rig {
     serials: [u16; 2],
     notices: Vec<String>,
     closed: Vec<PathBuf>,
-    last_pulse: Option<Instant>,
+    /// Breaks written to the line so far.
+    breaks: u64,
 }
 
 impl Rig {
@@ -61,7 +65,7 @@ impl Rig {
             serials,
             notices: Vec::new(),
             closed: Vec::new(),
-            last_pulse: None,
+            breaks: 0,
         };
         rig.until("the trigger port opens", |r| {
             r.notices
@@ -123,15 +127,34 @@ impl Rig {
         self.app.world().resource::<Takes>().is_recording()
     }
 
-    /// A break, at least the debounce gap after the last one (as any real trigger is).
+    /// The trigger line's counters.
+    fn counter(&self, which: fn(&TriggerCounters) -> &std::sync::atomic::AtomicU64) -> u64 {
+        let trigger = self.app.world().resource::<SerialTrigger>();
+        which(trigger.line.as_ref().unwrap().counters()).load(Ordering::Relaxed)
+    }
+
+    /// Breaks written at once, in one write (a bouncing contact when more than one).
+    fn breaks(&mut self, n: u64) {
+        let markers = takes::trigger::BREAK_MARKER.repeat(n as usize);
+        self.line.noise(&markers).unwrap();
+        self.breaks += n;
+    }
+
+    /// A break, well past the debounce gap after the last one (as any real trigger is).
+    /// The gap is timed from when the reader read the last break, so it is waited for
+    /// from when the reader has read them all, however late that is on a loaded machine.
     fn pulse(&mut self) {
-        if let Some(last) = self.last_pulse {
-            while last.elapsed() <= DEBOUNCE {
+        if self.breaks > 0 {
+            let written = self.breaks;
+            self.until("the reader reads the breaks written", |r| {
+                r.counter(|c| &c.breaks) >= written
+            });
+            let read = Instant::now();
+            while read.elapsed() <= 3 * DEBOUNCE {
                 self.update();
             }
         }
-        self.line.pulse().unwrap();
-        self.last_pulse = Some(Instant::now());
+        self.breaks(1);
     }
 
     fn pulse_and_start(&mut self) {
@@ -288,10 +311,7 @@ fn line_noise_is_not_a_trigger() {
 fn a_burst_of_breaks_within_the_debounce_gap_is_one_trigger() {
     let mut rig = Rig::new("bounce", StopRules::SECOND_PULSE, false);
     // a bouncing contact: five breaks at once
-    for _ in 0..5 {
-        rig.line.pulse().unwrap();
-    }
-    rig.last_pulse = Some(Instant::now());
+    rig.breaks(5);
     rig.until("recording starts", Rig::recording);
     for _ in 0..10 {
         rig.update();
@@ -303,6 +323,47 @@ fn a_burst_of_breaks_within_the_debounce_gap_is_one_trigger() {
     rig.until("the second trigger stops it", |r| !r.recording());
     assert_eq!(rig.closed, vec![rig.take("shot1")]);
     assert!(!rig.take("shot2").exists());
+    assert_eq!(rig.counter(|c| &c.breaks), 6);
+    assert_eq!(rig.counter(|c| &c.triggers), 2);
+    assert_eq!(rig.counter(|c| &c.debounced), 4);
+}
+
+#[test]
+fn nul_bytes_alone_are_told_of_and_start_no_take() {
+    let mut rig = Rig::new("nul-only", StopRules::SECOND_PULSE, false);
+    // an adapter that delivers each break as a plain 0x00 byte
+    rig.line.noise(&[0; 12]).unwrap();
+    rig.until("the noise is told of", |r| {
+        r.notices
+            .iter()
+            .any(|n| n.contains("data bytes and no break"))
+    });
+    rig.until("the reader counts all 12", |r| r.counter(|c| &c.data) == 12);
+    for _ in 0..20 {
+        rig.update();
+    }
+    let told: Vec<_> = rig
+        .notices
+        .iter()
+        .filter(|n| n.contains("data bytes and no break"))
+        .collect();
+    assert_eq!(told.len(), 1, "rate-limited: {:?}", rig.notices);
+    let path = rig.line.path().display().to_string();
+    assert!(
+        told[0].starts_with(&format!("trigger port {path}: "))
+            && told[0].contains("a trigger must hold the line low ≥ 10 bit times")
+            && told[0].contains("some USB adapters deliver a break as a plain 0x00 byte"),
+        "{told:?}"
+    );
+    assert!(!rig.recording(), "{:?}", rig.notices);
+    assert!(rig.closed.is_empty());
+    assert!(!rig.take("shot1").exists());
+    let trigger = rig.app.world().resource::<SerialTrigger>();
+    let summary = trigger.line.as_ref().unwrap().counters().summary();
+    assert_eq!(
+        summary,
+        "0 triggers (0 debounced), 12 data bytes, 0 framing/parity errors"
+    );
 }
 
 #[test]
