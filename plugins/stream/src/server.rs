@@ -219,6 +219,8 @@ impl Clients {
 struct Budget {
     bytes: f64,
     since: Instant,
+    /// Where the next sample's datagrams start among the host's clients.
+    next_client: usize,
 }
 
 impl Budget {
@@ -226,6 +228,7 @@ impl Budget {
         Budget {
             bytes: cap as f64,
             since: now,
+            next_client: 0,
         }
     }
 
@@ -355,9 +358,15 @@ impl OutputServer {
                         let budget = budgets.touch(*ip, || Budget::full(cap, now));
                         let allowed = budget.take(ports.len(), line.len(), cap, now);
                         throttled += (ports.len() - allowed) as u64;
+                        // the datagrams the cap allows go round the host's clients,
+                        // rather than always to the same ones
+                        let start = budget.next_client % ports.len().max(1);
+                        budget.next_client = start + allowed;
                         targets.extend(
                             ports
                                 .keys()
+                                .cycle()
+                                .skip(start)
                                 .take(allowed)
                                 .map(|&port| SocketAddrV4::new(*ip, port)),
                         );

@@ -590,6 +590,30 @@ fn the_bytes_a_second_to_one_host_are_capped_and_each_host_has_its_own_cap() {
 }
 
 #[test]
+fn what_a_hosts_byte_cap_lets_through_goes_round_its_clients() {
+    // a second's worth (4 lines of 1,000 bytes) at once, then one line every 100 ms
+    let server = server(ServerConfig {
+        max_bytes_per_host: Some(4_000),
+        ..ServerConfig::default()
+    });
+    let clients = streaming_clients(&server, 4);
+    for k in 0..200 {
+        let mut line = format!("line {k} ").into_bytes();
+        line.resize(999, b'.');
+        line.push(b'\n');
+        server.publish(line);
+        // samples at about 200 Hz, so that most find room for one line or none
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let each: Vec<usize> = clients.iter().map(|s| drain(s).len()).collect();
+    let (least, most) = (each.iter().min().unwrap(), each.iter().max().unwrap());
+    assert!(
+        each.iter().sum::<usize>() >= 6 && most - least <= 1,
+        "{each:?} lines to four clients of one host"
+    );
+}
+
+#[test]
 fn answers_to_requests_per_sample_are_capped_too() {
     let server = server(ServerConfig {
         per_sample: true,
