@@ -371,19 +371,7 @@ fn fuzz_gltf_rig_long() {
 // ---- bone maps ----
 
 fn scratch_file(test: &str) -> PathBuf {
-    let shm = Path::new("/dev/shm");
-    let base = if shm.is_dir() {
-        shm.to_path_buf()
-    } else {
-        std::env::temp_dir()
-    };
-    let dir = base.join(format!(
-        "shapestudio-fuzz-{test}-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&dir).expect("a scratch folder");
-    dir.join("character.bonemap.toml")
+    support::scratch(test).join("character.bonemap.toml")
 }
 
 fn bone_map_text() -> impl Strategy<Value = String> {

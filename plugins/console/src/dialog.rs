@@ -205,21 +205,21 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
 fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
     let mut changed = false;
     let loopback = s.server_address.ip().to_canonical().is_loopback();
-    changed |= optional_cap(
+    changed |= optional_number(
         ui,
         &mut s.max_clients_per_host,
         "Clients per host at most",
         "",
         stream::server::DEFAULT_CLIENTS_PER_HOST,
-        1,
+        1..=usize::MAX,
     );
-    changed |= optional_cap(
+    changed |= optional_number(
         ui,
         &mut s.max_bytes_per_host,
         "Bytes per second per host at most",
         "B/s",
         stream::server::DEFAULT_BYTES_PER_HOST,
-        crate::settings::MIN_BYTES_PER_HOST,
+        crate::settings::MIN_BYTES_PER_HOST..=u64::MAX,
     );
     if s.max_clients_per_host.is_none() || s.max_bytes_per_host.is_none() {
         explanation(
@@ -272,33 +272,6 @@ pub fn explanation(ui: &mut Ui, text: impl Into<String>) {
     });
 }
 
-/// A cap that is off (the default for the bind address) or a number from `min` up.
-fn optional_cap<T>(
-    ui: &mut Ui,
-    value: &mut Option<T>,
-    label: &str,
-    unit: &str,
-    default: T,
-    min: T,
-) -> bool
-where
-    T: egui::emath::Numeric,
-{
-    let mut changed = false;
-    ui.horizontal(|ui| {
-        let mut on = value.is_some();
-        if ui.checkbox(&mut on, label).changed() {
-            *value = on.then_some(value.unwrap_or(default));
-            changed = true;
-        }
-        if let Some(number) = value {
-            changed |= ui.add(DragValue::new(number).range(min..=T::MAX)).changed();
-            ui.label(unit);
-        }
-    });
-    changed
-}
-
 /// The server's IP address and port, edited as text and taken once it parses.
 fn address_field(ui: &mut Ui, address: &mut SocketAddr) -> bool {
     let id = ui.id().with("server address");
@@ -324,7 +297,8 @@ fn address_field(ui: &mut Ui, address: &mut SocketAddr) -> bool {
     changed
 }
 
-/// A "stop after N" option: a box, and the number when it is checked.
+/// An optional number (a "stop after N" rule, a cap): a box, and the number when it is
+/// checked.
 fn optional_number<T>(
     ui: &mut Ui,
     value: &mut Option<T>,

@@ -16,19 +16,7 @@ use std::path::{Path, PathBuf};
 use support::{bound, bounded, fuzz, long_cases, mutate_text, mutations};
 
 fn scratch_file(test: &str) -> PathBuf {
-    let shm = Path::new("/dev/shm");
-    let base = if shm.is_dir() {
-        shm.to_path_buf()
-    } else {
-        std::env::temp_dir()
-    };
-    let dir = base.join(format!(
-        "shapestudio-fuzz-{test}-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&dir).expect("a scratch folder");
-    dir.join("output-settings.toml")
+    support::scratch(test).join("output-settings.toml")
 }
 
 /// Every option's key (`trigger.FIELD` for the triggered ones), from the settings

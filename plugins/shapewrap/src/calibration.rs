@@ -337,11 +337,15 @@ impl TapeCalibration {
 
     /// Loads `tape-<serial>.toml` from `dir`.
     pub fn load_for(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
-        let path = dir.join(Self::file_name(serial));
-        let calibration = Self::load(&path)?;
+        Self::load_of_tape(&dir.join(Self::file_name(serial)), serial)
+    }
+
+    /// Loads `path`, which must be tape `serial`'s calibration.
+    fn load_of_tape(path: &Path, serial: u16) -> Result<Self, CalibrationError> {
+        let calibration = Self::load(path)?;
         if calibration.serial != serial {
             return Err(CalibrationError::Invalid {
-                path,
+                path: path.to_owned(),
                 reason: format!("it is for tape {}, not {serial}", calibration.serial),
             });
         }
@@ -357,28 +361,13 @@ impl TapeCalibration {
     /// Keeps this calibration, the one about to be replaced, as
     /// `dir/tape-<serial>.toml.previous`, so that the user can go back to it.
     pub fn save_previous(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
-        let path = dir.join(Self::previous_file_name(self.serial));
-        crate::durable::replace_file(&path, self.to_toml().as_bytes()).map_err(|source| {
-            CalibrationError::Write {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        Ok(path)
+        self.save_as(dir.join(Self::previous_file_name(self.serial)))
     }
 
     /// The calibration [`Self::save_previous`] kept for tape `serial`, checked as any
     /// calibration file is.
     pub fn load_previous(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
-        let path = dir.join(Self::previous_file_name(serial));
-        let calibration = Self::load(&path)?;
-        if calibration.serial != serial {
-            return Err(CalibrationError::Invalid {
-                path,
-                reason: format!("it is for tape {}, not {serial}", calibration.serial),
-            });
-        }
-        Ok(calibration)
+        Self::load_of_tape(&dir.join(Self::previous_file_name(serial)), serial)
     }
 
     /// Saves to `dir/tape-<serial>.toml`, through a temporary file forced to disk before
@@ -386,13 +375,18 @@ impl TapeCalibration {
     /// half a calibration behind.
     pub fn save(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
         let path = dir.join(Self::file_name(self.serial));
-        let write = |e| CalibrationError::Write {
-            path: path.clone(),
-            source: e,
-        };
-        std::fs::create_dir_all(dir).map_err(write)?;
-        crate::durable::replace_file(&path, self.to_toml().as_bytes()).map_err(write)?;
-        Ok(path)
+        if let Err(source) = std::fs::create_dir_all(dir) {
+            return Err(CalibrationError::Write { path, source });
+        }
+        self.save_as(path)
+    }
+
+    /// Writes this calibration to `path`, durably (see [`Self::save`]).
+    fn save_as(&self, path: PathBuf) -> Result<PathBuf, CalibrationError> {
+        match crate::durable::replace_file(&path, self.to_toml().as_bytes()) {
+            Ok(()) => Ok(path),
+            Err(source) => Err(CalibrationError::Write { path, source }),
+        }
     }
 }
 

@@ -130,6 +130,20 @@ impl Subject {
             path: path.to_owned(),
             reason: e.message().to_owned(),
         })?;
+        match subject.problem() {
+            Some(reason) => Err(SubjectError::Invalid {
+                path: path.to_owned(),
+                reason,
+            }),
+            None => Ok(subject),
+        }
+    }
+
+    /// What makes this subject unusable (a length out of range, a glove geometry that
+    /// is not a number), if anything: the check a subject file gets, for subjects that
+    /// come from elsewhere (a take's `take.toml`).
+    pub fn problem(&self) -> Option<String> {
+        let subject = self;
         let lengths = [
             ("hip_width", subject.hip_width),
             ("shoulder_width", subject.shoulder_width),
@@ -154,10 +168,9 @@ impl Subject {
             .chain(bones.map(|b| ("hand_geometry.bones", *b)))
             .find(|(_, v)| !(v.is_finite() && *v > 0.0 && *v < 3000.0))
         {
-            return Err(SubjectError::Invalid {
-                path: path.to_owned(),
-                reason: format!("{field} is {value} mm (a length is above 0 and below 3000)"),
-            });
+            return Some(format!(
+                "{field} is {value} mm (a length is above 0 and below 3000)"
+            ));
         }
         // the glove's digit bases (mm) and splay angles (degrees): a NaN or a huge value
         // would reach every finger joint
@@ -168,12 +181,11 @@ impl Subject {
             .chain(bases)
             .find(|(_, v)| !(v.is_finite() && v.abs() <= 1000.0))
         {
-            return Err(SubjectError::Invalid {
-                path: path.to_owned(),
-                reason: format!("hand_geometry.{field} has {value} (finite, within ±1000)"),
-            });
+            return Some(format!(
+                "hand_geometry.{field} has {value} (finite, within ±1000)"
+            ));
         }
-        Ok(subject)
+        None
     }
 
     pub fn load(path: &Path) -> Result<Self, SubjectError> {

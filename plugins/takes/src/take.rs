@@ -81,14 +81,10 @@ impl TakeMeta {
                 INTERVAL.end()
             )));
         }
-        // the subject as a subject file is checked, through the same code
-        let text = toml::to_string(&self.subject).map_err(|e| invalid(format!("subject: {e}")))?;
-        Subject::from_toml(&text, path).map_err(|e| match e {
-            shapewrap::subject::SubjectError::Invalid { reason, .. } => {
-                invalid(format!("subject: {reason}"))
-            }
-            other => invalid(format!("subject: {other}")),
-        })?;
+        // the subject gets the check a subject file gets
+        if let Some(reason) = self.subject.problem() {
+            return Err(invalid(format!("subject: {reason}")));
+        }
         let mut seen = Vec::new();
         for homing in &self.homing {
             let Some(part) = BodyPart::from_name(&homing.part) else {

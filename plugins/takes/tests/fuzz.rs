@@ -16,28 +16,13 @@ use proptest::prelude::*;
 use shapewrap::body::regions_needed;
 use shapewrap::calibration::RegionCalibration;
 use shapewrap::{BodyPart, Subject, TapeCalibration};
-use std::path::{Path, PathBuf};
-use support::{bound, bounded, fuzz, long_cases, mutate, mutate_text, mutations, Mutation};
+use std::path::Path;
+use support::{
+    bound, bounded, fuzz, long_cases, mutate, mutate_text, mutations, scratch, Mutation,
+};
 use takes::remote::{parse_packet, take_folder_name, AllowedSources, RemoteCapture};
 use takes::take::{rsd_path, HomingCounts, META_FILE};
 use takes::{RsdError, RsdReader, Take, TakeMeta};
-
-/// Where this thread's input files go: in memory where the machine has a tmpfs.
-fn scratch(test: &str) -> PathBuf {
-    let shm = Path::new("/dev/shm");
-    let base = if shm.is_dir() {
-        shm.to_path_buf()
-    } else {
-        std::env::temp_dir()
-    };
-    let dir = base.join(format!(
-        "shapestudio-fuzz-{test}-{}-{:?}",
-        std::process::id(),
-        std::thread::current().id()
-    ));
-    std::fs::create_dir_all(&dir).expect("a scratch folder");
-    dir
-}
 
 // ---- `.rsd` files, written here from the format's table (rsd.rs) ----
 

@@ -267,9 +267,16 @@ pub fn mutate_text(text: &str, mutations: &[Mutation]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
-/// A scratch folder for this thread's inputs that must be files, under the temp folder.
+/// A scratch folder for this thread's inputs that must be files: in memory where the
+/// machine has a tmpfs, else under the temp folder.
 pub fn scratch(test: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!(
+    let shm = std::path::Path::new("/dev/shm");
+    let base = if shm.is_dir() {
+        shm.to_path_buf()
+    } else {
+        std::env::temp_dir()
+    };
+    let dir = base.join(format!(
         "shapestudio-fuzz-{test}-{}-{:?}",
         std::process::id(),
         std::thread::current().id()
