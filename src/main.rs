@@ -2,10 +2,10 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
+use export::Format;
 use shapestudio::app::{self, LiveOptions, Source, StreamOptions, TriggerOptions};
 use shapestudio::offline::{
-    export_simulated, export_take, stop_flag, AutoExport, JointFiles, JointFormat, SimExport,
-    TakeExport,
+    export_simulated, export_take, stop_flag, AutoExport, JointFiles, SimExport, TakeExport,
 };
 use shapestudio::studio::screenshots::ScreenshotScript;
 use shapestudio::studio::StudioOptions;
@@ -14,7 +14,7 @@ use shapewrap::sim::{Motion, SimConfig, SimSuit, SimTriggerLine};
 use shapewrap::{BodyPart, Joint, Subject};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use stream::{ServerConfig, StreamFormat};
+use stream::ServerConfig;
 use takes::remote::AllowedSources;
 use takes::trigger::{StopRules, TriggerSettings};
 
@@ -83,19 +83,21 @@ struct FileArgs {
 
 impl FileArgs {
     fn files(&self) -> JointFiles {
-        JointFiles {
-            bvh: self.bvh.clone(),
-            c3d: self.c3d.clone(),
-            gpo: self.gpo.clone(),
-            mobu: self.mobu.clone(),
-            pbt: self.pbt.clone(),
-            toes: self.toes,
-            delimiter: if self.comma {
+        JointFiles::new(
+            [
+                (Format::Bvh, self.bvh.clone()),
+                (Format::C3d, self.c3d.clone()),
+                (Format::Gpo, self.gpo.clone()),
+                (Format::Mobu, self.mobu.clone()),
+                (Format::Pbt, self.pbt.clone()),
+            ],
+            self.toes,
+            if self.comma {
                 export::Delimiter::Comma
             } else {
                 export::Delimiter::Space
             },
-        }
+        )
     }
 }
 
@@ -159,8 +161,8 @@ struct TriggerArgs {
     base: PathBuf,
     /// After each take closes, write its joint data in this format into its folder
     /// (gpo, bvh, c3d, mobu, pbt); repeat for more. --toes and --comma apply.
-    #[arg(long = "export", value_name = "FORMAT", value_parser = parse_format)]
-    export: Vec<JointFormat>,
+    #[arg(long = "export", value_name = "FORMAT", value_enum)]
+    export: Vec<Format>,
     #[command(flatten)]
     live: LiveArgs,
 }
@@ -172,7 +174,7 @@ struct ServeArgs {
     bind: std::net::SocketAddr,
     /// The lines sent: gpo (Global Position and Orientation) or mobu (MotionBuilder).
     #[arg(long, default_value = "gpo", value_parser = parse_stream_format)]
-    format: StreamFormat,
+    format: Format,
     /// Each request is answered with the latest sample (otherwise one request starts a
     /// stream: see --client-timeout).
     #[arg(long)]
@@ -526,17 +528,16 @@ fn parse_part(text: &str) -> Result<BodyPart, String> {
     })
 }
 
-fn parse_stream_format(text: &str) -> Result<StreamFormat, String> {
-    match text {
-        "gpo" => Ok(StreamFormat::Gpo),
-        "mobu" => Ok(StreamFormat::Mobu),
-        _ => Err(format!("`{text}` is not a stream format (gpo or mobu)")),
-    }
-}
-
-fn parse_format(text: &str) -> Result<JointFormat, String> {
-    JointFormat::from_name(text)
-        .ok_or_else(|| format!("`{text}` is not a format (gpo, bvh, c3d, mobu, pbt)"))
+/// `serve --format`: a [`Format`]'s name (through its `ValueEnum`), refused unless the
+/// output server can send it.
+fn parse_stream_format(text: &str) -> Result<Format, String> {
+    let format = <Format as clap::ValueEnum>::from_str(text, false).map_err(|_| {
+        format!(
+            "`{text}` is not a stream format ({})",
+            Format::streamed_names()
+        )
+    })?;
+    stream::streamed(format).map_err(|e| e.to_string())
 }
 
 fn parse_motion(text: &str) -> Result<Motion, String> {
@@ -661,53 +662,31 @@ fn serve(args: ServeArgs) -> Result<()> {
 }
 
 fn listen(args: ListenArgs) -> Result<()> {
-    use std::io::Write;
-    let socket = std::net::UdpSocket::bind(args.listen)
-        .with_context(|| format!("cannot listen on {}", args.listen))?;
-    let std::net::SocketAddr::V4(own) = socket.local_addr()? else {
-        bail!("the output server speaks IPv4 only");
-    };
-    socket.set_read_timeout(Some(Duration::from_millis(50)))?;
-    let request = stream::encode_request(own);
-    let mut out: Box<dyn Write> = match &args.out {
+    use stream::{Asking, ListenOptions, Listener};
+    let listener = Listener::bind(ListenOptions {
+        server: args.server,
+        listen: args.listen,
+        // in range: parse_rate, parse_renew, parse_seconds
+        asking: match args.per_sample {
+            Some(hz) => Asking::PerSample {
+                every: Duration::from_secs_f64(1.0 / hz),
+            },
+            None => Asking::Continuous {
+                renew: Duration::from_secs_f64(args.renew),
+            },
+        },
+        count: args.count,
+        duration: args.seconds.map(Duration::from_secs_f64),
+    })?;
+    let out: Box<dyn std::io::Write> = match &args.out {
         Some(path) => Box::new(std::io::BufWriter::new(
             std::fs::File::create(path)
                 .with_context(|| format!("cannot create {}", path.display()))?,
         )),
         None => Box::new(std::io::stdout().lock()),
     };
-    eprintln!("asking {} for data at {own}", args.server);
-    let every = match args.per_sample {
-        // in range: parse_rate, parse_renew
-        Some(hz) => Duration::from_secs_f64(1.0 / hz),
-        None => Duration::from_secs_f64(args.renew),
-    };
-    let started = Instant::now();
-    let mut next_request = started;
-    let mut lines = 0u64;
-    let mut buffer = vec![0u8; 65_536];
-    let interrupted = app::interrupted_flag();
-    loop {
-        if args.count.is_some_and(|n| lines >= n)
-            || args
-                .seconds
-                .is_some_and(|s| started.elapsed().as_secs_f64() >= s)
-            || interrupted.load(std::sync::atomic::Ordering::Relaxed)
-        {
-            break;
-        }
-        if Instant::now() >= next_request {
-            socket
-                .send_to(&request, args.server)
-                .with_context(|| format!("cannot reach {}", args.server))?;
-            next_request += every;
-        }
-        if let Ok((len, _)) = socket.recv_from(&mut buffer) {
-            out.write_all(&buffer[..len])?;
-            lines += 1;
-        }
-    }
-    out.flush()?;
+    eprintln!("asking {} for data at {}", args.server, listener.address());
+    let lines = listener.run(out, &app::interrupted_flag())?;
     eprintln!("{lines} lines");
     Ok(())
 }

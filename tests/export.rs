@@ -1,6 +1,7 @@
 //! `shapestudio export` as a user runs it, read back against the simulator's truth.
 
-use export::gpo::{from_roll_pitch_yaw, GpoItem, GpoLayout};
+use export::gpo::{GpoItem, GpoLayout};
+use shapewrap::conventions::from_roll_pitch_yaw;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyPart, Subject};
 use std::process::Command;

@@ -5,9 +5,8 @@
 
 use crate::app::Session;
 use crate::settings::OutputSettings;
-use avatar::inspect::JointSample;
-use avatar::{InspectPlugin, JointInspector};
 use bevy::prelude::*;
+use capture::inspect::{InspectPlugin, JointInspector, JointSample};
 use console::panels::{CalibrationPhase, PlaybackView, TransportView};
 use crossbeam_channel::{Receiver, Sender};
 use shapewrap::{
@@ -169,9 +168,9 @@ fn publish_view(
     }
     let notices = suit_notices
         .read()
-        .map(|n| n.0.clone())
-        .chain(take_notices.read().map(|n| n.0.clone()))
-        .chain(stream_notices.read().map(|n| n.0.clone()));
+        .map(|n| n.to_string())
+        .chain(take_notices.read().map(|n| n.to_string()))
+        .chain(stream_notices.read().map(|n| n.to_string()));
     let shown = &mut view.status;
     for notice in notices {
         if shown.notices.len() == NOTICES {

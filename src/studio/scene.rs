@@ -3,16 +3,18 @@
 //! drawn over the mannequin, and a pick proxy on each joint.
 
 use super::link::{StudioCommand, StudioLink};
-use avatar::mannequin::{gltf_point, tape_lines};
-use avatar::plugin::mirror_point;
+use avatar::mannequin::tape_lines;
+use avatar::mirror::mirror_point;
 use avatar::retarget::{BoneMap, Retarget, Rig};
-use avatar::{Avatar, JointInspector, OnJoint};
+use avatar::space::gltf_point;
+use avatar::{Avatar, OnJoint};
 use bevy::camera::visibility::RenderLayers;
 use bevy::camera::CameraOutputMode;
 use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll};
 use bevy::prelude::*;
 use bevy::render::render_resource::BlendState;
 use bevy_egui::PrimaryEguiContext;
+use capture::inspect::JointInspector;
 use shapewrap::{BodyPart, BodyPose, Joint};
 use std::path::PathBuf;
 

@@ -6,7 +6,6 @@
 
 use super::scene::{JointProxy, Mannequin, OrbitCamera};
 use super::ui::Shown;
-use avatar::JointInspector;
 use avatar::{Avatar, AvatarBones};
 use bevy::camera::NormalizedRenderTarget;
 use bevy::diagnostic::FrameCount;
@@ -14,6 +13,7 @@ use bevy::picking::pointer::{Location, PointerAction, PointerButton, PointerId, 
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{save_to_disk, Screenshot, ScreenshotCaptured};
 use bevy::window::{PrimaryWindow, WindowRef};
+use capture::inspect::JointInspector;
 use console::panels::CalibrationPhase;
 use shapewrap::Joint;
 use std::path::PathBuf;

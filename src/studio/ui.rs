@@ -7,9 +7,9 @@ use crate::offline::{export_stoppable, RunningExport};
 use crate::settings::take_export;
 use avatar::retarget::Retarget;
 use avatar::Avatar;
-use avatar::JointInspector;
 use bevy::prelude::*;
 use bevy_egui::{egui, EguiContexts};
+use capture::inspect::JointInspector;
 use console::dialog::SettingsDialog;
 use console::panels::BoneMapAction;
 use console::panels::{self, CalibrationAction, ExportShown, TakeEntry, TakesAction};
@@ -271,6 +271,22 @@ fn exactly_its_room(ui: &mut egui::Ui, add: impl FnOnce(&mut egui::Ui)) {
     ui.allocate_rect(room, egui::Sense::hover());
 }
 
+/// What the joint panel shows of the inspector (the console takes plain data).
+fn joint_view(inspector: &JointInspector) -> panels::JointView {
+    panels::JointView {
+        joint: inspector.joint(),
+        latest: inspector.current().map(|s| panels::JointValues {
+            position: s.position,
+            angles: s.angles,
+        }),
+        track: inspector
+            .history()
+            .map(|s| (s.time_s, s.position))
+            .collect(),
+        span_s: inspector.span.as_secs_f32(),
+    }
+}
+
 /// The Suit panel: the tapes, the calibration, the inspected joint, the output server
 /// and the notices.
 fn suit_section(
@@ -312,7 +328,7 @@ fn suit_section(
             // the sphere clicked sits where the mirror shows this joint: its own side's
             ui.weak("mirrored: the performer's joint, shown on the other side");
         }
-        panels::joint_panel(ui, inspector);
+        panels::joint_panel(ui, &joint_view(inspector));
     }
     if let Some(stream) = &capture.stream {
         ui.label(format!("output server:{stream}"));

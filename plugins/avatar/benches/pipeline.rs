@@ -22,7 +22,7 @@ use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, Calibrations, FedEvents, ShapeWrapPlugin, Subject};
 use std::io;
 use std::time::{Duration, Instant};
-use stream::{OutputServer, OutputStream, ServerConfig, StreamFormat, StreamPlugin};
+use stream::{OutputServer, OutputStream, ServerConfig, StreamPlugin};
 
 /// A BVH sink that keeps nothing (BVH needs to seek back for its frame count).
 #[derive(Default)]
@@ -92,12 +92,13 @@ fn pipeline(c: &mut Criterion) {
     .unwrap();
     let stream = OutputStream::new(
         server,
-        StreamFormat::Gpo,
+        export::Format::Gpo,
         &BodyPart::ALL,
         &model,
         Delimiter::Space,
         100.0,
-    );
+    )
+    .expect("GPO is streamed");
     let rig = Rig::from_gltf(&Character::mannequin().glb(&model)).unwrap();
     let avatar = Avatar::new(
         Retarget::new(rig.clone(), &BoneMap::mannequin(), &model),

@@ -4,29 +4,26 @@
 //! in an A-pose and at another size. Made by a program, not drawn by hand, so that they
 //! always match the skeleton.
 //!
-//! glTF's frame: right-handed, X to the character's left, Y up, Z forward, metres. A
-//! bone's translation is its T-pose offset from its parent; the mannequin's bind pose is
-//! the T-pose (arms out to the sides, palms down), with every joint's rotation the
-//! identity; an A-pose character has its upper arms turned down at the shoulders.
+//! In glTF's frame ([`crate::space`]): right-handed, X to the character's left, Y up,
+//! Z forward, metres. A bone's translation is its T-pose offset from its parent; the
+//! mannequin's bind pose is the T-pose (arms out to the sides, palms down), with every
+//! joint's rotation the identity; an A-pose character has its upper arms turned down at
+//! the shoulders.
 //! Each bone is an eight-sided tube from its joint to each child joint, skinned to the
 //! joint; near the joint its vertices share their weight with the parent bone, so that
 //! elbows and knees bend smoothly.
 
-use crate::plugin::mirror_point;
-use export::bvh::t_pose;
+use crate::mirror::mirror_point;
+use crate::space::gltf_point;
 use glam::{Mat4, Quat, Vec3};
 use serde_json::json;
 use shapewrap::body::forward_kinematics;
+use shapewrap::conventions::t_pose;
 use shapewrap::skeleton::JOINT_COUNT;
 use shapewrap::{BodyModel, BodyPart, BodyPose, Joint};
 
 /// Sides of each bone's tube.
 const SIDES: usize = 8;
-
-/// A point from our frame (mm: X forward, Y up, Z right) to glTF's (m).
-pub fn gltf_point(p: Vec3) -> Vec3 {
-    Vec3::new(-p.z, p.y, p.x) / 1000.0
-}
 
 /// Each present tape's fibre, as drawn over a character standing at the origin (glTF's
 /// frame, m): the solved shape from the joint it is clamped to, beside the bones it

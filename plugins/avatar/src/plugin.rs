@@ -5,13 +5,14 @@
 //! performer's. In mirror mode the pose is first mirrored: left and right swapped, as
 //! the performer sees themselves in a mirror.
 
-use crate::mannequin::gltf_point;
+use crate::mirror::{counterpart, mirror};
 use crate::retarget::{Retarget, Rig};
+use crate::space::gltf_point;
 use bevy_app::{App, Plugin, PostUpdate};
 use bevy_ecs::prelude::*;
 use bevy_transform::prelude::*;
 use bevy_transform::TransformSystems;
-use glam::{Quat, Vec3};
+use glam::Quat;
 use shapewrap::{BodyPose, Joint};
 
 /// A character following the pose.
@@ -195,40 +196,4 @@ fn drive_avatars(
             }
         }
     }
-}
-
-/// The pose as seen in a mirror: reflected through the performer's own plane of
-/// symmetry (our Z, to the right, turned round) with left and right swapped.
-pub fn mirror(pose: &BodyPose) -> BodyPose {
-    let mut out = pose.clone();
-    for joint in Joint::ALL {
-        let other = counterpart(*joint).index();
-        let q: Quat = pose.rotations[other];
-        out.positions[joint.index()] = mirror_point(pose.positions[other]);
-        // a reflection through the XY plane turns a rotation's axis by −M and keeps its angle
-        out.rotations[joint.index()] = Quat::from_xyzw(-q.x, -q.y, q.z, q.w);
-    }
-    out
-}
-
-/// A point (our frame) reflected through the performer's plane of symmetry, as mirror
-/// mode shows it.
-pub fn mirror_point(p: Vec3) -> Vec3 {
-    Vec3::new(p.x, p.y, -p.z)
-}
-
-/// The same joint on the other side (itself on the midline).
-pub fn counterpart(joint: Joint) -> Joint {
-    let name = joint.name();
-    let other = if let Some(rest) = name.strip_prefix("Left") {
-        format!("Right{rest}")
-    } else if let Some(rest) = name.strip_prefix("Right") {
-        format!("Left{rest}")
-    } else {
-        return joint;
-    };
-    *Joint::ALL
-        .iter()
-        .find(|j| j.name() == other)
-        .expect("every side joint has its counterpart")
 }

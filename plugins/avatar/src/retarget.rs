@@ -6,14 +6,13 @@
 //! character in an A-pose or a T-pose follows the same. Bones the map leaves out keep
 //! their rest rotation relative to their parent.
 
-use crate::mannequin::gltf_point;
-use export::bvh::t_pose;
+use crate::space::{gltf_frame, gltf_point};
 use glam::{Mat4, Quat, Vec3};
 use serde::{Deserialize, Serialize};
 use shapewrap::body::forward_kinematics;
+use shapewrap::conventions::t_pose;
 use shapewrap::skeleton::{humanoid_name, JOINT_COUNT};
 use shapewrap::{BodyModel, BodyPose, Joint};
-use std::f32::consts::FRAC_PI_2;
 use std::path::Path;
 
 /// The Mixamo bone a joint drives (without the `mixamorig:` prefix), if any.
@@ -376,11 +375,6 @@ pub struct Retarget {
     t_pose: [Quat; JOINT_COUNT],
 }
 
-/// From our frame to glTF's: a quarter turn about Y (forward to +Z, right to −X).
-fn frame() -> Quat {
-    Quat::from_rotation_y(-FRAC_PI_2)
-}
-
 impl Retarget {
     pub fn new(rig: Rig, map: &BoneMap, model: &BodyModel) -> Self {
         let joints: Vec<Option<Joint>> = rig.names.iter().map(|n| map.joint_of(n)).collect();
@@ -440,7 +434,7 @@ impl Retarget {
         let (_, above, _) = self.rig.above.to_scale_rotation_translation();
         let mut world = vec![Quat::IDENTITY; self.rig.names.len()];
         let mut local = vec![Quat::IDENTITY; self.rig.names.len()];
-        let frame = frame();
+        let frame = gltf_frame();
         for &b in self.rig.parents_first() {
             let parent_world = self.rig.parents[b].map_or(above, |p| world[p]);
             world[b] = match self.joints[b] {

@@ -1,9 +1,11 @@
 //! The avatar driven by the pose in a headless app: its joints' world positions are the
 //! pose's; a retargeted character's bones point as the performer's; mirror mode.
 
-use avatar::mannequin::{gltf_point, Character};
-use avatar::plugin::{counterpart, mirror, spawn_rig};
+use avatar::mannequin::Character;
+use avatar::mirror::{counterpart, mirror};
+use avatar::plugin::spawn_rig;
 use avatar::retarget::{BoneMap, Retarget, Rig};
+use avatar::space::gltf_point;
 use avatar::{Avatar, AvatarBones, AvatarPlugin};
 use bevy_app::App;
 use bevy_ecs::prelude::*;

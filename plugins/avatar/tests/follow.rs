@@ -1,9 +1,11 @@
 //! What sits on a driven character's joints (the studio's pick spheres, its tapes): where
 //! the joint is drawn in the same frame, mirror mode included.
 
-use avatar::mannequin::{gltf_point, tape_lines, Character};
-use avatar::plugin::{mirror, spawn_rig, OnJoint};
+use avatar::mannequin::{tape_lines, Character};
+use avatar::mirror::mirror;
+use avatar::plugin::{spawn_rig, OnJoint};
 use avatar::retarget::{BoneMap, Retarget, Rig};
+use avatar::space::gltf_point;
 use avatar::{Avatar, AvatarBones, AvatarPlugin};
 use bevy_app::App;
 use bevy_ecs::prelude::*;
@@ -165,7 +167,7 @@ fn mirrored_tapes_keep_their_place_on_the_mirrored_body() {
         for (p, q) in a.iter().zip(b) {
             for joint in Joint::ALL {
                 let before = (*p - gltf_point(solved.position(*joint))).length();
-                let other = avatar::plugin::counterpart(*joint);
+                let other = avatar::mirror::counterpart(*joint);
                 let after = (*q - gltf_point(shown.position(other))).length();
                 assert!((before - after).abs() < 1e-4, "{part:?} {joint}");
             }

@@ -3,8 +3,9 @@
 //! performer's does, within 0.1°; the mannequin's joints land where the pose's are,
 //! within 1 mm.
 
-use avatar::mannequin::{gltf_point, Character};
+use avatar::mannequin::Character;
 use avatar::retarget::{BoneMap, Retarget, Rig};
+use avatar::space::gltf_point;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, Joint, Subject};
 

@@ -20,7 +20,7 @@ use std::os::fd::AsRawFd;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-use stream::{encode_request, OutputStream, ServerConfig, ServerCounters, StreamFormat};
+use stream::{encode_request, OutputStream, ServerConfig, ServerCounters};
 
 /// CPU seconds of each of this process's threads, by name.
 fn thread_cpu() -> Vec<(String, f64)> {
@@ -163,7 +163,7 @@ fn main() {
                 request_burst: 4.0 * (clients as f64 + 1.0),
                 ..ServerConfig::default()
             },
-            format: StreamFormat::Gpo,
+            format: export::Format::Gpo,
             delimiter: export::Delimiter::Space,
             vmc: None,
         }),

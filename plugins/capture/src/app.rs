@@ -1,7 +1,8 @@
 //! Plugin assembly: the headless live app (`MinimalPlugins` + the suit pipeline + a
 //! status line), and the calibration session that starts every capture.
 
-use crate::offline::{AutoExport, ExportQueue, JointFiles};
+use crate::export_queue::ExportQueue;
+use crate::joint_files::{AutoExport, JointFiles};
 use crate::settings::{
     follow_remote_trigger_settings, follow_trigger_settings, OutputSettings, OutputSettingsPlugin,
     StreamedSuit,
@@ -21,8 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use stream::{
-    OutputServer, OutputStream, ServerConfig, ServerCounters, StreamFormat, StreamNotice,
-    StreamPlugin, VmcOutput,
+    OutputServer, OutputStream, ServerConfig, ServerCounters, StreamNotice, StreamPlugin, VmcOutput,
 };
 use takes::remote::{AllowedSources, RemoteTrigger};
 use takes::trigger::{TriggerLine, TriggerSettings, TriggeredTakes};
@@ -77,7 +77,8 @@ pub struct LiveOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct StreamOptions {
     pub server: ServerConfig,
-    pub format: StreamFormat,
+    /// A format the server can send ([`export::Format::streams`]).
+    pub format: export::Format,
     pub delimiter: export::Delimiter,
     /// VMC bundles to this receiver, this many times a second.
     pub vmc: Option<(std::net::SocketAddr, f64)>,
@@ -94,13 +95,11 @@ impl StreamOptions {
     ) -> Result<OutputStream> {
         let server = OutputServer::start(self.server.clone())
             .with_context(|| format!("cannot start the output server on {}", self.server.bind))?;
+        let stream = OutputStream::new(server, self.format, parts, model, self.delimiter, rate_hz)?;
         println!(
             "output server on {} ({}, {}){}",
-            server.address(),
-            match self.format {
-                StreamFormat::Gpo => "Global Position and Orientation",
-                StreamFormat::Mobu => "MotionBuilder",
-            },
+            stream.server.address(),
+            self.format.label(),
             if self.server.per_sample {
                 "a request per sample"
             } else {
@@ -112,14 +111,7 @@ impl StreamOptions {
                 ""
             }
         );
-        Ok(OutputStream::new(
-            server,
-            self.format,
-            parts,
-            model,
-            self.delimiter,
-            rate_hz,
-        ))
+        Ok(stream)
     }
 
     /// The VMC sender, if asked for.
@@ -362,7 +354,9 @@ fn run_on_frames(mut app: App) -> AppExit {
     let priority = shapewrap::reader::raise_thread_priority();
     if let Err(why) = &priority {
         app.world_mut()
-            .write_message(SuitNotice(format!("capture thread: {why}")));
+            .write_message(SuitNotice::CaptureThreadPriority {
+                why: why.to_string(),
+            });
     }
     app.insert_resource(CapturePriority(priority));
     while app.plugins_state() == bevy::app::PluginsState::Adding {
@@ -418,8 +412,8 @@ fn run_session(
         .count();
     let (mut captured_now, mut refused) = (0, false);
     for notice in notices.read() {
-        captured_now += usize::from(notice.0.contains("flat offsets captured"));
-        refused |= notice.0.starts_with("flat offsets not captured");
+        captured_now += usize::from(matches!(notice, SuitNotice::FlatCaptured { .. }));
+        refused |= matches!(notice, SuitNotice::FlatNotCaptured { .. });
     }
     let next = match (&*session, &sim) {
         (Session::WaitingForTapes, Some(_)) if ready == tapes => {
@@ -522,13 +516,13 @@ fn print_notices(
     mut stream_notices: MessageReader<StreamNotice>,
 ) {
     for notice in notices.read() {
-        println!("{}", notice.0);
+        println!("{notice}");
     }
     for notice in stream_notices.read() {
-        println!("{}", notice.0);
+        println!("{notice}");
     }
     for notice in take_notices.read() {
-        println!("{}", notice.0);
+        println!("{notice}");
     }
 }
 

@@ -4,6 +4,9 @@
 //! studio window runs this app on a thread of its own.
 
 pub mod app;
+pub mod export_queue;
+pub mod inspect;
+pub mod joint_files;
 pub mod offline;
 pub mod playback;
 pub mod settings;

@@ -146,8 +146,8 @@ fn say_notices(
     mut exit: MessageWriter<AppExit>,
 ) {
     for notice in notices.read() {
-        println!("{}", notice.0);
-        if takes.player.is_none() && notice.0.starts_with("cannot open") {
+        println!("{notice}");
+        if takes.player.is_none() && matches!(notice, TakeNotice::CannotOpen { .. }) {
             exit.write(AppExit::error());
         }
     }

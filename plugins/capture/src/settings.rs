@@ -3,11 +3,12 @@
 //! themselves (and their file) are the console's.
 
 use crate::app::{ExportsAfterTakes, StreamOptions};
-use crate::offline::{AutoExport, JointFormat};
+use crate::joint_files::AutoExport;
 use bevy::prelude::*;
 pub use console::settings::{OutputSettings, TriggeredOutput};
+use export::Format;
 use shapewrap::{BodyModel, BodyPart};
-use stream::{OutputStream, ServerConfig, StreamFormat};
+use stream::{OutputStream, ServerConfig};
 use takes::remote::{AllowedSources, SourceFilter};
 use takes::trigger::{StopRules, TriggerLine, TriggerSettings, TriggeredTakes};
 use takes::{RemoteTakes, SerialTrigger, TakeCommand, TakeNotice, Takes};
@@ -24,10 +25,11 @@ pub fn stream_options(settings: &OutputSettings) -> Option<StreamOptions> {
             trusted_network: settings.trusted_network,
             ..ServerConfig::default()
         },
-        format: if settings.motionbuilder {
-            StreamFormat::Mobu
+        // MotionBuilder lines if its box is checked, else GPO's
+        format: if format_checked(settings, Format::Mobu) {
+            Format::Mobu
         } else {
-            StreamFormat::Gpo
+            Format::Gpo
         },
         delimiter: settings.delimiter(),
         vmc: None,
@@ -47,44 +49,38 @@ fn client_timeout(seconds: f64) -> std::time::Duration {
     std::time::Duration::from_secs_f64(seconds)
 }
 
+/// Whether `format`'s box is checked: the one table from the Output Settings' format
+/// boxes to [`Format`].
+pub fn format_checked(settings: &OutputSettings, format: Format) -> bool {
+    match format {
+        Format::Gpo => settings.global_position_and_orientation,
+        Format::C3d => settings.c3d,
+        Format::Bvh => settings.bvh,
+        Format::Mobu => settings.motionbuilder,
+        Format::Pbt => settings.position_bend_twist,
+    }
+}
+
 /// What exporting a take writes: the formats checked, with their toes and delimiter.
 pub fn take_export(settings: &OutputSettings) -> AutoExport {
-    checked_formats(
-        settings,
-        [
-            (settings.global_position_and_orientation, JointFormat::Gpo),
-            (settings.c3d, JointFormat::C3d),
-            (settings.bvh, JointFormat::Bvh),
-            (settings.motionbuilder, JointFormat::Mobu),
-            (settings.position_bend_twist, JointFormat::Pbt),
-        ],
-    )
+    formats_where(settings, |format| format_checked(settings, format))
 }
 
 /// What is written after each triggered take closes: Cartesian data (GPO) if "Save
 /// Cartesian data" is checked, and the checked BVH / C3D formats if "Save joint data" is.
 pub fn after_trigger_export(settings: &OutputSettings) -> AutoExport {
     let t = &settings.trigger;
-    checked_formats(
-        settings,
-        [
-            (t.save_cartesian, JointFormat::Gpo),
-            (t.save_joint_data && settings.bvh, JointFormat::Bvh),
-            (t.save_joint_data && settings.c3d, JointFormat::C3d),
-        ],
-    )
+    formats_where(settings, |format| match format {
+        Format::Gpo => t.save_cartesian,
+        Format::Bvh | Format::C3d => t.save_joint_data && format_checked(settings, format),
+        Format::Mobu | Format::Pbt => false,
+    })
 }
 
-/// The formats whose box is checked, with the settings' toes and delimiter.
-fn checked_formats<const N: usize>(
-    settings: &OutputSettings,
-    boxes: [(bool, JointFormat); N],
-) -> AutoExport {
+/// The formats `wanted` picks, with the settings' toes and delimiter.
+fn formats_where(settings: &OutputSettings, wanted: impl Fn(Format) -> bool) -> AutoExport {
     AutoExport {
-        formats: boxes
-            .into_iter()
-            .filter_map(|(checked, format)| checked.then_some(format))
-            .collect(),
+        formats: Format::ALL.into_iter().filter(|f| wanted(*f)).collect(),
         toes: settings.bvh_toes,
         delimiter: settings.delimiter(),
     }
@@ -156,19 +152,15 @@ pub(crate) fn follow_trigger_settings(
     let machine = match TriggeredTakes::new(trigger.clone()) {
         Ok(machine) => machine,
         Err(e) => {
-            notices.write(TakeNotice(format!("serial-port triggered: {e}")));
+            notices.write(TakeNotice::CannotTrigger(e));
             return;
         }
     };
     let port = settings.trigger.port.clone();
-    notices.write(TakeNotice(format!(
-        "serial-port triggered: takes go to {}, triggered by {}",
-        trigger.base.display(),
-        port.as_ref()
-            .map_or("the tapes' trigger input".to_string(), |p| {
-                p.display().to_string()
-            })
-    )));
+    notices.write(TakeNotice::Triggered {
+        base: trigger.base.clone(),
+        port: port.clone(),
+    });
     commands.insert_resource(SerialTrigger {
         line: port.map(TriggerLine::start),
         machine,
@@ -199,9 +191,9 @@ pub(crate) fn follow_remote_trigger_settings(
         SourceFilter::from,
     );
     if applied.is_some() || trigger.allowed() != wanted {
-        notices.write(TakeNotice(format!(
-            "remote trigger: capture packets taken from {wanted}"
-        )));
+        notices.write(TakeNotice::RemoteSources {
+            allowed: wanted.clone(),
+        });
         trigger.set_allowed(wanted);
     }
     *applied = Some(chosen);

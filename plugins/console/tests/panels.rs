@@ -5,7 +5,7 @@
 use console::dialog::SettingsDialog;
 use console::panels::{
     calibration_panel, takes_panel, transport_panel, CalibrationAction, CalibrationPhase,
-    PlaybackView, TakeEntry, TakesAction, TransportView,
+    JointValues, JointView, PlaybackView, TakeEntry, TakesAction, TransportView,
 };
 use egui::accesskit::Role;
 use egui_kittest::kittest::{NodeT, Queryable};
@@ -255,18 +255,12 @@ fn the_dialog_refuses_a_bad_address_and_keeps_the_trigger_properties() {
 
 #[test]
 fn the_inspected_joint_is_plotted() {
-    use avatar::JointInspector;
     use shapewrap::sim::{Motion, SimPerformer};
     use shapewrap::Joint;
     let performer = SimPerformer::new(shapewrap::Subject::default(), 1);
-    let mut inspector = JointInspector::default();
-    inspector.select(Some(Joint::LeftWrist));
-    let start = std::time::Instant::now();
-    for k in 0..50 {
-        let pose = performer.truth(Motion::Walk, k as f32 / 10.0);
-        inspector.record(&pose, start + std::time::Duration::from_millis(100 * k));
-    }
-    let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
+    let poses = (0..50).map(|k| performer.truth(Motion::Walk, k as f32 / 10.0));
+    let view = inspecting(Joint::LeftWrist, poses);
+    let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &view));
     harness.run();
     harness.get_by_label("LeftWrist");
     let lines: Vec<usize> = harness
@@ -390,11 +384,26 @@ fn the_transport_draws_every_glyph_it_uses() {
     }
 }
 
-fn inspecting(joint: shapewrap::Joint, pose: &shapewrap::BodyPose) -> avatar::JointInspector {
-    let mut inspector = avatar::JointInspector::default();
-    inspector.select(Some(joint));
-    inspector.record(pose, std::time::Instant::now());
-    inspector
+/// What the studio hands the joint panel after inspecting `joint` through `poses`, a
+/// tenth of a second apart (the capture's inspector keeps the last 10 s: all of them).
+fn inspecting(
+    joint: shapewrap::Joint,
+    poses: impl IntoIterator<Item = shapewrap::BodyPose>,
+) -> JointView {
+    let mut view = JointView {
+        joint: Some(joint),
+        span_s: 10.0,
+        ..JointView::default()
+    };
+    for (k, pose) in poses.into_iter().enumerate() {
+        let position = pose.position(joint).to_array();
+        view.track.push((k as f32 / 10.0, position));
+        view.latest = Some(JointValues {
+            position,
+            angles: shapewrap::conventions::roll_pitch_yaw(pose.rotation(joint)),
+        });
+    }
+    view
 }
 
 /// The number after `name` in `text`: "roll   10.0°" → 10.0.
@@ -417,9 +426,10 @@ fn number_after(text: &str, name: &str) -> f32 {
 fn the_joint_window_names_roll_pitch_and_yaw_as_the_gpo_file_does() {
     use shapewrap::Joint;
     let mut pose = shapewrap::BodyPose::default();
-    pose.rotations[Joint::LeftElbow.index()] = export::gpo::from_roll_pitch_yaw([10.0, 20.0, 30.0]);
-    let inspector = inspecting(Joint::LeftElbow, &pose);
-    let harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
+    pose.rotations[Joint::LeftElbow.index()] =
+        shapewrap::conventions::from_roll_pitch_yaw([10.0, 20.0, 30.0]);
+    let view = inspecting(Joint::LeftElbow, [pose]);
+    let harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &view));
     // each name beside its value, in painting order
     let angles = painted_texts(harness.output()).join(" ");
     assert!(
@@ -441,18 +451,14 @@ fn the_joint_plot_has_a_legend_and_a_time_axis() {
     use shapewrap::sim::{Motion, SimPerformer};
     use shapewrap::Joint;
     let performer = SimPerformer::new(shapewrap::Subject::default(), 1);
-    let mut inspector = avatar::JointInspector::default();
-    inspector.select(Some(Joint::LeftWrist));
-    let start = std::time::Instant::now();
-    for k in 0..100 {
-        let pose = performer.truth(Motion::Walk, k as f32 / 10.0);
-        inspector.record(&pose, start + std::time::Duration::from_millis(100 * k));
-    }
-    let (low, high) = inspector
-        .history()
-        .map(|s| s.position[1])
+    let poses = (0..100).map(|k| performer.truth(Motion::Walk, k as f32 / 10.0));
+    let view = inspecting(Joint::LeftWrist, poses);
+    let (low, high) = view
+        .track
+        .iter()
+        .map(|(_, p)| p[1])
         .fold((f32::MAX, f32::MIN), |(l, h), v| (l.min(v), h.max(v)));
-    let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &inspector));
+    let mut harness = Harness::new_ui(move |ui| console::panels::joint_panel(ui, &view));
     harness.run();
     // the legend: each line's axis and the range it spans (its scale), in its colour
     let texts = painted_texts(harness.output());

@@ -14,9 +14,9 @@ use crate::angles::{atan2_4, degrees_by_rotation, ScaledMatrices};
 use crate::text::{Delimiter, TextLine, CM, DEGREES};
 use glam::{Quat, Vec3, Vec4};
 use shapewrap::body::forward_kinematics;
+use shapewrap::conventions::t_pose;
 use shapewrap::skeleton::{Joint, JOINT_COUNT};
 use shapewrap::{BodyModel, BodyPose};
-use std::f32::consts::FRAC_PI_2;
 use std::io::{self, Seek, SeekFrom, Write};
 
 /// A point in BVH axes and centimetres, from the internal frame in millimetres: BVH's
@@ -164,21 +164,6 @@ impl BvhSkeleton {
         }
         Ok(())
     }
-}
-
-/// The T-pose: the homing pose with the arms (and hands and fingers) turned from
-/// forward to straight out at the sides.
-pub fn t_pose(model: &BodyModel) -> [Quat; JOINT_COUNT] {
-    use shapewrap::skeleton::{Digit, Side};
-    let mut rest = *model.homing_rotations();
-    for (side, out) in [(Side::Left, FRAC_PI_2), (Side::Right, -FRAC_PI_2)] {
-        let arm = Joint::arm(side);
-        let digits = Digit::ALL.iter().flat_map(|d| Joint::digit(side, *d));
-        for joint in arm[1..].iter().copied().chain(digits) {
-            rest[joint.index()] = Quat::from_rotation_y(out) * rest[joint.index()];
-        }
-    }
-    rest
 }
 
 /// `Rz(z) · Rx(x) · Ry(y)` → `[z, x, y]` in degrees (BVH's channel order).

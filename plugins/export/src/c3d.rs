@@ -14,7 +14,7 @@
 //! true count, as readers of long trials expect. Past 2²⁴ frames (46 hours at 100 Hz) the
 //! writer refuses a frame with [`C3dError::TooManyFrames`]; what it wrote stays valid.
 
-use crate::tape_of;
+use crate::tapes::tape_of;
 use glam::Vec3;
 use shapewrap::skeleton::Joint;
 use shapewrap::{BodyPart, BodyPose};

@@ -9,9 +9,9 @@
 //! changes here. Where pitch is ±90° (a bone straight up or down: the spine and head at
 //! homing) yaw and roll turn about the same axis; roll is then written 0.
 
-use crate::angles::{atan2_4, degrees_by_rotation, ScaledMatrices};
 use crate::text::{Delimiter, TextFile, DEGREES, MM};
-use glam::{Quat, Vec4};
+use glam::Quat;
+use shapewrap::conventions::roll_pitch_yaw_4;
 use shapewrap::skeleton::{Digit, Joint, Side};
 use shapewrap::{BodyPart, BodyPose};
 use std::io::{self, Write};
@@ -119,38 +119,6 @@ impl GpoLayout {
     }
 }
 
-/// Roll, pitch and yaw (degrees) of a bone orientation: `R = Ry(yaw) · Rz(pitch) · Rx(roll)`.
-pub fn roll_pitch_yaw(rotation: Quat) -> [f32; 3] {
-    roll_pitch_yaw_4([rotation, Quat::IDENTITY, Quat::IDENTITY, Quat::IDENTITY])[0]
-}
-
-/// [`roll_pitch_yaw`] of four rotations at once, one per lane.
-pub fn roll_pitch_yaw_4(q: [Quat; 4]) -> [[f32; 3]; 4] {
-    let m = ScaledMatrices::new(q);
-    let (m00, m20) = (m.entry(0, 0), m.entry(2, 0));
-    // R · X = (cos yaw cos pitch, sin pitch, −sin yaw cos pitch); atan2 rather than asin
-    // keeps full precision for bones near vertical (the spine and head); the second row
-    // of R is (sin pitch, cos pitch cos roll, −cos pitch sin roll)
-    let cos_pitch = (m00 * m00 + m20 * m20).sqrt();
-    let pitch = atan2_4(m.entry(1, 0), cos_pitch);
-    let mut yaw = atan2_4(-m20, m00);
-    let mut roll = atan2_4(-m.entry(1, 2), m.entry(1, 1));
-    let vertical = cos_pitch.cmple(Vec4::splat(1e-6) * m.norm());
-    if vertical.any() {
-        // straight up or down: R · Z = (sin yaw, 0, cos yaw) with roll taken as 0
-        yaw = Vec4::select(vertical, atan2_4(m.entry(0, 2), m.entry(2, 2)), yaw);
-        roll = Vec4::select(vertical, Vec4::ZERO, roll);
-    }
-    degrees_by_rotation(roll, pitch, yaw)
-}
-
-/// The rotation of roll, pitch and yaw in degrees (the inverse of [`roll_pitch_yaw`]).
-pub fn from_roll_pitch_yaw([roll, pitch, yaw]: [f32; 3]) -> Quat {
-    Quat::from_rotation_y(yaw.to_radians())
-        * Quat::from_rotation_z(pitch.to_radians())
-        * Quat::from_rotation_x(roll.to_radians())
-}
-
 /// Writes Global Position and Orientation lines.
 pub struct GpoWriter<W: Write> {
     layout: GpoLayout,
@@ -232,6 +200,7 @@ impl<W: Write> GpoWriter<W> {
 mod tests {
     use super::*;
     use glam::Vec3;
+    use shapewrap::conventions::from_roll_pitch_yaw;
 
     fn parts(list: &[BodyPart]) -> Vec<BodyPart> {
         list.to_vec()
@@ -300,59 +269,6 @@ mod tests {
         for (parts, count) in cases {
             assert_eq!(GpoLayout::new(parts).column_count(), *count, "{parts:?}");
         }
-    }
-
-    #[test]
-    fn angles_follow_the_manuals_order() {
-        // a pure yaw of 30° turns +X toward -Z (to the performer's left when facing +X)
-        let q = Quat::from_rotation_y(30f32.to_radians());
-        let [roll, pitch, yaw] = roll_pitch_yaw(q);
-        assert!(roll.abs() < 1e-4 && pitch.abs() < 1e-4 && (yaw - 30.0).abs() < 1e-4);
-        // pitch about Z raises the limb
-        let [_, pitch, _] = roll_pitch_yaw(Quat::from_rotation_z(0.5));
-        assert!((pitch - 0.5f32.to_degrees()).abs() < 1e-3);
-        // and they recompose, in yaw, pitch, roll order
-        let mut seed = 1u32;
-        let mut next = || {
-            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            (seed >> 8) as f32 / (1 << 24) as f32 * 2.0 - 1.0
-        };
-        for _ in 0..500 {
-            let angles = [170.0 * next(), 85.0 * next(), 175.0 * next()];
-            let q = from_roll_pitch_yaw(angles);
-            let back = roll_pitch_yaw(q);
-            for (a, b) in angles.iter().zip(back) {
-                assert!((a - b).abs() < 0.01, "{angles:?} → {back:?}");
-            }
-        }
-    }
-
-    #[test]
-    fn four_lanes_are_four_rotations() {
-        let quats = [
-            from_roll_pitch_yaw([10.0, 90.0, 30.0]),
-            from_roll_pitch_yaw([-40.0, 20.0, 135.0]),
-            from_roll_pitch_yaw([170.0, -60.0, -10.0]),
-            Quat::from_xyzw(-0.2, 0.5, 0.1, 0.8).normalize(),
-        ];
-        let four = roll_pitch_yaw_4(quats);
-        for (lane, q) in four.iter().zip(quats) {
-            assert_eq!(*lane, roll_pitch_yaw(q));
-        }
-        assert_eq!(four[0][0], 0.0, "straight up: roll taken as 0");
-        let [roll, pitch, yaw] = four[1];
-        assert!(
-            (roll + 40.0).abs() < 0.01 && (pitch - 20.0).abs() < 0.01 && (yaw - 135.0).abs() < 0.01
-        );
-    }
-
-    #[test]
-    fn straight_up_is_pitch_90_with_the_yaw_kept() {
-        let q = Quat::from_rotation_y(0.3) * Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
-        let [roll, pitch, yaw] = roll_pitch_yaw(q);
-        assert!((pitch - 90.0).abs() < 0.05 && roll == 0.0);
-        let back = from_roll_pitch_yaw([roll, pitch, yaw]);
-        assert!((back * Vec3::Z).abs_diff_eq(q * Vec3::Z, 1e-3));
     }
 
     #[test]

@@ -13,7 +13,7 @@
 //! side). The numbers are always separated by spaces: the manual's "Comma delimited"
 //! names only the Global Position and Orientation and Position/Bend/Twist files.
 
-use crate::tape_of;
+use crate::tapes::tape_of;
 use crate::text::{Delimiter, TextFile, MM, UNIT};
 use glam::{Quat, Vec3};
 use shapewrap::skeleton::{Digit, Joint, Side, JOINT_COUNT};

@@ -13,7 +13,7 @@
 //! error, the rest are written and completed, and [`JointRecording::finish`] reports
 //! every failure.
 
-use crate::PoseWriter;
+use crate::writer::PoseWriter;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
 use shapewrap::{BodyPose, SuitSystems, TapeReadings};

@@ -4,9 +4,10 @@
 use bvh_anim::ChannelType;
 use export::bvh::{from_zxy_degrees, BvhSkeleton, BvhWriter};
 use export::c3d::{C3dWriter, AXIS_MM};
-use export::gpo::{from_roll_pitch_yaw, GpoItem, GpoLayout, GpoWriter};
+use export::gpo::{GpoItem, GpoLayout, GpoWriter};
 use export::Delimiter;
 use glam::{Quat, Vec3};
+use shapewrap::conventions::from_roll_pitch_yaw;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
 use std::collections::HashMap;

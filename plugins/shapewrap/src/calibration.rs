@@ -299,8 +299,8 @@ impl TapeCalibration {
     }
 
     /// An error unless this calibration covers every region the `part` tape's layout
-    /// reads (`needed`, see [`crate::body::regions_needed`]): the solve indexes those
-    /// regions, so a shorter calibration must be refused where it meets the layout.
+    /// reads (`needed`, see [`crate::body::layout::regions_needed`]): the solve indexes
+    /// those regions, so a shorter calibration must be refused where it meets the layout.
     pub fn check_fits(
         &self,
         part: BodyPart,
@@ -329,7 +329,7 @@ impl TapeCalibration {
         let calibration = Self::load_for(dir, serial)?;
         calibration.check_fits(
             part,
-            crate::body::regions_needed(part),
+            crate::body::layout::regions_needed(part),
             &dir.join(Self::file_name(serial)),
         )?;
         Ok(calibration)

@@ -143,8 +143,29 @@ pub struct ReceivedFrame {
 #[derive(Clone, Debug)]
 pub enum ReaderEvent {
     Connected { part: BodyPart, path: PathBuf },
-    Disconnected { part: BodyPart, reason: String },
+    Disconnected { part: BodyPart, reason: PortProblem },
     Frame(ReceivedFrame),
+}
+
+/// Why a tape's port is not delivering.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PortProblem {
+    /// The port could not be opened (it is tried again every
+    /// [`ReaderConfig::reopen_interval`]).
+    CannotOpen { path: PathBuf, error: String },
+    /// The port failed while open (unplugged, its device gone).
+    Lost { path: PathBuf, error: String },
+}
+
+impl std::fmt::Display for PortProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PortProblem::CannotOpen { path, error } => {
+                write!(f, "cannot open {}: {error}", path.display())
+            }
+            PortProblem::Lost { path, error } => write!(f, "{} lost: {error}", path.display()),
+        }
+    }
 }
 
 /// The running reader threads of a suit.
@@ -246,7 +267,7 @@ impl TapeReader {
             raise_thread_priority()
         };
         let _ = self.priorities[self.index].set(priority);
-        let mut last_error: Option<String> = None;
+        let mut last_error: Option<PortProblem> = None;
         while !self.stopped() {
             let opened = serialport::new(self.port.path.to_string_lossy(), self.config.baud)
                 .timeout(Duration::from_millis(5))
@@ -254,7 +275,10 @@ impl TapeReader {
             let port = match opened {
                 Ok(port) => port,
                 Err(e) => {
-                    let reason = format!("cannot open {}: {e}", self.port.path.display());
+                    let reason = PortProblem::CannotOpen {
+                        path: self.port.path.clone(),
+                        error: e.to_string(),
+                    };
                     if last_error.as_ref() != Some(&reason) {
                         self.status(ReaderEvent::Disconnected {
                             part,
@@ -274,7 +298,10 @@ impl TapeReader {
             if self.stopped() {
                 break;
             }
-            let reason = format!("{} lost: {error}", self.port.path.display());
+            let reason = PortProblem::Lost {
+                path: self.port.path.clone(),
+                error: error.to_string(),
+            };
             self.status(ReaderEvent::Disconnected {
                 part,
                 reason: reason.clone(),

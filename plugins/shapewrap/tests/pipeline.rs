@@ -23,7 +23,7 @@ fn temp_dir(name: &str) -> PathBuf {
 struct Said(Vec<String>);
 
 fn keep_notices(mut notices: MessageReader<SuitNotice>, mut said: ResMut<Said>) {
-    said.0.extend(notices.read().map(|n| n.0.clone()));
+    said.0.extend(notices.read().map(|n| n.to_string()));
 }
 
 fn app_on(sim: &SimSuit, cal_dir: PathBuf) -> App {
@@ -106,7 +106,12 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
     assert!(!s.0[leg].connected);
     assert_eq!(s.0[leg].frames, frozen);
     assert!(
-        s.0[leg].problem.as_deref().unwrap().contains("left-leg"),
+        s.0[leg]
+            .problem
+            .as_ref()
+            .unwrap()
+            .to_string()
+            .contains("left-leg"),
         "{:?}",
         s.0[leg].problem
     );
@@ -261,7 +266,11 @@ fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
             .all(|(s, before)| s.frames > before + 20)
     });
     let arm = statuses(&app).get(BodyPart::LeftArm);
-    let problem = arm.problem.as_deref().unwrap_or_default();
+    let problem = arm
+        .problem
+        .as_ref()
+        .map(|p| p.to_string())
+        .unwrap_or_default();
     assert!(
         problem.contains(&file.display().to_string())
             && problem.contains("left-arm tape")

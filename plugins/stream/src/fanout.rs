@@ -20,7 +20,7 @@
 //! Datagrams go out from the server's own socket, so they come from the address and port
 //! that the clients sent their requests to.
 
-use crate::server::ServerCounters;
+use crate::counters::ServerCounters;
 use crossbeam_channel::{Receiver, Sender};
 use std::net::{SocketAddrV4, UdpSocket};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};

@@ -1,32 +1,41 @@
-//! [`StreamPlugin`]: each solved pose, as one line of Global Position and Orientation or
-//! MotionBuilder text (the same writers as the files), published to the output server.
+//! [`StreamPlugin`]: each solved pose, as one line of a streamed format's text (Global
+//! Position and Orientation or MotionBuilder: the same writers as the files), published
+//! to the output server; and as VMC bundles to one receiver.
 
+use crate::notice::StreamNotice;
 use crate::server::OutputServer;
 use crate::vmc::VmcSkeleton;
 use bevy_app::{App, Plugin, PreUpdate, Update};
 use bevy_ecs::prelude::*;
-use export::{Delimiter, GpoLayout, GpoWriter, MobuWriter, SampleClock};
+use export::{Delimiter, Format, LineWriter, SampleClock, WriterOptions};
 use shapewrap::{BodyModel, BodyPart, BodyPose, SuitSystems, TapeReadings};
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Instant;
 
-/// The line format the server sends (the manual offers these two).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StreamFormat {
-    Gpo,
-    Mobu,
-}
+/// A format the output server cannot send (only [`Format::streams`] ones: the manual
+/// offers those two).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{} cannot be streamed: the output server sends {} lines",
+    .0.label(),
+    Format::streamed_names()
+)]
+pub struct NotStreamed(pub Format);
 
-enum LineWriter {
-    Gpo(GpoWriter<Vec<u8>>),
-    Mobu(Box<MobuWriter<Vec<u8>>>),
+/// `format`, if the output server can send it.
+pub fn streamed(format: Format) -> Result<Format, NotStreamed> {
+    if format.streams() {
+        Ok(format)
+    } else {
+        Err(NotStreamed(format))
+    }
 }
 
 /// The output server and the writer of its lines.
 #[derive(Resource)]
 pub struct OutputStream {
     pub server: OutputServer,
-    writer: LineWriter,
+    writer: Box<dyn LineWriter + Send + Sync>,
     /// One sample per poll period, as the joint-data files; time stamps count from
     /// the first sample on the data clock, as theirs do.
     clock: SampleClock,
@@ -37,27 +46,30 @@ impl OutputStream {
     /// Lines for a suit of `parts`, solved by `model`, at `rate_hz` samples a second.
     /// `delimiter` is the Output Settings' "Comma delimited": GPO lines follow it, as
     /// the GPO files do (the server sends that format's lines); MotionBuilder lines are
-    /// always space-delimited, as the files, since the plug-ins read them so.
+    /// always space-delimited, as the files, since the plug-ins read them so. Refuses a
+    /// format the server cannot send.
     pub fn new(
         server: OutputServer,
-        format: StreamFormat,
+        format: Format,
         parts: &[BodyPart],
         model: &BodyModel,
         delimiter: Delimiter,
         rate_hz: f64,
-    ) -> Self {
-        let writer = match format {
-            StreamFormat::Gpo => {
-                LineWriter::Gpo(GpoWriter::new(Vec::new(), GpoLayout::new(parts), delimiter))
-            }
-            StreamFormat::Mobu => LineWriter::Mobu(Box::new(MobuWriter::new(Vec::new(), model))),
+    ) -> Result<Self, NotStreamed> {
+        let options = WriterOptions {
+            model,
+            parts,
+            rate_hz,
+            toes: false,
+            delimiter,
         };
-        OutputStream {
+        let writer = format.line_writer(&options).ok_or(NotStreamed(format))?;
+        Ok(OutputStream {
             server,
             writer,
             clock: SampleClock::new(rate_hz),
             last_sequence: 0,
-        }
+        })
     }
 
     /// When the data clock's time stamps start (the first sample's arrival), once a
@@ -70,14 +82,7 @@ impl OutputStream {
     /// its time stamp is [`SampleClock::time_ms`], the files' definition.
     pub fn publish(&mut self, pose: &BodyPose, arrival: Instant) {
         let time_ms = self.clock.time_ms(arrival);
-        let line = match &mut self.writer {
-            LineWriter::Gpo(w) => w.write_pose(pose, time_ms).map(|_| w.get_mut()),
-            LineWriter::Mobu(w) => w.write_pose(pose, time_ms).map(|_| w.get_mut()),
-        };
-        // writing into a Vec cannot fail
-        if let Ok(line) = line {
-            self.server.publish(std::mem::take(line));
-        }
+        self.server.publish(self.writer.line(pose, time_ms));
     }
 }
 
@@ -132,10 +137,6 @@ impl VmcOutput {
         }
     }
 }
-
-/// What the stream tells the operator (refused requests and the like).
-#[derive(Message, Clone, Debug, PartialEq)]
-pub struct StreamNotice(pub String);
 
 pub struct StreamPlugin;
 
@@ -196,8 +197,6 @@ fn send_vmc(vmc: Option<ResMut<VmcOutput>>, pose: Res<BodyPose>, readings: Res<T
 
 fn server_notices(stream: Option<Res<OutputStream>>, mut notices: MessageWriter<StreamNotice>) {
     if let Some(stream) = stream {
-        for line in stream.server.log().try_iter() {
-            notices.write(StreamNotice(line));
-        }
+        notices.write_batch(stream.server.log().try_iter());
     }
 }

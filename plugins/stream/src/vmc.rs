@@ -9,10 +9,10 @@
 //! which every bone's rotation is the identity; bone positions are the T-pose offsets
 //! from the parent, the hips' its position in the world.
 
-use export::bvh::t_pose;
 use glam::{Quat, Vec3};
 use rosc::{encoder, OscBundle, OscMessage, OscPacket, OscTime, OscType};
 use shapewrap::body::forward_kinematics;
+use shapewrap::conventions::t_pose;
 use shapewrap::skeleton::JOINT_COUNT;
 use shapewrap::{BodyModel, BodyPose};
 

@@ -1,14 +1,14 @@
 //! The output server with real UDP sockets on loopback.
 
 use bevy_app::App;
-use export::{Delimiter, GpoLayout, GpoWriter, MobuWriter};
+use export::{Delimiter, Format, GpoLayout, GpoWriter, MobuWriter};
 use rand::{Rng, SeedableRng};
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, ShapeWrapPlugin, Subject};
-use std::net::{SocketAddr, SocketAddrV4, UdpSocket};
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::time::{Duration, Instant};
 use stream::{
-    encode_request, OutputServer, OutputStream, ServerConfig, ServerCounters, StreamFormat,
+    encode_request, OutputServer, OutputStream, ServerConfig, ServerCounters, StreamNotice,
     StreamPlugin,
 };
 
@@ -217,8 +217,12 @@ fn a_request_naming_another_host_gets_it_nothing() {
     assert!(receive_soon(&victim).is_none(), "reflected to another host");
     assert_eq!(get(&server.counters().refused_forwarding), 1);
     assert_eq!(server.clients(), 0);
-    let logged: Vec<String> = server.log().try_iter().collect();
-    assert!(logged[0].contains("127.0.0.2"), "{logged:?}");
+    let logged: Vec<StreamNotice> = server.log().try_iter().collect();
+    assert!(
+        matches!(logged[0], StreamNotice::RefusedForwarding { target, .. }
+            if *target.ip() == Ipv4Addr::new(127, 0, 0, 2)),
+        "{logged:?}"
+    );
 
     // forwarding, when a legacy setup asks for it
     let forwarding = self::server(ServerConfig {
@@ -348,21 +352,16 @@ fn clients_expire_unless_they_renew_and_the_cap_holds() {
 
 /// Through the plugin: the lines received are the file writers' lines for the same
 /// poses.
-fn lines_equal_the_writers(format: StreamFormat) {
+fn lines_equal_the_writers(format: Format) {
     let parts = BodyPart::ALL;
     let model = BodyModel::new(Subject::default(), 5);
     let server = server(ServerConfig::default());
     let address = server.address();
     let mut app = App::new();
     app.add_plugins((ShapeWrapPlugin, StreamPlugin))
-        .insert_resource(OutputStream::new(
-            server,
-            format,
-            &parts,
-            &model,
-            Delimiter::Comma,
-            100.0,
-        ));
+        .insert_resource(
+            OutputStream::new(server, format, &parts, &model, Delimiter::Comma, 100.0).unwrap(),
+        );
     let (socket, own) = client("127.0.0.1");
     socket.send_to(&encode_request(own), address).unwrap();
     clients_become(&app.world().resource::<OutputStream>().server, 1);
@@ -379,10 +378,11 @@ fn lines_equal_the_writers(format: StreamFormat) {
         app.update();
         let line = String::from_utf8(receive(&socket).expect("a line a sample")).unwrap();
         let delimiter = match format {
-            StreamFormat::Gpo => ',',
-            StreamFormat::Mobu => ' ',
+            Format::Gpo => ',',
+            Format::Mobu => ' ',
+            other => unreachable!("{other:?} is not streamed"),
         };
-        assert_eq!(line.contains(','), format == StreamFormat::Gpo, "{line}");
+        assert_eq!(line.contains(','), format == Format::Gpo, "{line}");
         let time_ms: f64 = line
             .trim_end()
             .rsplit(delimiter)
@@ -391,14 +391,15 @@ fn lines_equal_the_writers(format: StreamFormat) {
             .parse()
             .unwrap();
         let expected = match format {
-            StreamFormat::Gpo => {
+            Format::Gpo => {
                 gpo.write_pose(&pose, time_ms).unwrap();
                 std::mem::take(gpo.get_mut())
             }
-            StreamFormat::Mobu => {
+            Format::Mobu => {
                 mobu.write_pose(&pose, time_ms).unwrap();
                 std::mem::take(mobu.get_mut())
             }
+            other => unreachable!("{other:?} is not streamed"),
         };
         assert_eq!(line.as_bytes(), expected, "sample {k}");
     }
@@ -409,12 +410,12 @@ fn lines_equal_the_writers(format: StreamFormat) {
 
 #[test]
 fn gpo_lines_equal_the_gpo_writers() {
-    lines_equal_the_writers(StreamFormat::Gpo);
+    lines_equal_the_writers(Format::Gpo);
 }
 
 #[test]
 fn mobu_lines_equal_the_motionbuilder_writers() {
-    lines_equal_the_writers(StreamFormat::Mobu);
+    lines_equal_the_writers(Format::Mobu);
 }
 
 /// Sends each request from `socket` to `to`, a few at a time, waiting until the server
@@ -466,11 +467,12 @@ fn a_forged_flood_naming_300_ports_of_one_host_gets_4_clients_and_other_hosts_ar
     assert_eq!(server.clients(), 4);
     assert_eq!(get(&server.counters().refused_host_full), 296);
     assert_eq!(get(&server.counters().refused_full), 0);
-    let logged: Vec<String> = server.log().try_iter().collect();
+    let logged: Vec<StreamNotice> = server.log().try_iter().collect();
     assert!(
-        logged
-            .iter()
-            .any(|l| l.contains("4 clients at 127.0.0.1 already")),
+        logged.iter().any(
+            |l| matches!(l, StreamNotice::HostFull { target, per_host: 4 }
+            if *target.ip() == Ipv4Addr::LOCALHOST)
+        ),
         "{logged:?}"
     );
     // a client at another address is still served
@@ -513,11 +515,12 @@ fn a_client_whose_port_closes_is_dropped_at_once_and_the_rest_get_every_line() {
     }
     assert_eq!(server.clients(), 3);
     assert_eq!(get(&server.counters().unreachable), 1);
-    let logged: Vec<String> = server.log().try_iter().collect();
+    let logged: Vec<StreamNotice> = server.log().try_iter().collect();
     assert!(
-        logged
-            .iter()
-            .any(|l| l.contains(&format!("dropped {gone_address}: port unreachable"))),
+        logged.iter().any(|l| *l
+            == StreamNotice::PortUnreachable {
+                target: gone_address
+            }),
         "{logged:?}"
     );
     // the error reported for the dead client made no other client's datagram fail

@@ -97,7 +97,7 @@ fn bundles_carry_every_bone_in_unitys_frame() {
     assert!(hips.y > 0.8 && hips.y < 1.1, "{hips}");
 
     // chaining the local rotations gives each bone's turn from the T-pose
-    let rest = export::bvh::t_pose(&model);
+    let rest = shapewrap::conventions::t_pose(&model);
     for (bone, (joint, name)) in BONES.iter().enumerate() {
         let mut world = Quat::IDENTITY;
         let mut chain = vec![bone];

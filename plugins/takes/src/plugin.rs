@@ -4,17 +4,20 @@
 //! take is open it replaces the live tapes ([`ReadersMuted`]), and closing it puts the
 //! live session back as it was. Recording takes every frame the pipeline took in.
 
+use crate::messages::{TakeClosed, TakeCommand};
+use crate::notice::TakeNotice;
 use crate::player::{TakePlayer, Transport, FAST_FORWARD};
 use crate::recorder::RawRecorder;
+use crate::remote::systems::remote_trigger;
+use crate::state::Takes;
 use crate::take::Take;
-use crate::triggers;
+use crate::trigger::systems::{serial_trigger, trigger_frames};
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
 use shapewrap::{
     BodyModel, BodyPart, CalibrationDir, Calibrations, FedEvents, HomingCounts, ReadersMuted,
     SuitSystems, TapeReadings, TapeStatuses,
 };
-use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -25,59 +28,6 @@ pub enum TakeSystems {
     Record,
     /// Closing the raw files when the app stops (in `Last`).
     Finish,
-}
-
-/// What the user asks of the takes (ShapeRecorder's record button and VCR transport).
-#[derive(Message, Clone, Debug, PartialEq)]
-pub enum TakeCommand {
-    /// Record raw data into a new take folder.
-    StartRecording(PathBuf),
-    /// Record raw data on at the end of an existing take.
-    AppendTo(PathBuf),
-    /// Open a take for playback; it shows its first frame.
-    Open(PathBuf),
-    Close,
-    /// Stops the recording, or the playback.
-    Stop,
-    Play,
-    FastForward,
-    Rewind,
-    StepBack,
-    StepForward,
-    Seek(usize),
-}
-
-/// What the takes tell the user.
-#[derive(Message, Clone, Debug, PartialEq)]
-pub struct TakeNotice(pub String);
-
-/// A raw recording was closed: its take folder (for joint data made after it).
-#[derive(Message, Clone, Debug, PartialEq)]
-pub struct TakeClosed(pub PathBuf);
-
-/// The recording and the open take.
-#[derive(Resource, Default)]
-pub struct Takes {
-    pub recorder: Option<RawRecorder>,
-    pub player: Option<TakePlayer>,
-    /// Raw recordings' poll rate, for their headers.
-    pub rate_hz: f64,
-    /// Offline ("record joint data"): the open take advances one frame per update,
-    /// whatever the clock, and plays from the start by itself.
-    pub offline: bool,
-}
-
-impl Takes {
-    pub fn new(rate_hz: f64) -> Self {
-        Takes {
-            rate_hz,
-            ..Self::default()
-        }
-    }
-
-    pub fn is_recording(&self) -> bool {
-        self.recorder.is_some()
-    }
 }
 
 pub struct TakesPlugin;
@@ -96,18 +46,13 @@ impl Plugin for TakesPlugin {
             .configure_sets(PreUpdate, TakeSystems::Record.after(SuitSystems::Calibrate))
             .add_systems(
                 PreUpdate,
-                (
-                    triggers::remote_trigger,
-                    triggers::serial_trigger,
-                    take_commands,
-                    feed_take,
-                )
+                (remote_trigger, serial_trigger, take_commands, feed_take)
                     .chain()
                     .in_set(TakeSystems::Feed),
             )
             .add_systems(
                 PreUpdate,
-                (triggers::trigger_frames, record_raw)
+                (trigger_frames, record_raw)
                     .chain()
                     .in_set(TakeSystems::Record),
             )
@@ -170,17 +115,19 @@ fn take_commands(
 ) {
     for command in commands.read() {
         let takes = &mut *takes;
-        let mut say = |text: String| {
-            notices.write(TakeNotice(text));
+        let mut say = |notice: TakeNotice| {
+            notices.write(notice);
         };
         if takes.recorder.is_some() && *command != TakeCommand::Stop {
-            say(format!("{command:?} refused: recording (only stop works)"));
+            say(TakeNotice::Refused {
+                command: command.clone(),
+            });
             continue;
         }
         match command {
             TakeCommand::StartRecording(dir) => {
                 if takes.player.is_some() {
-                    say("close the open take before recording".into());
+                    say(TakeNotice::CloseTheTakeFirst);
                     continue;
                 }
                 match RawRecorder::start(
@@ -192,26 +139,23 @@ fn take_commands(
                     &pipeline.readings,
                 ) {
                     Ok(recorder) => {
-                        say(format!("recording raw data to {}", dir.display()));
+                        say(TakeNotice::Recording { dir: dir.clone() });
                         takes.recorder = Some(recorder);
                     }
-                    Err(e) => say(format!("cannot record: {e}")),
+                    Err(e) => say(cannot_record(dir, &e)),
                 }
             }
             TakeCommand::AppendTo(dir) => {
                 if takes.player.is_some() {
-                    say("close the open take before recording".into());
+                    say(TakeNotice::CloseTheTakeFirst);
                     continue;
                 }
                 match RawRecorder::resume(dir, &pipeline.readings) {
                     Ok(recorder) => {
-                        say(format!(
-                            "recording raw data on at the end of {}",
-                            dir.display()
-                        ));
+                        say(TakeNotice::Appending { dir: dir.clone() });
                         takes.recorder = Some(recorder);
                     }
-                    Err(e) => say(format!("cannot record: {e}")),
+                    Err(e) => say(cannot_record(dir, &e)),
                 }
             }
             TakeCommand::Stop => {
@@ -242,7 +186,10 @@ fn take_commands(
                         takes.player = Some(player);
                     }
                 }
-                Err(e) => say(format!("cannot open the take: {e}")),
+                Err(e) => say(TakeNotice::CannotOpen {
+                    dir: dir.clone(),
+                    why: e.to_string(),
+                }),
             },
             TakeCommand::Close => {
                 if takes.player.take().is_some() {
@@ -251,12 +198,14 @@ fn take_commands(
                         live.restore(&mut pipeline);
                     }
                     pipeline.muted.0 = false;
-                    say("take closed: the live tapes again".into());
+                    say(TakeNotice::Closed);
                 }
             }
             transport => {
                 let Some(player) = &mut takes.player else {
-                    say(format!("{transport:?}: no take is open"));
+                    say(TakeNotice::NoTakeOpen {
+                        command: transport.clone(),
+                    });
                     continue;
                 };
                 let events = match transport {
@@ -283,31 +232,32 @@ fn take_commands(
     }
 }
 
-fn opened(player: &TakePlayer) -> String {
+fn opened(player: &TakePlayer) -> TakeNotice {
     let take = player.take();
-    let mut text = format!(
-        "opened take {} ({}): {} frames of {} tapes",
-        take.meta.name,
-        take.dir.display(),
-        player.len(),
-        take.tapes.len()
-    );
-    for tape in &take.tapes {
-        if tape.trailing_bytes() > 0 {
-            text += &format!(
-                "; {}: the last record was cut short ({} bytes), as a recording that was killed leaves it",
-                tape.path().display(),
-                tape.trailing_bytes()
-            );
-        }
+    TakeNotice::Opened {
+        name: take.meta.name.clone(),
+        dir: take.dir.clone(),
+        frames: player.len(),
+        tapes: take.tapes.len(),
+        cut_short: take
+            .tapes
+            .iter()
+            .filter(|tape| tape.trailing_bytes() > 0)
+            .map(|tape| (tape.path().to_path_buf(), tape.trailing_bytes()))
+            .collect(),
+        damaged: player
+            .damage
+            .kept()
+            .first()
+            .map(|first| (player.damage.count(), first.to_string())),
     }
-    if let Some(first) = player.damage.kept().first() {
-        text += &format!(
-            "; {} damaged records skipped, the first: {first}",
-            player.damage.count()
-        );
+}
+
+fn cannot_record(dir: &std::path::Path, error: &crate::take::TakeError) -> TakeNotice {
+    TakeNotice::CannotRecord {
+        dir: dir.to_path_buf(),
+        why: error.to_string(),
     }
-    text
 }
 
 /// The take's subject, calibrations and homing in place of the live session's.
@@ -336,15 +286,15 @@ fn load_take(player: &TakePlayer, pipeline: &mut Pipeline) {
     pipeline.fed.0.extend(player.connect_events());
 }
 
-fn finished(recorder: RawRecorder) -> String {
+fn finished(recorder: RawRecorder) -> TakeNotice {
     let dir = recorder.dir().to_path_buf();
     let frames = recorder.frames();
     let problems = recorder.finish();
-    let mut text = format!("take {}: {frames} raw frames", dir.display());
-    for problem in problems {
-        text += &format!("; {problem}");
+    TakeNotice::Finished {
+        dir,
+        frames,
+        problems,
     }
-    text
 }
 
 fn feed_take(mut takes: ResMut<Takes>, mut fed: ResMut<FedEvents>) {
@@ -371,23 +321,24 @@ fn record_raw(
     if let Some(recorder) = &mut takes.recorder {
         let mut problems = recorder.calibrated(&calibrations);
         problems.extend(recorder.record(&readings.received));
-        for problem in problems {
-            notices.write(TakeNotice(problem));
-        }
+        notices.write_batch(problems.into_iter().map(TakeNotice::Recorder));
     }
 }
 
-/// Closes the raw files when the app stops.
+/// Closes the raw files when the app stops. Its [`TakeNotice::Finished`] comes after
+/// the app's last `Update`: an app that tells its notices reads them after
+/// [`TakeSystems::Finish`] (as the headless capture does) or once it has stopped.
 fn finish_on_exit(
     mut exits: MessageReader<AppExit>,
     mut takes: ResMut<Takes>,
     mut closed: MessageWriter<TakeClosed>,
+    mut notices: MessageWriter<TakeNotice>,
 ) {
     if exits.read().next().is_none() {
         return;
     }
     if let Some(recorder) = takes.recorder.take() {
         closed.write(TakeClosed(recorder.dir().to_path_buf()));
-        println!("{}", finished(recorder));
+        notices.write(finished(recorder));
     }
 }

@@ -9,6 +9,7 @@
 //! frame) is skipped and counted like any other, and the take opens. A tape with no
 //! calibration is not recorded (a take is solved with the copies in it).
 
+use crate::notice::RecordProblem;
 use crate::rsd::{RsdError, RsdHeader, RsdWriter};
 use crate::take::{create_take, rsd_path, HomingCounts, TakeError, TakeMeta};
 use shapewrap::reader::ReceivedFrame;
@@ -47,7 +48,7 @@ pub struct RawRecorder {
     tick: u32,
     writers: [Option<RsdWriter>; PARTS],
     /// Tapes whose file failed: the reason; their frames are no longer recorded.
-    failed: [Option<String>; PARTS],
+    failed: [Option<RecordProblem>; PARTS],
     /// What each tape's file takes.
     expected: [Expected; PARTS],
     /// Frames of another tape (serial or sensor count) skipped, per tape.
@@ -55,7 +56,7 @@ pub struct RawRecorder {
     /// The first foreign frame (or an uncalibrated tape) was told of, per tape.
     told: [bool; PARTS],
     /// Problems met before the first [`RawRecorder::record`] (priming), told by it.
-    pending: Vec<String>,
+    pending: Vec<RecordProblem>,
     frames: u64,
     last_sync: Instant,
     /// Files were created since the folder was last forced to disk.
@@ -233,7 +234,7 @@ impl RawRecorder {
     /// A tape that had no calibration when the take started (its port's latest frame was
     /// another tape's, or none) is recorded once the pipeline has loaded one for it: that
     /// calibration is copied into the take, and its tape's frames go in from then on.
-    pub fn calibrated(&mut self, calibrations: &Calibrations) -> Vec<String> {
+    pub fn calibrated(&mut self, calibrations: &Calibrations) -> Vec<RecordProblem> {
         let mut problems = Vec::new();
         for part in BodyPart::ALL {
             let i = part.index();
@@ -253,7 +254,10 @@ impl RawRecorder {
                     self.told[i] = false;
                 }
                 Err(e) => {
-                    let reason = format!("{part}: raw recording stopped: {e}");
+                    let reason = RecordProblem::TapeStopped {
+                        part,
+                        why: e.to_string(),
+                    };
                     problems.push(reason.clone());
                     self.failed[i] = Some(reason);
                     // tried once
@@ -266,17 +270,16 @@ impl RawRecorder {
 
     /// Records one update's frames; returns the problems met (a tape whose file
     /// failed stops being recorded, the others go on).
-    pub fn record(&mut self, frames: &[ReceivedFrame]) -> Vec<String> {
+    pub fn record(&mut self, frames: &[ReceivedFrame]) -> Vec<RecordProblem> {
         let mut problems = std::mem::take(&mut self.pending);
         // ticks are u32 (at 1,000 updates a second, 50 days of them)
         let Some(tick) = self.tick.checked_add(1) else {
             if !self.out_of_ticks {
                 self.out_of_ticks = true;
-                problems.push(format!(
-                    "{}: raw recording stopped: tick {} was the last a take can number",
-                    self.dir.display(),
-                    self.tick
-                ));
+                problems.push(RecordProblem::OutOfTicks {
+                    dir: self.dir.clone(),
+                    tick: self.tick,
+                });
             }
             return problems;
         };
@@ -289,20 +292,23 @@ impl RawRecorder {
             match self.take_in(frame) {
                 Ok(problem) => problems.extend(problem),
                 Err(e) => {
-                    let reason = format!("{}: raw recording stopped: {e}", frame.part);
+                    let reason = RecordProblem::TapeStopped {
+                        part: frame.part,
+                        why: e.to_string(),
+                    };
                     problems.push(reason.clone());
                     self.failed[i] = Some(reason);
                 }
             }
         }
         if let Err(e) = self.sync_new_files() {
-            problems.push(e.to_string());
+            problems.push(RecordProblem::NotSynced { why: e.to_string() });
         }
         if self.last_sync.elapsed() >= SYNC_EVERY {
             self.last_sync = Instant::now();
             for writer in self.writers.iter_mut().flatten() {
                 if let Err(e) = writer.sync() {
-                    problems.push(e.to_string());
+                    problems.push(RecordProblem::NotSynced { why: e.to_string() });
                 }
             }
         }
@@ -312,25 +318,25 @@ impl RawRecorder {
     /// One frame recorded, or skipped and counted if it is not its tape's (after a
     /// reconnect, or junk the decoder took for a frame; the tape's own go on): the
     /// problem to tell, the first time on a tape. An error stops the tape's recording.
-    fn take_in(&mut self, frame: &ReceivedFrame) -> Result<Option<String>, TakeError> {
+    fn take_in(&mut self, frame: &ReceivedFrame) -> Result<Option<RecordProblem>, TakeError> {
         let i = frame.part.index();
         if self.expected[i] == Expected::Uncalibrated {
             return Ok((!std::mem::replace(&mut self.told[i], true)).then(|| {
-                format!(
-                    "{}: not recorded: the tape (serial {}) has no calibration, and a take's \
-                     tapes are solved with the calibrations copied into it",
-                    frame.part, frame.frame.serial
-                )
+                RecordProblem::Uncalibrated {
+                    part: frame.part,
+                    serial: frame.frame.serial,
+                }
             }));
         }
         match self.append(frame) {
             Err(e) if is_foreign(&e) => {
                 self.foreign[i] += 1;
                 Ok((!std::mem::replace(&mut self.told[i], true)).then(|| {
-                    format!(
-                        "{}: a frame skipped: {e}; this tape's own go on being recorded",
-                        frame.part
-                    )
+                    RecordProblem::ForeignFrame {
+                        part: frame.part,
+                        serial: frame.frame.serial,
+                        why: e.to_string(),
+                    }
                 }))
             }
             other => other.map(|()| None),
@@ -408,22 +414,21 @@ impl RawRecorder {
     }
 
     /// Closes the files, forced onto the disk.
-    pub fn finish(mut self) -> Vec<String> {
+    pub fn finish(mut self) -> Vec<RecordProblem> {
         let foreign = self.foreign;
-        let mut problems: Vec<String> = BodyPart::ALL
+        let mut problems: Vec<RecordProblem> = BodyPart::ALL
             .into_iter()
             .filter(|part| foreign[part.index()] > 0)
-            .map(|part| {
-                let n = foreign[part.index()];
-                format!("{part}: {n} frames of another tape skipped")
+            .map(|part| RecordProblem::ForeignSkipped {
+                part,
+                frames: foreign[part.index()],
             })
             .collect();
-        problems.extend(
-            self.writers
-                .iter_mut()
-                .flatten()
-                .filter_map(|w| w.sync().err().map(|e| e.to_string())),
-        );
+        problems.extend(self.writers.iter_mut().flatten().filter_map(|w| {
+            w.sync()
+                .err()
+                .map(|e| RecordProblem::NotSynced { why: e.to_string() })
+        }));
         problems
     }
 }

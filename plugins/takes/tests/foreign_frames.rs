@@ -8,9 +8,9 @@ use shapewrap::reader::{ReaderEvent, ReceivedFrame};
 use shapewrap::sim::SimPerformer;
 use shapewrap::{BodyPart, Calibrations, FedEvents, ShapeWrapPlugin, Subject};
 use std::time::Instant;
-use takes::{Take, TakeCommand, TakeNotice, Takes, TakesPlugin};
+use takes::{RecordProblem, Take, TakeCommand, TakeNotice, Takes, TakesPlugin};
 
-fn feed(app: &mut App, part: BodyPart, serial: u16, sensors: usize) -> Vec<String> {
+fn feed(app: &mut App, part: BodyPart, serial: u16, sensors: usize) -> Vec<TakeNotice> {
     let frame = TapeFrame::new(serial, &vec![2000; sensors]);
     app.world_mut()
         .resource_mut::<FedEvents>()
@@ -25,8 +25,34 @@ fn feed(app: &mut App, part: BodyPart, serial: u16, sensors: usize) -> Vec<Strin
     app.world_mut()
         .resource_mut::<Messages<TakeNotice>>()
         .drain()
-        .map(|n| n.0)
         .collect()
+}
+
+/// What the recording met: told as it went, and at its close.
+fn problems(notices: &[TakeNotice]) -> Vec<&RecordProblem> {
+    notices
+        .iter()
+        .flat_map(|notice| match notice {
+            TakeNotice::Recorder(problem) => std::slice::from_ref(problem),
+            TakeNotice::Finished { problems, .. } => problems.as_slice(),
+            _ => &[],
+        })
+        .collect()
+}
+
+/// A frame of tape `serial` was told of as skipped.
+fn told_skipped(notices: &[TakeNotice], serial: u16) -> bool {
+    problems(notices)
+        .iter()
+        .any(|p| matches!(p, RecordProblem::ForeignFrame { serial: s, .. } if *s == serial))
+}
+
+/// The count of frames of another tape skipped, told at the close.
+fn skipped_at_the_close(notices: &[TakeNotice]) -> Option<u64> {
+    problems(notices).iter().find_map(|p| match p {
+        RecordProblem::ForeignSkipped { frames, .. } => Some(*frames),
+        _ => None,
+    })
 }
 
 #[test]
@@ -75,18 +101,16 @@ fn a_foreign_frame_is_skipped_and_the_tape_goes_on_recording() {
     let scan = tape.scan();
     assert!(scan.damaged.is_empty(), "{:?}", scan.damaged);
     assert!(
-        !notices.iter().any(|n| n.contains("raw recording stopped")),
+        !problems(&notices).iter().any(|p| matches!(
+            p,
+            RecordProblem::TapeStopped { .. } | RecordProblem::OutOfTicks { .. }
+        )),
         "{notices:?}"
     );
-    let skipped: Vec<_> = notices.iter().filter(|n| n.contains("skipped")).collect();
-    assert!(
-        skipped.iter().any(|n| n.contains(&(own + 1).to_string())),
-        "{notices:?}"
-    );
-    assert!(
-        notices
-            .iter()
-            .any(|n| n.contains("2 frames of another tape skipped")),
+    assert!(told_skipped(&notices, own + 1), "{notices:?}");
+    assert_eq!(
+        skipped_at_the_close(&notices),
+        Some(2),
         "the count at the end: {notices:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -99,7 +123,7 @@ fn record(
     setup: impl FnOnce(&mut App, &std::path::Path),
     before: &[(u16, usize)],
     after: &[(u16, usize)],
-) -> (Vec<String>, Result<Take, takes::TakeError>) {
+) -> (Vec<TakeNotice>, Result<Take, takes::TakeError>) {
     let dir = std::env::temp_dir().join(format!("foreign-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -129,8 +153,7 @@ fn record(
     notices.extend(
         app.world_mut()
             .resource_mut::<Messages<TakeNotice>>()
-            .drain()
-            .map(|n| n.0),
+            .drain(),
     );
     assert!(!app.world().resource::<Takes>().is_recording());
     let opened = Take::open(&take);
@@ -163,16 +186,10 @@ fn a_foreign_first_frame_is_skipped_and_the_take_opens() {
     // the 10 frames of its own, not the other tape's
     assert_eq!(tape.len(), 10, "{notices:?}");
     assert!(tape.scan().damaged.is_empty());
-    assert!(
-        notices
-            .iter()
-            .any(|n| n.contains("skipped") && n.contains(&(own + 1).to_string())),
-        "{notices:?}"
-    );
-    assert!(
-        notices
-            .iter()
-            .any(|n| n.contains("1 frames of another tape skipped")),
+    assert!(told_skipped(&notices, own + 1), "{notices:?}");
+    assert_eq!(
+        skipped_at_the_close(&notices),
+        Some(1),
         "the count at the end: {notices:?}"
     );
 }
@@ -204,7 +221,9 @@ fn a_tape_calibrated_after_the_start_is_recorded_from_then() {
     assert_eq!((tape.header().serial, tape.header().sensors), (own, 32));
     assert_eq!(tape.len(), 10, "{notices:?}");
     assert!(
-        notices.iter().any(|n| n.contains("not recorded")),
+        problems(&notices)
+            .iter()
+            .any(|p| matches!(p, RecordProblem::Uncalibrated { .. })),
         "{notices:?}"
     );
 }

@@ -24,7 +24,7 @@ use takes::remote::{parse_packet, take_folder_name, AllowedSources, RemoteCaptur
 use takes::take::{rsd_path, HomingCounts, META_FILE};
 use takes::{RsdError, RsdReader, Take, TakeMeta};
 
-// ---- `.rsd` files, written here from the format's table (rsd.rs) ----
+// ---- `.rsd` files, written here from the format's table (rsd/mod.rs) ----
 
 /// CRC-32 (IEEE), as the format's header and records carry.
 fn crc32(bytes: &[u8]) -> u32 {
@@ -666,13 +666,18 @@ impl Packet {
         text
     }
 
-    /// What parsing it must give, for a packet as made (unmutated).
+    /// What parsing it must give, for a packet as made (unmutated): its fields' values
+    /// as XML reads an attribute (a tab, newline or carriage return is a space, and
+    /// `\r\n` one space); none if a value holds a character that XML does not allow.
     fn expected(&self) -> Option<(RemoteCapture, Option<u64>)> {
+        if !self.fields.iter().all(|f| f.1.chars().all(is_xml_char)) {
+            return None;
+        }
         let field = |name: &str| {
             self.fields
                 .iter()
                 .find(|f| f.0 == name)
-                .map(|f| f.1.clone())
+                .map(|f| f.1.replace("\r\n", " ").replace(['\t', '\n', '\r'], " "))
         };
         let id = match field("PacketID") {
             Some(id) => Some(id.trim().parse::<u64>().ok()?),
@@ -696,6 +701,11 @@ impl Packet {
         };
         Some((event, id))
     }
+}
+
+/// XML 1.0's `Char`: what a document may hold.
+fn is_xml_char(c: char) -> bool {
+    matches!(c, '\t' | '\n' | '\r' | '\u{20}'..='\u{d7ff}' | '\u{e000}'..='\u{fffd}' | '\u{10000}'..)
 }
 
 fn packet() -> impl Strategy<Value = Packet> {

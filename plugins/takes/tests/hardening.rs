@@ -16,8 +16,8 @@ use takes::recorder::RawRecorder;
 use takes::rsd::KEPT_ERRORS;
 use takes::take::{create_take, rsd_path, META_FILE};
 use takes::{
-    RsdHeader, RsdReader, RsdWriter, Take, TakeCommand, TakeError, TakeNotice, TakePlayer,
-    TakesPlugin,
+    RecordProblem, RsdHeader, RsdReader, RsdWriter, Take, TakeCommand, TakeError, TakeNotice,
+    TakePlayer, TakesPlugin,
 };
 
 mod common;
@@ -215,14 +215,19 @@ fn damaged_records_past_the_first_few_hundred_are_counted_not_kept() {
     app.world_mut()
         .write_message(TakeCommand::Open(dir.clone()));
     app.update();
-    let notices: Vec<String> = app
+    let notices: Vec<TakeNotice> = app
         .world_mut()
         .resource_mut::<Messages<TakeNotice>>()
         .drain()
-        .map(|n| n.0)
         .collect();
     assert!(
-        notices[0].contains("300000 damaged records skipped"),
+        matches!(
+            &notices[0],
+            TakeNotice::Opened {
+                damaged: Some((RECORDS, _)),
+                ..
+            }
+        ),
         "{notices:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -338,7 +343,10 @@ fn appending_after_the_last_tick_or_record_number_is_an_error() {
     assert!(recorder.record(&frames).is_empty());
     let problems = recorder.record(&frames);
     assert!(
-        problems.len() == 1 && problems[0].contains("tick"),
+        matches!(
+            problems[..],
+            [RecordProblem::OutOfTicks { tick: u32::MAX, .. }]
+        ),
         "{problems:?}"
     );
     assert!(recorder.record(&frames).is_empty(), "said once");

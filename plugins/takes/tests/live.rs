@@ -95,14 +95,13 @@ fn an_open_take_replaces_the_live_suit_until_it_is_closed() {
     app.world_mut()
         .write_message(SuitCommand::CaptureFlat { frames: 1 });
     app.update();
-    let said: Vec<String> = app
+    let said: Vec<SuitNotice> = app
         .world_mut()
         .resource_mut::<Messages<SuitNotice>>()
         .drain()
-        .map(|n| n.0)
         .collect();
     assert!(
-        said.iter().any(|n| n.contains("a take is open")),
+        said.contains(&SuitNotice::FlatNotChangedTakeOpen),
         "{said:?}"
     );
     let taken_in_at_open = frames_taken_in(&app);

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use takes::remote::{AllowedSources, RemoteTrigger, SourceFilter};
 use takes::{RemoteTakes, TakeNotice, Takes, TakesPlugin};
 
-fn update_until(app: &mut App, what: &str, done: impl Fn(&App) -> bool) -> Vec<String> {
+fn update_until(app: &mut App, what: &str, done: impl Fn(&App) -> bool) -> Vec<TakeNotice> {
     let started = Instant::now();
     let mut notices = Vec::new();
     while !done(app) {
@@ -21,7 +21,7 @@ fn update_until(app: &mut App, what: &str, done: impl Fn(&App) -> bool) -> Vec<S
         std::thread::sleep(Duration::from_millis(5));
         app.update();
         let mut messages = app.world_mut().resource_mut::<Messages<TakeNotice>>();
-        notices.extend(messages.drain().map(|n| n.0));
+        notices.extend(messages.drain());
     }
     notices
 }
@@ -55,7 +55,7 @@ fn capture_start_and_stop_packets_drive_takes() {
     assert!(
         notices
             .iter()
-            .any(|n| n.contains("`../escape` is not a take name")),
+            .any(|n| matches!(n, TakeNotice::RemoteNotATakeName { name } if name == "../escape")),
         "{notices:?}"
     );
     assert!(dir.join("take-a").join("take.toml").exists());
@@ -66,9 +66,9 @@ fn capture_start_and_stop_packets_drive_takes() {
     send(stop);
     let notices = update_until(&mut app, "stopped", |app| !recording(app));
     assert!(
-        notices
-            .iter()
-            .any(|n| n.contains("take-a") && n.contains("raw frames")),
+        notices.iter().any(
+            |n| matches!(n, TakeNotice::Finished { dir: take, .. } if take.ends_with("take-a"))
+        ),
         "{notices:?}"
     );
     // a duplicate start (an id seen already) does not start a new take
@@ -134,14 +134,19 @@ fn packets_from_a_source_not_allowed_are_refused_and_counted() {
     }
     assert!(recording(&app), "a forged CaptureStop ended the take");
     // refusals are told, with where they came from
+    let told = notices
+        .iter()
+        .find(|n| {
+            matches!(n, TakeNotice::RemoteRefused { allowed: from, last: Some(ip), .. }
+                if *from == SourceFilter::from(allowed)
+                    && *ip == "127.0.0.2".parse::<IpAddr>().unwrap())
+        })
+        .unwrap_or_else(|| panic!("{notices:?}"));
+    // where to change it: the dialog's field, and the flag
+    let text = told.to_string();
     assert!(
-        notices.iter().any(|n| n.contains("refused")
-            && n.contains("127.0.0.1/32")
-            && n.contains("127.0.0.2")
-            // where to change it: the dialog's field, and the flag
-            && n.contains("\"Remote trigger accepted from\"")
-            && n.contains("--remote-trigger-from")),
-        "{notices:?}"
+        text.contains("\"Remote trigger accepted from\"") && text.contains("--remote-trigger-from"),
+        "{text}"
     );
 
     // the allowed source still stops it (its packet id 2 was never taken from the forger)

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use takes::trigger::{
-    StopRules, TriggerCounters, TriggerLine, TriggerSettings, TriggeredTakes, DEBOUNCE,
+    PortProblem, StopRules, TriggerCounters, TriggerLine, TriggerSettings, TriggeredTakes, DEBOUNCE,
 };
 use takes::{SerialTrigger, Take, TakeClosed, TakeNotice, TakePlayer, Takes, TakesPlugin};
 
@@ -24,7 +24,7 @@ struct Rig {
     dir: PathBuf,
     trigger_bit: bool,
     serials: [u16; 2],
-    notices: Vec<String>,
+    notices: Vec<TakeNotice>,
     closed: Vec<PathBuf>,
     /// Breaks written to the line so far.
     breaks: u64,
@@ -70,7 +70,7 @@ impl Rig {
         rig.until("the trigger port opens", |r| {
             r.notices
                 .iter()
-                .any(|n| n.contains("trigger port") && n.ends_with("open"))
+                .any(|n| matches!(n, TakeNotice::TriggerPortOpen { .. }))
         });
         rig
     }
@@ -96,10 +96,9 @@ impl Rig {
             .extend(events);
         self.app.update();
         let world = self.app.world_mut();
-        let notices: Vec<String> = world
+        let notices: Vec<TakeNotice> = world
             .resource_mut::<Messages<TakeNotice>>()
             .drain()
-            .map(|n| n.0)
             .collect();
         self.notices.extend(notices);
         let closed: Vec<PathBuf> = world
@@ -300,7 +299,10 @@ fn line_noise_is_not_a_trigger() {
     let started: Vec<_> = rig
         .notices
         .iter()
-        .filter(|n| n.starts_with("recording raw data"))
+        .filter_map(|n| match n {
+            TakeNotice::Recording { dir } | TakeNotice::Appending { dir } => Some(dir),
+            _ => None,
+        })
         .collect();
     assert_eq!(started.len(), 1, "{:?}", rig.notices);
     assert!(started[0].ends_with("shot1"), "{started:?}");
@@ -333,27 +335,26 @@ fn nul_bytes_alone_are_told_of_and_start_no_take() {
     let mut rig = Rig::new("nul-only", StopRules::SECOND_PULSE, false);
     // an adapter that delivers each break as a plain 0x00 byte
     rig.line.noise(&[0; 12]).unwrap();
-    rig.until("the noise is told of", |r| {
-        r.notices
-            .iter()
-            .any(|n| n.contains("data bytes and no break"))
-    });
+    let noise = |n: &TakeNotice| matches!(n, TakeNotice::TriggerPort(PortProblem::Noise { .. }));
+    rig.until("the noise is told of", |r| r.notices.iter().any(noise));
     rig.until("the reader counts all 12", |r| r.counter(|c| &c.data) == 12);
     for _ in 0..20 {
         rig.update();
     }
-    let told: Vec<_> = rig
-        .notices
-        .iter()
-        .filter(|n| n.contains("data bytes and no break"))
-        .collect();
+    let told: Vec<_> = rig.notices.iter().filter(|n| noise(n)).collect();
     assert_eq!(told.len(), 1, "rate-limited: {:?}", rig.notices);
+    assert!(
+        matches!(told[0], TakeNotice::TriggerPort(PortProblem::Noise { path, .. })
+            if path == rig.line.path()),
+        "{told:?}"
+    );
+    let text = told[0].to_string();
     let path = rig.line.path().display().to_string();
     assert!(
-        told[0].starts_with(&format!("trigger port {path}: "))
-            && told[0].contains("a trigger must hold the line low ≥ 10 bit times")
-            && told[0].contains("some USB adapters deliver a break as a plain 0x00 byte"),
-        "{told:?}"
+        text.starts_with(&format!("trigger port {path}: "))
+            && text.contains("a trigger must hold the line low ≥ 10 bit times")
+            && text.contains("some USB adapters deliver a break as a plain 0x00 byte"),
+        "{text}"
     );
     assert!(!rig.recording(), "{:?}", rig.notices);
     assert!(rig.closed.is_empty());

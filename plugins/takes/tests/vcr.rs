@@ -15,13 +15,12 @@ fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch(&format!("vcr-{name}"))
 }
 
-fn command(app: &mut App, command: TakeCommand) -> Vec<String> {
+fn command(app: &mut App, command: TakeCommand) -> Vec<TakeNotice> {
     app.world_mut().write_message(command);
     app.update();
     app.world_mut()
         .resource_mut::<Messages<TakeNotice>>()
         .drain()
-        .map(|n| n.0)
         .collect()
 }
 
@@ -52,7 +51,17 @@ fn steps_seeks_and_rewind_land_on_exact_frames() {
     app.add_plugins((ShapeWrapPlugin, TakesPlugin));
 
     let notices = command(&mut app, TakeCommand::Open(dir.clone()));
-    assert!(notices[0].contains("50 frames of 8 tapes"), "{notices:?}");
+    assert!(
+        matches!(
+            notices[0],
+            TakeNotice::Opened {
+                frames: 50,
+                tapes: 8,
+                ..
+            }
+        ),
+        "{notices:?}"
+    );
     assert_shows(&app, &performer, 0);
     for _ in 0..3 {
         command(&mut app, TakeCommand::StepForward);
@@ -75,7 +84,10 @@ fn steps_seeks_and_rewind_land_on_exact_frames() {
 
     // a bad path is a notice, not a crash; the open take stays
     let notices = command(&mut app, TakeCommand::Open(dir.join("nothing")));
-    assert!(notices[0].contains("cannot open the take"), "{notices:?}");
+    assert!(
+        matches!(notices[0], TakeNotice::CannotOpen { .. }),
+        "{notices:?}"
+    );
     assert_eq!(position(&app), Some(0));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -115,21 +127,27 @@ fn while_recording_only_stop_works() {
     let mut app = App::new();
     app.add_plugins((ShapeWrapPlugin, TakesPlugin));
     let notices = command(&mut app, TakeCommand::StartRecording(dir.clone()));
-    assert!(notices[0].contains("recording raw data"), "{notices:?}");
+    assert_eq!(notices[0], TakeNotice::Recording { dir: dir.clone() });
     for refused in [
         TakeCommand::Play,
         TakeCommand::Rewind,
         TakeCommand::Open(dir.clone()),
     ] {
-        let notices = command(&mut app, refused);
-        assert!(notices[0].contains("refused: recording"), "{notices:?}");
+        let notices = command(&mut app, refused.clone());
+        assert_eq!(notices[0], TakeNotice::Refused { command: refused });
     }
     let notices = command(&mut app, TakeCommand::Stop);
-    assert!(notices[0].contains("0 raw frames"), "{notices:?}");
+    assert!(
+        matches!(notices[0], TakeNotice::Finished { frames: 0, .. }),
+        "{notices:?}"
+    );
     // the folder is a take now, and recording into it again is refused
     assert!(dir.join("take.toml").exists());
     let notices = command(&mut app, TakeCommand::StartRecording(dir.clone()));
-    assert!(notices[0].contains("never overwritten"), "{notices:?}");
+    assert!(
+        matches!(&notices[0], TakeNotice::CannotRecord { why, .. } if why.contains("never overwritten")),
+        "{notices:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

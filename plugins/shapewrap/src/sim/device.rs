@@ -11,6 +11,7 @@ use crate::protocol::{Inputs, TapeFrame, POLL};
 use crate::skeleton::BodyPart;
 use crate::subject::Subject;
 use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
 use serialport::{SerialPort, TTYPort};
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
@@ -287,6 +288,7 @@ fn serve(
     let serial = performer.calibration(part).serial;
     let mut rng =
         rand::rngs::SmallRng::seed_from_u64(config.seed ^ ((part.index() as u64 + 1) * 7919));
+    let noise = count_noise(config.noise_counts);
     let _ = master.set_timeout(Duration::from_millis(20));
     let mut buf = [0u8; 64];
     let mut sample: u64 = 0;
@@ -310,11 +312,8 @@ fn serve(
                 SimClock::Lockstep { rate_hz, script } => script_sample(script, sample, *rate_hz),
             };
             let mut counts = performer.counts(part, motion, t);
-            if config.noise_counts > 0.0 {
-                for c in &mut counts {
-                    let noisy = *c as f32 + config.noise_counts * gaussian(&mut rng);
-                    *c = noisy.round().clamp(0.0, 65535.0) as u16;
-                }
+            if let Some(noise) = &noise {
+                add_noise(&mut counts, noise, &mut rng);
             }
             let mut frame = TapeFrame::new(serial, &counts);
             if frame.counter.is_some() {
@@ -364,11 +363,18 @@ pub fn script_sample(script: &[(Motion, usize)], n: u64, rate_hz: f32) -> (Motio
     }
 }
 
-fn gaussian(rng: &mut rand::rngs::SmallRng) -> f32 {
-    // Box–Muller
-    let u1: f32 = rng.random_range(f32::EPSILON..1.0);
-    let u2: f32 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+/// Zero-mean Gaussian noise of this standard deviation (counts); `None` for none (0, or
+/// not a usable deviation).
+fn count_noise(std_dev: f32) -> Option<Normal<f32>> {
+    Normal::new(0.0, std_dev).ok().filter(|_| std_dev > 0.0)
+}
+
+/// Every count plus a sample of `noise`, rounded and kept within a u16.
+fn add_noise(counts: &mut [u16], noise: &Normal<f32>, rng: &mut impl Rng) {
+    for c in counts {
+        let noisy = *c as f32 + noise.sample(rng);
+        *c = noisy.round().clamp(0.0, 65535.0) as u16;
+    }
 }
 
 /// A new folder in the temp folder for this process alone: a random name after `prefix`,
@@ -386,6 +392,25 @@ pub fn private_temp_dir(prefix: &str) -> io::Result<tempfile::TempDir> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn count_noise_has_the_asked_deviation_and_no_bias() {
+        assert!(count_noise(0.0).is_none() && count_noise(f32::NAN).is_none());
+        let noise = count_noise(3.0).unwrap();
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
+        let mut counts = vec![30_000u16; 100_000];
+        add_noise(&mut counts, &noise, &mut rng);
+        let n = counts.len() as f64;
+        let mean = counts.iter().map(|c| *c as f64).sum::<f64>() / n;
+        let var = counts
+            .iter()
+            .map(|c| (*c as f64 - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        // rounding to whole counts adds 1/12 to the variance
+        assert!((mean - 30_000.0).abs() < 0.05, "mean {mean}");
+        assert!((var - (9.0 + 1.0 / 12.0)).abs() < 0.15, "variance {var}");
+    }
 
     #[test]
     fn scripts_play_in_order_and_hold_the_end() {

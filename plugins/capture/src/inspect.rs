@@ -1,10 +1,12 @@
 //! Joint inspection: the joint a user clicked, its position and orientation in Global
 //! Position and Orientation units (mm; roll, pitch, yaw in degrees, as the GPO file
-//! writes them), and the last seconds of both for a plot.
+//! writes them), and the last seconds of both for a plot. Part of the capture, not of
+//! the window: [`InspectPlugin`] records the joint from every solved pose, at the
+//! suit's rate, on the capture's thread; the studio copies the samples over and its
+//! console draws them.
 
-use bevy_app::{App, Plugin, PreUpdate};
-use bevy_ecs::prelude::*;
-use export::gpo::roll_pitch_yaw;
+use bevy::prelude::*;
+use shapewrap::conventions::roll_pitch_yaw;
 use shapewrap::{BodyPose, Joint, SuitSystems};
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};

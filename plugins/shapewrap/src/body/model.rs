@@ -1,273 +1,23 @@
-//! The ShapeWrap body model: which tape regions measure which bone, homing, and the solve
-//! from region angles to a [`BodyPose`].
+//! The body model of one performer: its tape layouts, homing (each tape's mounting
+//! rotations) and the solve from region angles to a [`BodyPose`].
 //!
-//! Each tape is one or more chains (a glove is five, one per digit). A chain's base is
-//! clamped to a parent bone at a fixed rotation; its regions are grouped into segments,
-//! one per bone it runs along. The tape frame at the end of a segment, `F`, is the bone's
-//! orientation times a mounting rotation `C` (how the tape happens to sit on that bone):
-//! `R_bone = F · C⁻¹`. Homing finds every `C` from the known homing pose. Joint positions
-//! come from the bone orientations and the subject's link lengths, hips first; the body
-//! then stands on its lowest foot joint (the suit has no global position sensor: the hips
-//! stay above the spot where homing was done).
+//! Written for speed, as the kinematics under it: the solve runs a build of itself for
+//! AVX2 where the processor has it (chosen at run time), keeps every buffer between
+//! calls (a live solve allocates nothing) and renormalises with one Newton step. The
+//! benchmark that justifies it is `cargo bench -p shapewrap --bench solve` (the
+//! full-suit solve; figures in the README's "Benchmarks").
 
+use super::joints::{forward_kinematics, joint_offsets};
+use super::layout::TapeLayout;
+use super::pose::{BodyPose, TapeAngles};
 use crate::calibration::RegionAngles;
 use crate::kinematics::{
-    rotate, solve_chain, solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch,
+    solve_chain, solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch,
 };
-use crate::skeleton::{BodyPart, Digit, Joint, Side, JOINT_COUNT};
+use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use crate::subject::Subject;
 use bevy_ecs::resource::Resource;
 use glam::{Mat3A, Quat, Vec3, Vec3A};
-use std::f32::consts::FRAC_PI_2;
-
-/// A run of regions along one bone.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Segment {
-    /// The joint whose bone the segment measures.
-    pub joint: Joint,
-    pub regions: usize,
-    /// The tape length over this segment (mm), split evenly among its regions.
-    pub length: f32,
-}
-
-/// One chain of regions and where it is clamped.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ChainLayout {
-    /// The bone the chain's base is clamped to.
-    pub parent: Joint,
-    /// The base's rotation in the parent bone's frame.
-    pub base_rotation: Quat,
-    /// The base's position in the parent bone's frame, from the parent joint (mm).
-    pub base_offset: Vec3,
-    pub first_region: usize,
-    pub segments: Vec<Segment>,
-}
-
-impl ChainLayout {
-    pub fn region_count(&self) -> usize {
-        self.segments.iter().map(|s| s.regions).sum()
-    }
-}
-
-/// Which regions of a tape measure what.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TapeLayout {
-    pub part: BodyPart,
-    /// All regions of the tape, spare ones included.
-    pub regions: usize,
-    pub chains: Vec<ChainLayout>,
-}
-
-/// Regions on every tape and glove of the suit: 32 sensors, 4 LED groups.
-pub const REGIONS_PER_TAPE: usize = 16;
-
-impl TapeLayout {
-    /// The standard ShapeWrap II layout of a 16-region tape for this part.
-    pub fn standard(part: BodyPart, subject: &Subject) -> TapeLayout {
-        use Joint::*;
-        let seg = |joint, regions, length| Segment {
-            joint,
-            regions,
-            length,
-        };
-        let side = |left| if left { Side::Left } else { Side::Right };
-        let lateral = |s: Side| if s == Side::Left { -1.0 } else { 1.0 };
-        let up = Quat::from_rotation_z(FRAC_PI_2);
-        let chain = |parent, base_rotation, base_offset, segments| ChainLayout {
-            parent,
-            base_rotation,
-            base_offset,
-            first_region: 0,
-            segments,
-        };
-        let chains = match part {
-            BodyPart::Back => vec![chain(
-                Hips,
-                up,
-                Vec3::new(-100.0, 0.0, 0.0),
-                vec![
-                    seg(Spine, 8, subject.lumbar),
-                    seg(Thoracic, 8, subject.thoracic),
-                ],
-            )],
-            BodyPart::Head => vec![chain(
-                Thoracic,
-                Quat::IDENTITY,
-                Vec3::new(subject.thoracic, 60.0, 0.0),
-                vec![seg(Neck, 8, subject.neck), seg(Head, 8, subject.head)],
-            )],
-            BodyPart::LeftArm | BodyPart::RightArm => {
-                let s = side(part == BodyPart::LeftArm);
-                let [collar, shoulder, elbow, wrist, knuckle, _] = Joint::arm(s);
-                vec![chain(
-                    Hips,
-                    up,
-                    Vec3::new(-110.0, 60.0, 60.0 * lateral(s)),
-                    vec![
-                        seg(collar, 4, subject.lumbar + subject.thoracic),
-                        seg(shoulder, 3, subject.upper_arm),
-                        seg(elbow, 3, subject.forearm),
-                        seg(wrist, 3, subject.hand),
-                        seg(knuckle, 3, subject.finger),
-                    ],
-                )]
-            }
-            BodyPart::LeftLeg | BodyPart::RightLeg => {
-                let s = side(part == BodyPart::LeftLeg);
-                let [hip, knee, ankle, foot_knuckle, _] = Joint::leg(s);
-                vec![chain(
-                    Hips,
-                    Quat::from_rotation_z(-FRAC_PI_2),
-                    Vec3::new(0.0, 0.0, (subject.hip_width / 2.0 + 80.0) * lateral(s)),
-                    vec![
-                        seg(hip, 5, subject.thigh),
-                        seg(knee, 5, subject.shin),
-                        seg(ankle, 3, subject.foot),
-                        seg(foot_knuckle, 3, subject.toe),
-                    ],
-                )]
-            }
-            BodyPart::LeftHand | BodyPart::RightHand => {
-                let s = side(part == BodyPart::LeftHand);
-                let hand = &subject.hand_geometry;
-                Digit::ALL
-                    .iter()
-                    .enumerate()
-                    .map(|(d, digit)| {
-                        let joints = Joint::digit(s, *digit);
-                        let [along, thumbward] = hand.bases[d];
-                        chain(
-                            Joint::arm(s)[3],
-                            digit_base_rotation(s, hand.splay_degrees[d]),
-                            Vec3::new(along, thumbward, 0.0),
-                            (0..3)
-                                .map(|b| seg(joints[b], 1, hand.bones[d][b]))
-                                .collect(),
-                        )
-                    })
-                    .collect()
-            }
-        };
-        let mut layout = TapeLayout {
-            part,
-            regions: REGIONS_PER_TAPE,
-            chains,
-        };
-        let mut next = 0;
-        for chain in &mut layout.chains {
-            chain.first_region = next;
-            next += chain.region_count();
-        }
-        debug_assert!(next <= layout.regions);
-        layout
-    }
-
-    /// How many regions the chains read, from the first: a calibration with fewer
-    /// cannot feed this layout.
-    pub fn regions_used(&self) -> usize {
-        self.chains
-            .iter()
-            .map(|c| c.first_region + c.region_count())
-            .max()
-            .unwrap_or(0)
-    }
-
-    /// Region lengths (mm) for every region of the tape.
-    pub fn region_lengths(&self) -> Vec<f32> {
-        let mut lengths = vec![0.0; self.regions];
-        for chain in &self.chains {
-            let mut r = chain.first_region;
-            for segment in &chain.segments {
-                for _ in 0..segment.regions {
-                    lengths[r] = segment.length / segment.regions as f32;
-                    r += 1;
-                }
-            }
-        }
-        lengths
-    }
-}
-
-/// The regions the `part` tape's standard layout reads (the subject changes lengths, not
-/// region counts): what its calibration must cover.
-pub fn regions_needed(part: BodyPart) -> usize {
-    TapeLayout::standard(part, &Subject::default()).regions_used()
-}
-
-/// A digit's base bone in the hand's frame: fanned out by its splay about the palm
-/// normal, then turned so that its hinge lies across the palm.
-fn digit_base_rotation(side: Side, splay_degrees: f32) -> Quat {
-    let roll = if side == Side::Left {
-        FRAC_PI_2
-    } else {
-        -FRAC_PI_2
-    };
-    Quat::from_rotation_z(splay_degrees.to_radians()) * Quat::from_rotation_x(roll)
-}
-
-/// The solved shape of one tape: one polyline per chain, in the body's orientation and
-/// relative to `origin`, the position of the joint the tape is clamped to (mm).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TapeShape {
-    pub origin: Vec3,
-    pub chains: Vec<Vec<Vec3>>,
-    /// The bend and twist every region of the tape read (spare regions included).
-    pub angles: Vec<RegionAngles>,
-}
-
-impl TapeShape {
-    /// Every chain's points in the body frame.
-    pub fn world_chains(&self) -> impl Iterator<Item = impl Iterator<Item = Vec3> + '_> + '_ {
-        self.chains
-            .iter()
-            .map(|chain| chain.iter().map(|p| *p + self.origin))
-    }
-}
-
-/// The performer's pose: every joint's position (mm) and bone orientation in the
-/// internal frame, plus each present tape's shape.
-#[derive(Resource, Clone, Debug, PartialEq)]
-pub struct BodyPose {
-    pub positions: [Vec3; JOINT_COUNT],
-    pub rotations: [Quat; JOINT_COUNT],
-    /// Which tapes fed this pose; the others' bones hold the homing pose.
-    pub present: [bool; BodyPart::ALL.len()],
-    pub tapes: [TapeShape; BodyPart::ALL.len()],
-    /// Counts solved poses, so that systems can tell a new one.
-    pub sequence: u64,
-}
-
-impl Default for BodyPose {
-    fn default() -> Self {
-        let model = BodyModel::new(Subject::default(), 5);
-        let mut pose = BodyPose {
-            positions: [Vec3::ZERO; JOINT_COUNT],
-            rotations: [Quat::IDENTITY; JOINT_COUNT],
-            present: [false; BodyPart::ALL.len()],
-            tapes: Default::default(),
-            sequence: 0,
-        };
-        model.homing_pose(&mut pose);
-        pose
-    }
-}
-
-impl BodyPose {
-    pub fn position(&self, joint: Joint) -> Vec3 {
-        self.positions[joint.index()]
-    }
-
-    pub fn rotation(&self, joint: Joint) -> Quat {
-        self.rotations[joint.index()]
-    }
-
-    pub fn is_present(&self, part: BodyPart) -> bool {
-        self.present[part.index()]
-    }
-}
-
-/// Region angles of each tape this sample, indexed by [`BodyPart::index`].
-pub type TapeAngles<'a> = [Option<&'a [RegionAngles]>; BodyPart::ALL.len()];
 
 /// The order tapes are solved in: a chain's parent bone is solved before it.
 const SOLVE_ORDER: [BodyPart; 8] = [
@@ -301,6 +51,40 @@ pub struct BodyModel {
     offsets: [Vec3; JOINT_COUNT],
     scratch: Vec<ChainShape>,
     regions_scratch: RegionScratch,
+}
+
+/// The sub-steps per region of the default model (the plugin's, when none is inserted).
+pub const DEFAULT_INTERVAL: u32 = 5;
+
+impl Default for BodyModel {
+    /// The default subject's model at [`DEFAULT_INTERVAL`].
+    fn default() -> Self {
+        BodyModel::new(Subject::default(), DEFAULT_INTERVAL)
+    }
+}
+
+impl BodyPose {
+    /// `model`'s homing pose, no tape present: what a pose shows before any is solved.
+    pub fn homing(model: &BodyModel) -> Self {
+        let mut pose = BodyPose {
+            positions: [Vec3::ZERO; JOINT_COUNT],
+            rotations: [Quat::IDENTITY; JOINT_COUNT],
+            present: [false; BodyPart::ALL.len()],
+            tapes: Default::default(),
+            sequence: 0,
+        };
+        model.homing_pose(&mut pose);
+        pose
+    }
+}
+
+impl Default for BodyPose {
+    /// The default subject's homing pose: this builds a whole default [`BodyModel`]
+    /// (layouts and all) to find it. With a model at hand, [`BodyPose::homing`] gives
+    /// that model's own.
+    fn default() -> Self {
+        BodyPose::homing(&BodyModel::default())
+    }
 }
 
 impl BodyModel {
@@ -627,131 +411,11 @@ const END_JOINTS: [(Joint, Joint); 15] = {
     ]
 };
 
-/// Every joint's offset in its parent bone's frame (mm).
-pub fn joint_offsets(subject: &Subject) -> [Vec3; JOINT_COUNT] {
-    std::array::from_fn(|i| joint_offset(subject, Joint::ALL[i]))
-}
-
-/// The angle between two orientations (radians), precise near zero, where `acos` of
-/// their dot product loses half its digits.
-pub fn angle_between(a: Quat, b: Quat) -> f32 {
-    let d = a.inverse() * b;
-    2.0 * Vec3::new(d.x, d.y, d.z).length().atan2(d.w.abs())
-}
-
-/// Where a joint sits in its parent bone's frame (mm).
-pub fn joint_offset(subject: &Subject, joint: Joint) -> Vec3 {
-    use Joint::*;
-    let along = |length: f32| Vec3::new(length, 0.0, 0.0);
-    let name = joint.name();
-    let left = name.starts_with("Left");
-    let lateral = if left { -1.0 } else { 1.0 };
-    match joint {
-        Hips | Spine => Vec3::ZERO,
-        Thoracic => along(subject.lumbar),
-        Neck | LeftCollar | RightCollar => along(subject.thoracic),
-        Head => along(subject.neck),
-        HeadTop => along(subject.head),
-        LeftShoulder | RightShoulder => along(subject.shoulder_width / 2.0),
-        LeftElbow | RightElbow => along(subject.upper_arm),
-        LeftWrist | RightWrist => along(subject.forearm),
-        LeftKnuckle | RightKnuckle => along(subject.hand),
-        LeftFingerTip | RightFingerTip => along(subject.finger),
-        LeftHip | RightHip => Vec3::new(0.0, 0.0, lateral * subject.hip_width / 2.0),
-        LeftKnee | RightKnee => along(subject.thigh),
-        LeftAnkle | RightAnkle => along(subject.shin),
-        LeftFootKnuckle | RightFootKnuckle => along(subject.foot),
-        LeftToeTip | RightToeTip => along(subject.toe),
-        _ => {
-            // a digit joint
-            let side = if left { Side::Left } else { Side::Right };
-            let (d, b) = Digit::ALL
-                .iter()
-                .enumerate()
-                .find_map(|(d, digit)| {
-                    let joints = Joint::digit(side, *digit);
-                    joints.iter().position(|j| *j == joint).map(|b| (d, b))
-                })
-                .expect("every other joint is a digit joint");
-            let hand = &subject.hand_geometry;
-            if b == 0 {
-                let [along_hand, thumbward] = hand.bases[d];
-                Vec3::new(along_hand, thumbward, 0.0)
-            } else {
-                along(hand.bones[d][b - 1])
-            }
-        }
-    }
-}
-
-/// Each joint's parent index (the root's own index for the root).
-const PARENTS: [usize; JOINT_COUNT] = {
-    let mut parents = [0; JOINT_COUNT];
-    let mut j = 0;
-    while j < JOINT_COUNT {
-        parents[j] = match Joint::ALL[j].parent() {
-            Some(p) => p as usize,
-            None => j,
-        };
-        j += 1;
-    }
-    parents
-};
-
-/// The foot joints the body stands on.
-const FOOT_JOINTS: [Joint; 6] = [
-    Joint::LeftAnkle,
-    Joint::LeftFootKnuckle,
-    Joint::LeftToeTip,
-    Joint::RightAnkle,
-    Joint::RightFootKnuckle,
-    Joint::RightToeTip,
-];
-
-/// Joint positions from bone orientations: hips first, each joint at its offset in its
-/// parent's bone frame; then the whole body is raised or lowered so that its lowest foot
-/// joint is `ankle_height` above the floor (y = 0).
-#[inline]
-pub fn forward_kinematics(
-    subject: &Subject,
-    offsets: &[Vec3; JOINT_COUNT],
-    rotations: &[Quat; JOINT_COUNT],
-    positions: &mut [Vec3; JOINT_COUNT],
-) {
-    positions[Joint::Hips.index()] = Vec3::new(0.0, subject.standing_hip_height(), 0.0);
-    for (j, parent) in PARENTS.iter().enumerate().skip(1) {
-        let step = rotate(rotations[*parent], offsets[j].into());
-        positions[j] = positions[*parent] + Vec3::from(step);
-    }
-    let lowest = FOOT_JOINTS
-        .iter()
-        .map(|j| positions[j.index()].y)
-        .fold(f32::INFINITY, f32::min);
-    let lift = subject.ankle_height - lowest;
-    for p in positions.iter_mut() {
-        p.y += lift;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn every_layout_fits_its_tape() {
-        let subject = Subject::default();
-        for part in BodyPart::ALL {
-            let layout = TapeLayout::standard(part, &subject);
-            assert!(layout
-                .chains
-                .iter()
-                .all(|c| c.parent == layout.chains[0].parent));
-            let used: usize = layout.chains.iter().map(ChainLayout::region_count).sum();
-            assert!(used <= layout.regions, "{part}");
-            let lengths = layout.region_lengths();
-            assert_eq!(lengths.len(), REGIONS_PER_TAPE);
-        }
-    }
+    use crate::body::layout::REGIONS_PER_TAPE;
+    use std::f32::consts::FRAC_PI_2;
 
     #[test]
     fn the_homing_pose_stands_on_the_floor() {

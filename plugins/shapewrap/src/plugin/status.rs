@@ -1,0 +1,117 @@
+//! Each tape's connection, counters and problem: what the status line and the Suit panel
+//! show.
+
+use crate::calibration::CalibrationError;
+use crate::protocol::{DecodeStats, Inputs};
+use crate::reader::{PortProblem, Raised};
+use crate::skeleton::BodyPart;
+use bevy_ecs::resource::Resource;
+use std::fmt;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Why a tape is not delivering angles. `Display` is the text people read.
+#[derive(Clone, Debug)]
+pub enum TapeProblem {
+    /// Its port cannot be opened, or failed.
+    Port(PortProblem),
+    /// Its frames arrive, but there is no folder to find its calibration in.
+    NoCalibrationDir { serial: u16 },
+    /// Its calibration cannot be loaded, does not fit its layout, or does not fit its
+    /// frames.
+    Calibration(Arc<CalibrationError>),
+}
+
+impl From<CalibrationError> for TapeProblem {
+    fn from(error: CalibrationError) -> Self {
+        TapeProblem::Calibration(Arc::new(error))
+    }
+}
+
+impl fmt::Display for TapeProblem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TapeProblem::Port(problem) => problem.fmt(f),
+            TapeProblem::NoCalibrationDir { serial } => {
+                write!(f, "no calibration directory for tape {serial}")
+            }
+            TapeProblem::Calibration(error) => error.fmt(f),
+        }
+    }
+}
+
+/// One tape's connection and counters.
+#[derive(Clone, Debug, Default)]
+pub struct TapeStatus {
+    pub connected: bool,
+    pub path: Option<PathBuf>,
+    pub serial: Option<u16>,
+    pub frames: u64,
+    /// Frames lost to bad checksums or cut short, over every connection.
+    pub dropped: u64,
+    pub skipped_bytes: u64,
+    /// Frames per second over the last second.
+    pub rate_hz: f32,
+    pub inputs: Inputs,
+    /// Why the tape is not delivering (port gone, no calibration, …).
+    pub problem: Option<TapeProblem>,
+    /// Whether its reader thread runs at a raised priority (`Err`: why not; see
+    /// [`crate::reader::raise_thread_priority`]); `None` until the thread has tried.
+    pub priority: Option<Result<Raised, String>>,
+    earlier_connections: DecodeStats,
+    this_connection: DecodeStats,
+    window: Option<(Instant, u64)>,
+}
+
+impl TapeStatus {
+    pub(super) fn decoded(&mut self, stats: DecodeStats) {
+        self.this_connection = stats;
+        self.dropped = self.earlier_connections.dropped_frames + stats.dropped_frames;
+        self.skipped_bytes = self.earlier_connections.skipped_bytes + stats.skipped_bytes;
+    }
+
+    pub(super) fn connected_on(&mut self, path: PathBuf) {
+        let done = self.this_connection;
+        self.earlier_connections.dropped_frames += done.dropped_frames;
+        self.earlier_connections.skipped_bytes += done.skipped_bytes;
+        self.this_connection = DecodeStats::default();
+        self.connected = true;
+        self.problem = None;
+        self.path = Some(path);
+    }
+
+    pub(super) fn disconnected(&mut self, reason: PortProblem) {
+        self.connected = false;
+        self.rate_hz = 0.0;
+        self.window = None;
+        self.problem = Some(TapeProblem::Port(reason));
+    }
+
+    pub(super) fn count_rate(&mut self, now: Instant) {
+        match self.window {
+            None => self.window = Some((now, self.frames)),
+            Some((since, frames)) => {
+                let elapsed = now.duration_since(since);
+                if elapsed >= Duration::from_secs(1) {
+                    self.rate_hz = (self.frames - frames) as f32 / elapsed.as_secs_f32();
+                    self.window = Some((now, self.frames));
+                }
+            }
+        }
+    }
+}
+
+/// Every tape's status, by [`BodyPart::index`].
+#[derive(Resource, Clone, Debug, Default)]
+pub struct TapeStatuses(pub [TapeStatus; BodyPart::ALL.len()]);
+
+impl TapeStatuses {
+    pub fn get(&self, part: BodyPart) -> &TapeStatus {
+        &self.0[part.index()]
+    }
+
+    pub fn connected(&self) -> usize {
+        self.0.iter().filter(|s| s.connected).count()
+    }
+}

@@ -1,0 +1,42 @@
+//! What can go wrong with a `.rsd` file, each error naming the file.
+
+use std::io;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RsdError {
+    #[error("{}: {source}", path.display())]
+    Io { path: PathBuf, source: io::Error },
+    #[error("{}: not a usable .rsd file: {reason}", path.display())]
+    Header { path: PathBuf, reason: String },
+    #[error("{}: record {index} (byte {offset}) is damaged: {reason}", path.display())]
+    Record {
+        path: PathBuf,
+        index: u64,
+        offset: u64,
+        reason: String,
+    },
+    #[error("{}: record {index} is past the end ({records} records)", path.display())]
+    OutOfRange {
+        path: PathBuf,
+        index: u64,
+        records: u64,
+    },
+    #[error("{}: {records} records, as many as a file can number (u32 record numbers): nothing more can be added", path.display())]
+    Full { path: PathBuf, records: u64 },
+    #[error("{}: tape {serial} with {sensors} sensors cannot go in a file of tape {file_serial} with {file_sensors}", path.display())]
+    WrongTape {
+        path: PathBuf,
+        serial: u16,
+        sensors: usize,
+        file_serial: u16,
+        file_sensors: u16,
+    },
+}
+
+pub(super) fn io_error(path: &Path) -> impl FnOnce(io::Error) -> RsdError + '_ {
+    move |source| RsdError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
