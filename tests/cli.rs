@@ -531,9 +531,7 @@ fn the_capture_apps_systems_run_on_the_thread_that_updates_it() {
         remote_trigger: None,
         remote_trigger_from: None,
         takes_dir: "takes".into(),
-        trigger: None,
-        stream: None,
-        output_settings: None,
+        outputs: Default::default(),
     })
     .unwrap();
     fn record(name: &'static str) -> impl FnMut(ResMut<Threads>) {

@@ -2,25 +2,32 @@
 //! the settings survive a restart through their file.
 
 use bevy::prelude::*;
-use shapestudio::settings::{OutputSettings, OutputSettingsPlugin, StreamedSuit};
+use capture::follow_settings::{FollowSettingsPlugin, StreamedSuit};
+use shapestudio::settings::OutputSettings;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, BodyPose, ShapeWrapPlugin, Subject};
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
 use stream::{encode_request, OutputStream, StreamPlugin};
+use takes::TakesPlugin;
 
 mod common;
 use common::free_port;
 
 fn studio(settings: OutputSettings) -> App {
     let mut app = App::new();
-    app.add_plugins((ShapeWrapPlugin, StreamPlugin, OutputSettingsPlugin))
-        .insert_resource(BodyModel::new(Subject::default(), 5))
-        .insert_resource(StreamedSuit {
-            parts: BodyPart::ALL.to_vec(),
-            rate_hz: 100.0,
-        })
-        .insert_resource(settings);
+    app.add_plugins((
+        ShapeWrapPlugin,
+        TakesPlugin,
+        StreamPlugin,
+        FollowSettingsPlugin,
+    ))
+    .insert_resource(BodyModel::new(Subject::default(), 5))
+    .insert_resource(StreamedSuit {
+        parts: BodyPart::ALL.to_vec(),
+        rate_hz: 100.0,
+    })
+    .insert_resource(settings);
     app.update();
     app
 }
@@ -182,7 +189,7 @@ fn the_servers_caps_and_expiry_are_settings_the_server_follows() {
     let counters = stream.server.counters();
     assert_eq!(stream::ServerCounters::get(&counters.refused_host_full), 1);
     assert_eq!(stream::ServerCounters::get(&counters.expired), 0);
-    let status = shapestudio::app::stream_status(&stream.server);
+    let status = capture::status::stream_status(&stream.server);
     assert!(
         status.contains("1 requests refused (1 host full)"),
         "{status}"

@@ -235,7 +235,9 @@ fn the_dialogs_output_server_box_starts_the_server_of_the_running_capture() {
     harness.run();
     type_into(&mut harness, "IP address and port", &server.to_string());
     commands
-        .send(StudioCommand::Settings(harness.state().settings.clone()))
+        .send(StudioCommand::Settings(Box::new(
+            harness.state().settings.clone(),
+        )))
         .unwrap();
     assert_eq!(harness.state().settings.server_address, server);
     let line = line_from(&mut capture, server).unwrap_or_else(|| {
@@ -276,9 +278,7 @@ fn linked_capture(
         remote_trigger: None,
         remote_trigger_from: None,
         takes_dir: dir.join("takes"),
-        trigger: None,
-        stream: None,
-        output_settings: Some(settings.clone()),
+        outputs: shapestudio::outputs::Outputs::FollowSettings(settings.clone()),
     })
     .unwrap();
     capture.add_plugins(CaptureLinkPlugin(CaptureLink {
@@ -328,7 +328,9 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
         "the Save Cartesian box was not ticked"
     );
     assert_eq!(settings.trigger.port.as_deref(), Some(line.path()));
-    commands.send(StudioCommand::Settings(settings)).unwrap();
+    commands
+        .send(StudioCommand::Settings(Box::new(settings)))
+        .unwrap();
     for _ in 0..50 {
         capture.update();
     }

@@ -3,12 +3,13 @@
 //! suit's rate, so that a slow frame on screen never delays or drops a sample; the window
 //! shows the latest [`CaptureView`] it publishes and sends it [`StudioCommand`]s.
 
-use crate::app::Session;
-use crate::settings::OutputSettings;
 use bevy::prelude::*;
 use capture::inspect::{InspectPlugin, JointInspector, JointSample};
+use capture::session::Session;
+use capture::status::stream_status;
 use console::panels::{CalibrationPhase, PlaybackView, TransportView};
 use crossbeam_channel::{Receiver, Sender};
+use settings::OutputSettings;
 use shapewrap::{
     BodyModel, BodyPart, BodyPose, Joint, SuitCommand, SuitInput, SuitNotice, TapeStatuses,
 };
@@ -24,7 +25,7 @@ use takes::{TakeCommand, TakeNotice, Takes};
 #[derive(Clone, Debug)]
 pub enum StudioCommand {
     /// The Output Settings changed: the output server follows them.
-    Settings(OutputSettings),
+    Settings(Box<OutputSettings>),
     Take(TakeCommand),
     Suit(SuitCommand),
     /// Count down, then capture homing.
@@ -100,8 +101,9 @@ fn carry_out_studio_commands(
     for command in link.commands.try_iter() {
         match command {
             StudioCommand::Settings(new) => {
+                // changed only if it differs: what follows the settings runs on a change
                 if let Some(settings) = settings.as_mut() {
-                    **settings = new;
+                    settings.set_if_neq(*new);
                 }
             }
             StudioCommand::Take(command) => {
@@ -264,7 +266,7 @@ fn publish_status(
             playing: matches!(p.transport(), takes::player::Transport::Playing { .. }),
         }),
     };
-    shown.stream = stream.map(|s| crate::app::stream_status(&s.server));
+    shown.stream = stream.map(|s| stream_status(&s.server));
 }
 
 /// The studio's end of the link.

@@ -8,6 +8,7 @@ pub mod screenshots;
 pub mod ui;
 
 use crate::app::{headless_app, LiveOptions};
+use crate::outputs::Outputs;
 use anyhow::{bail, Context, Result};
 use avatar::mannequin::Character;
 use avatar::retarget::{BoneMap, Retarget, Rig};
@@ -45,7 +46,8 @@ pub struct StudioOptions {
 /// Opens the studio; returns when its window is closed (or the capture stops).
 pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     let dialog = SettingsDialog::open(options.settings_path.clone())?;
-    options.live.output_settings = Some(dialog.settings.clone());
+    // the capture follows the dialog: the link sends it each change
+    options.live.outputs = Outputs::FollowSettings(dialog.settings.clone());
     let model = BodyModel::new(options.live.subject.clone(), options.live.interval);
     // the mannequin's file, in a folder of the studio's own (unique, owner-only, removed
     // when dropped) where no other user can plant files or links

@@ -4,7 +4,7 @@
 use super::link::{CaptureStatus, StudioCommand, StudioLink};
 use super::scene::{CharacterEditor, OrbitCamera, UserCharacter, View};
 use crate::offline::{export_stoppable, RunningExport};
-use crate::settings::take_export;
+use crate::outputs::take_export;
 use avatar::retarget::Retarget;
 use avatar::Avatar;
 use bevy::prelude::*;
@@ -224,7 +224,9 @@ pub fn panels(
                         .default_open(true)
                         .show(ui, |ui| {
                             if dialog.0.show(ui) {
-                                link.send(StudioCommand::Settings(dialog.0.settings.clone()));
+                                link.send(StudioCommand::Settings(Box::new(
+                                    dialog.0.settings.clone(),
+                                )));
                             }
                         });
                 });

@@ -9,10 +9,12 @@
 //! share the server's cores here, unlike in the field, so they read as cheaply as they
 //! can. Steal time is printed too: on a shared VM the host's load moves the tail.
 
-use capture::app::{headless_app, LiveOptions, Source, StreamOptions};
+use capture::app::{headless_app, LiveOptions, Source};
+use capture::outputs::Outputs;
 use nix::sys::epoll::{Epoll, EpollCreateFlags, EpollEvent, EpollFlags, EpollTimeout};
 use nix::sys::socket::{recvmsg, setsockopt, sockopt, ControlMessageOwned, MsgFlags};
 use nix::sys::time::TimeSpec;
+use settings::OutputSettings;
 use shapewrap::sim::Motion;
 use std::io::IoSliceMut;
 use std::net::{SocketAddr, SocketAddrV4, UdpSocket};
@@ -20,7 +22,7 @@ use std::os::fd::AsRawFd;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-use stream::{encode_request, OutputStream, ServerConfig, ServerCounters};
+use stream::{encode_request, OutputStream, ServerCounters};
 
 /// CPU seconds of each of this process's threads, by name.
 fn thread_cpu() -> Vec<(String, f64)> {
@@ -154,20 +156,15 @@ fn main() {
         remote_trigger: None,
         remote_trigger_from: None,
         takes_dir: "takes".into(),
-        trigger: None,
-        stream: Some(StreamOptions {
-            server: ServerConfig {
-                bind: "127.0.0.1:0".parse().unwrap(),
-                max_clients: clients + 1,
-                // every client here shares one address: let all their requests in
-                request_burst: 4.0 * (clients as f64 + 1.0),
-                ..ServerConfig::default()
-            },
-            format: export::Format::Gpo,
-            delimiter: export::Delimiter::Space,
-            vmc: None,
+        outputs: Outputs::Fixed(OutputSettings {
+            output_server: true,
+            server_address: "127.0.0.1:0".parse().unwrap(),
+            max_clients: clients + 1,
+            // every client here shares one address: let all their requests in (a burst
+            // is a fifth of the rate)
+            max_request_rate: 20.0 * (clients as f64 + 1.0),
+            ..OutputSettings::default()
         }),
-        output_settings: None,
     };
     let mut app = headless_app(options).expect("the live app");
     let server = app.world().resource::<OutputStream>().server.address();
@@ -259,7 +256,7 @@ fn main() {
     let started = Instant::now();
     app.finish();
     app.cleanup();
-    capture::app::update_on_frames(&mut app);
+    capture::runner::update_on_frames(&mut app);
     let wall = started.elapsed().as_secs_f64();
     let cpu_after = thread_cpu();
     let stolen_during = stolen() - stolen_before;

@@ -3,10 +3,9 @@
 //! makes a thread each.
 
 use crate::joint_files::JointFiles;
-use crate::offline::{export_take, TakeExport};
 use anyhow::{Context, Result};
+use bevy::prelude::Resource;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 /// The name of the one thread that exports closed takes.
 pub const EXPORT_THREAD: &str = "take export";
@@ -14,11 +13,18 @@ pub const EXPORT_THREAD: &str = "take export";
 /// An export's outcome: the take, and its joint samples or why it failed.
 pub type ExportDone = (PathBuf, Result<u64>);
 
+/// How the worker writes one take's joint data into its files, returning the samples
+/// written: the offline export's replay (`offline::export_quietly`), handed in
+/// by whoever builds the app, since that replay is itself built from the plugin group
+/// this queue serves.
+pub type ExportTake = fn(&Path, JointFiles) -> Result<u64>;
+
 /// Closed takes' joint data, written one take after another by one worker thread
 /// beside the capture (started with the first take), so that a burst of takes (or of
 /// triggers) never makes a thread each.
-#[derive(Default)]
+#[derive(Resource)]
 pub struct ExportQueue {
+    export: ExportTake,
     jobs: Option<crossbeam_channel::Sender<(PathBuf, JointFiles)>>,
     done: Option<crossbeam_channel::Receiver<ExportDone>>,
     worker: Option<std::thread::JoinHandle<()>>,
@@ -27,24 +33,30 @@ pub struct ExportQueue {
 }
 
 impl ExportQueue {
+    /// A queue whose worker exports each take with `export`.
+    pub fn new(export: ExportTake) -> Self {
+        ExportQueue {
+            export,
+            jobs: None,
+            done: None,
+            worker: None,
+            waiting: 0,
+        }
+    }
+
     /// Queues `take`'s export into `files`.
     pub fn push(&mut self, take: &Path, files: JointFiles) -> Result<()> {
         if self.jobs.is_none() {
             let (jobs, queue) = crossbeam_channel::unbounded::<(PathBuf, JointFiles)>();
             let (report, done) = crossbeam_channel::unbounded();
+            let export = self.export;
             let worker = std::thread::Builder::new()
                 .name(EXPORT_THREAD.into())
                 .spawn(move || {
                     for (take, files) in queue {
-                        let job = TakeExport {
-                            take: take.clone(),
-                            files,
-                            until: None,
-                            quiet: true,
-                        };
                         // a panic in one export must not take the queue with it
                         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                            export_take(&job, &AtomicBool::new(false))
+                            export(&take, files)
                         }))
                         .unwrap_or_else(|_| Err(anyhow::anyhow!("the export failed")));
                         if report.send((take, result)).is_err() {

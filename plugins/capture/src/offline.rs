@@ -1,9 +1,10 @@
 //! Offline export ("record joint data"): of a raw take, replayed through the same
 //! pipeline as live capture one frame per update, or of a simulated motion, sampled at
 //! the suit's rate through the same counts, calibration and solve; on this thread, or
-//! on one of its own beside a running capture. The files themselves are
-//! [`crate::joint_files`]'.
+//! on one of its own beside a running capture. The replay is the capture's own plugins
+//! ([`CapturePlugins::pipeline`]); the files themselves are [`crate::joint_files`]'.
 
+use crate::group::CapturePlugins;
 use crate::joint_files::finish;
 use anyhow::{bail, Result};
 use bevy::prelude::*;
@@ -14,7 +15,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
-use takes::{Take, TakeCommand, TakeNotice, Takes, TakesPlugin};
+use stream::StreamPlugin;
+use takes::{Take, TakeCommand, TakeNotice, Takes};
 
 pub use crate::joint_files::{AutoExport, JointFiles, OpenWriter};
 
@@ -94,13 +96,20 @@ pub fn export_in_background(
     take: &Path,
     files: JointFiles,
 ) -> std::thread::JoinHandle<Result<u64>> {
+    let take = take.to_path_buf();
+    std::thread::spawn(move || export_quietly(&take, files))
+}
+
+/// Records joint data from `take` into `files` on this thread, whole (no progress bar,
+/// no notices, no stopping it): what the export queue does with each closed take.
+pub fn export_quietly(take: &Path, files: JointFiles) -> Result<u64> {
     let job = TakeExport {
         take: take.to_path_buf(),
         files,
         until: None,
         quiet: true,
     };
-    std::thread::spawn(move || export_take(&job, &AtomicBool::new(false)))
+    export_take(&job, &AtomicBool::new(false))
 }
 
 /// How far an export beside the studio has got, and the flag that stops it part-way
@@ -176,14 +185,11 @@ fn export_take_watched(
             offline: true,
             ..Takes::new(rate_hz)
         })
-        .add_plugins((
-            shapewrap::ShapeWrapPlugin,
-            TakesPlugin,
-            export::ExportPlugin,
-        ))
+        // no output server: the take goes to files alone
+        .add_plugins(CapturePlugins::pipeline().disable::<StreamPlugin>())
         .insert_resource(recording);
     // the export's systems on its own thread, not the task pool that renders the studio
-    crate::app::run_schedules_on_this_thread(&mut app);
+    crate::runner::run_schedules_on_this_thread(&mut app);
     app.world_mut()
         .write_message(TakeCommand::Open(job.take.clone()));
     // the first update opens the take and shows frame 0, the state the live solve was
@@ -246,5 +252,5 @@ fn export_take_watched(
 
 /// A flag for Ctrl-C to set.
 pub fn stop_flag() -> Arc<AtomicBool> {
-    crate::app::interrupted_flag()
+    crate::signals::interrupted_flag()
 }

@@ -1,17 +1,20 @@
 //! `shapestudio play`: a take played headless through the suit pipeline, with the VCR
 //! transport typed on standard input (one command a line) and a status line of where it
-//! is and what the pose is.
+//! is and what the pose is. The take goes through the capture's own plugins
+//! ([`CapturePlugins::pipeline`]), and to the output server with `serve --play`.
 
-use crate::app::StreamOptions;
+use crate::group::CapturePlugins;
+use crate::outputs::StreamOptions;
+use crate::status::joints_glance;
 use anyhow::{bail, Result};
 use bevy::app::{AppExit, ScheduleRunnerPlugin};
 use bevy::prelude::*;
 use crossbeam_channel::Receiver;
-use shapewrap::{BodyPose, ShapeWrapPlugin};
+use shapewrap::BodyPose;
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use takes::{TakeCommand, TakeNotice, Takes, TakesPlugin, Transport};
+use takes::{TakeCommand, TakeNotice, Takes, Transport};
 
 /// What the player understands on standard input.
 pub const COMMANDS: &str = "play, stop, ff, rew, back, fwd, seek FRAME, quit";
@@ -59,7 +62,7 @@ pub fn serve_take(take: PathBuf, stream: &StreamOptions) -> Result<()> {
     let (parts, rate_hz) = (opened.parts(), opened.meta.rate_hz);
     drop(opened);
     play(take, true, |app| {
-        stream.add_to(app, &model, &parts, rate_hz)
+        stream.start_in(app.world_mut(), &model, &parts, rate_hz)
     })
 }
 
@@ -82,7 +85,7 @@ fn play(
     });
     let mut app = App::new();
     app.add_plugins(MinimalPlugins.set(ScheduleRunnerPlugin::run_loop(Duration::from_millis(5))))
-        .add_plugins((ShapeWrapPlugin, TakesPlugin))
+        .add_plugins(CapturePlugins::pipeline())
         .insert_resource(Typed(typed))
         .insert_resource(PlayState {
             input_closed: false,
@@ -178,5 +181,5 @@ fn say_where(takes: Res<Takes>, pose: Res<BodyPose>, mut state: ResMut<PlayState
             Transport::Playing { speed } => format!("playing {speed}×"),
         }
     );
-    println!("{line}{}", crate::app::joints_glance(&pose));
+    println!("{line}{}", joints_glance(&pose));
 }

@@ -2,8 +2,8 @@
 //! [`OutputSettings`]. Every change is saved to the settings file at once, so the
 //! dialog needs no OK button and a restart finds what was last chosen.
 
-use crate::settings::OutputSettings;
 use egui::{Color32, DragValue, Ui};
+use settings::OutputSettings;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use takes::remote::AllowedSources;
@@ -170,7 +170,7 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         "s",
         10.0,
         // typed or dragged, the time stays one a take can run for
-        crate::settings::STOP_AFTER_SECONDS,
+        settings::STOP_AFTER_SECONDS,
     );
     changed |= ui
         .checkbox(
@@ -219,7 +219,7 @@ fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         "Bytes per second per host at most",
         "B/s",
         stream::server::DEFAULT_BYTES_PER_HOST,
-        crate::settings::MIN_BYTES_PER_HOST..=u64::MAX,
+        settings::MIN_BYTES_PER_HOST..=u64::MAX,
     );
     if s.max_clients_per_host.is_none() || s.max_bytes_per_host.is_none() {
         explanation(
@@ -245,7 +245,7 @@ fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
     ui.add_enabled_ui(!loopback && !s.trusted_network, |ui| {
         ui.horizontal_wrapped(|ui| {
             let label = ui.label("Drop clients that stop renewing after");
-            let range = crate::settings::CLIENT_TIMEOUT_SECONDS;
+            let range = settings::CLIENT_TIMEOUT_SECONDS;
             changed |= ui
                 .add(
                     DragValue::new(&mut s.client_timeout)

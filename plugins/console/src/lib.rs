@@ -12,11 +12,11 @@
 //!    types ([`panels::TransportView`], [`panels::JointView`], …).
 //! 2. **The panels.** [`panels`]: the tapes and calibration, the VCR transport and the
 //!    takes list, the inspected joint and its plot, a character's bone map.
-//! 3. **The dialog.** [`dialog`]: the Output Settings form over [`settings`], saved to
-//!    the settings file on every change.
+//! 3. **The dialog.** [`dialog`]: the Output Settings form over
+//!    [`settings::OutputSettings`] (the model, its file and its ranges are the
+//!    `shapestudio-settings` crate's), saved to the settings file on every change.
 //! 4. **The asks out.** Each panel's return value ([`panels::CalibrationAction`],
 //!    [`panels::TakesAction`], …), which the studio turns into commands to the capture.
 
 pub mod dialog;
 pub mod panels;
-pub mod settings;

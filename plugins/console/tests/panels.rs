@@ -246,7 +246,7 @@ fn the_dialog_refuses_a_bad_address_and_keeps_the_trigger_properties() {
     harness.get_by_label("Stop collecting data after").click();
     harness.get_by_label("Append data to current file").click();
     harness.run();
-    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    let saved = settings::OutputSettings::load(&path).unwrap();
     assert!(saved.output_server && saved.serial_port_triggered);
     assert_eq!(saved.trigger.stop_after_samples, Some(1000));
     assert!(saved.trigger.append);
@@ -532,19 +532,19 @@ fn the_dialogs_position_bend_twist_box_is_saved() {
     );
     harness.run();
     assert!(
-        !console::settings::OutputSettings::load(&path)
+        !settings::OutputSettings::load(&path)
             .unwrap()
             .position_bend_twist
     );
     harness.get_by_label("Position/Bend/Twist").click();
     harness.run();
-    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    let saved = settings::OutputSettings::load(&path).unwrap();
     assert!(saved.position_bend_twist);
     // and back off again
     harness.get_by_label("Position/Bend/Twist").click();
     harness.run();
     assert!(
-        !console::settings::OutputSettings::load(&path)
+        !settings::OutputSettings::load(&path)
             .unwrap()
             .position_bend_twist
     );
@@ -606,12 +606,9 @@ fn the_dialogs_time_limit_stays_one_a_take_can_run_for() {
     harness.get_by_label("Triggered Output Properties").click();
     harness.run();
     let limit = harness.state().settings.trigger.stop_after_seconds.unwrap();
-    assert!(
-        console::settings::STOP_AFTER_SECONDS.contains(&limit),
-        "{limit} s"
-    );
+    assert!(settings::STOP_AFTER_SECONDS.contains(&limit), "{limit} s");
     // what the field saved, the next launch reads
-    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    let saved = settings::OutputSettings::load(&path).unwrap();
     assert_eq!(saved.trigger.stop_after_seconds, Some(limit));
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -659,7 +656,7 @@ fn the_dialog_keeps_the_servers_caps_and_explains_the_trusted_network() {
         .get_by_label("Bytes per second per host at most")
         .click();
     harness.run();
-    let saved = console::settings::OutputSettings::load(&path).unwrap();
+    let saved = settings::OutputSettings::load(&path).unwrap();
     assert_eq!(saved.server_address.to_string(), "0.0.0.0:7000");
     assert!(saved.trusted_network);
     assert_eq!(saved.max_clients_per_host, Some(4));

@@ -14,7 +14,8 @@
 //!    output server sends are also [`LineWriter`]s, a line per sample.
 //! 3. **Recording.** [`ExportPlugin`] appends the latest pose to every open file of the
 //!    [`JointRecording`] once per sample period ([`SampleClock`]), after the suit's
-//!    solve, and completes the files when the app exits ([`record`]).
+//!    solve, and completes the files when the app exits, telling what they came to
+//!    ([`ExportNotice`]; [`record`]).
 
 pub mod angles;
 pub mod bvh;
@@ -34,7 +35,7 @@ pub use format::{BoxedWriter, Format, OpenError, WriterOptions};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};
 pub use pbt::{PbtLayout, PbtWriter};
-pub use record::{ExportPlugin, JointRecording, SampleClock};
+pub use record::{ExportNotice, ExportPlugin, ExportSystems, JointRecording, SampleClock};
 pub use tapes::tape_of;
 pub use text::Delimiter;
 pub use writer::{LineWriter, PoseWriter};

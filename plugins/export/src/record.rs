@@ -12,13 +12,45 @@
 //! it is finished at once (so what it did write stays readable) and set aside with its
 //! error, the rest are written and completed, and [`JointRecording::finish`] reports
 //! every failure.
+//!
+//! What completing the files came to is told as [`ExportNotice`]s, for the app to show
+//! (the capture prints them).
 
 use crate::writer::PoseWriter;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
 use shapewrap::{BodyPose, SuitSystems, TapeReadings};
+use std::fmt;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
+
+/// What recording joint data came to, when the app stopped.
+#[derive(Message, Clone, Debug, PartialEq)]
+pub enum ExportNotice {
+    /// A file completed with this many samples.
+    Recorded { samples: u64, path: PathBuf },
+    /// A file failed (or could not be finished): which, and why.
+    Failed(String),
+}
+
+impl fmt::Display for ExportNotice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ExportNotice::Recorded { samples, path } => {
+                write!(f, "recorded {samples} samples to {}", path.display())
+            }
+            ExportNotice::Failed(why) => f.write_str(why),
+        }
+    }
+}
+
+/// The recording's systems: appending samples after the solve, and completing the
+/// files at exit (whose [`ExportNotice`]s come after it).
+#[derive(SystemSet, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ExportSystems {
+    Record,
+    Finish,
+}
 
 /// One joint-data file: its writer until it fails, and why it failed.
 struct RecordedFile {
@@ -228,8 +260,14 @@ pub struct ExportPlugin;
 impl Plugin for ExportPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<JointRecording>()
-            .add_systems(PreUpdate, record_joint_data.after(SuitSystems::Solve))
-            .add_systems(Last, finish_on_exit);
+            .add_message::<ExportNotice>()
+            .add_systems(
+                PreUpdate,
+                record_joint_data
+                    .in_set(ExportSystems::Record)
+                    .after(SuitSystems::Solve),
+            )
+            .add_systems(Last, finish_on_exit.in_set(ExportSystems::Finish));
     }
 }
 
@@ -247,18 +285,23 @@ fn record_joint_data(
 
 /// Completes the files when the app is asked to stop: a BVH or C3D file needs its frame
 /// count, every file its buffer written out. Every failure is told, not only the first.
-fn finish_on_exit(mut exits: MessageReader<AppExit>, mut recording: ResMut<JointRecording>) {
+fn finish_on_exit(
+    mut exits: MessageReader<AppExit>,
+    mut recording: ResMut<JointRecording>,
+    mut notices: MessageWriter<ExportNotice>,
+) {
     if exits.read().next().is_none() || recording.is_empty() {
         return;
     }
     let samples = recording.samples();
     let finished = recording.finish();
-    for path in finished.complete {
-        println!("recorded {samples} samples to {}", path.display());
-    }
-    for failure in finished.failures {
-        eprintln!("{failure}");
-    }
+    notices.write_batch(
+        finished
+            .complete
+            .into_iter()
+            .map(|path| ExportNotice::Recorded { samples, path }),
+    );
+    notices.write_batch(finished.failures.into_iter().map(ExportNotice::Failed));
 }
 
 #[cfg(test)]
@@ -277,6 +320,45 @@ mod tests {
         fn finish(&mut self) -> std::io::Result<()> {
             Ok(())
         }
+    }
+
+    #[test]
+    fn the_files_completed_at_exit_are_told_as_notices() {
+        let mut app = App::new();
+        app.init_resource::<BodyPose>()
+            .init_resource::<TapeReadings>()
+            .add_plugins(ExportPlugin);
+        let mut recording = JointRecording::new(100.0);
+        recording.add(Box::new(Counter(Arc::default())), "a.txt".into());
+        recording.add_failed(
+            "/readonly/b.bvh".into(),
+            "cannot create /readonly/b.bvh".into(),
+        );
+        app.insert_resource(recording);
+        app.update();
+        let told = |app: &mut App| -> Vec<ExportNotice> {
+            app.world_mut()
+                .resource_mut::<Messages<ExportNotice>>()
+                .drain()
+                .collect()
+        };
+        assert!(told(&mut app).is_empty(), "nothing before the exit");
+        app.world_mut().write_message(AppExit::Success);
+        app.update();
+        let notices = told(&mut app);
+        assert_eq!(
+            notices,
+            [
+                ExportNotice::Recorded {
+                    samples: 0,
+                    path: "a.txt".into()
+                },
+                ExportNotice::Failed("cannot create /readonly/b.bvh".into()),
+            ]
+        );
+        // the words printed before notices were
+        assert_eq!(notices[0].to_string(), "recorded 0 samples to a.txt");
+        assert_eq!(notices[1].to_string(), "cannot create /readonly/b.bvh");
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Lines of numbers for the text formats: fixed decimals (a micrometre for lengths, a
 //! ten-thousandth of a degree for angles: far below what the suit resolves), a space or
 //! comma between them, a newline at the end. Fixed-point digits are written by hand:
-//! formatting floats is what an hour-long export spends its time on.
+//! formatting floats is what an hour-long export spends its time on. The benchmark that
+//! justifies it is `cargo bench -p shapestudio-export --bench hand_tuned` (`TextLine`
+//! against `write!("{:.N}")`), and `--bench hour` for a whole export.
 
 /// What separates the numbers on a line (the Output Settings' "Comma delimited").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -528,11 +528,11 @@ mod tests {
             let mut cal = tape();
             spoil(&mut cal);
             // the file as a hand edit leaves it (TOML writes NaN as `nan`)
-            let err = TapeCalibration::from_toml(&cal.to_toml(), path)
-                .unwrap_err()
-                .to_string();
+            let err = TapeCalibration::from_toml(&cal.to_toml(), path).unwrap_err();
+            // the reason is the text that names the field and its value
             assert!(
-                err.contains("/cal/tape-5001.toml") && err.contains(expected),
+                matches!(&err, CalibrationError::Invalid { path: named, reason }
+                    if named == path && reason.starts_with(expected)),
                 "{err}"
             );
         }
@@ -646,51 +646,86 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let cal = tape(); // two regions: an arm tape's layout reads 16
         cal.save(dir.path()).unwrap();
-        let err = TapeCalibration::load_for_part(dir.path(), BodyPart::LeftArm, 5001)
-            .unwrap_err()
-            .to_string();
+        let err = TapeCalibration::load_for_part(dir.path(), BodyPart::LeftArm, 5001).unwrap_err();
         let file = dir.path().join("tape-5001.toml");
-        assert!(err.contains(&file.display().to_string()), "{err}");
         assert!(
-            err.contains("left-arm tape (serial 5001)") && err.contains("2 regions"),
+            matches!(&err, CalibrationError::Layout {
+                path,
+                part: BodyPart::LeftArm,
+                serial: 5001,
+                regions: 2,
+                needed: 16,
+            } if *path == file),
             "{err}"
         );
-        assert!(err.contains("reads 16"), "{err}");
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "calibration file {} does not fit the left-arm tape (serial 5001): it has 2 \
+                 regions, the left-arm tape's layout reads 16",
+                file.display()
+            )
+        );
     }
 
     #[test]
     fn bad_files_get_clear_errors() {
         let path = Path::new("tape-5001.toml");
-        let err = TapeCalibration::from_toml("serial = 5001\nflat_offsets = [1.0]\n", path)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.contains("tape-5001.toml") && err.contains("regions"),
-            "{err}"
-        );
+        // what the reasons say is for people: each names what is wrong
+        let invalid = |err: CalibrationError| match err {
+            CalibrationError::Invalid {
+                path: named,
+                reason,
+            } if named == path => reason,
+            other => panic!("{other}"),
+        };
+        let err =
+            TapeCalibration::from_toml("serial = 5001\nflat_offsets = [1.0]\n", path).unwrap_err();
+        let reason = invalid(err);
+        assert!(reason.contains("regions"), "{reason}");
 
         let mut text = tape().to_toml();
         text = text.replacen("32000.0", "70000.0", 1);
-        let err = TapeCalibration::from_toml(&text, path)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("flat_offsets[0] is 70000"), "{err}");
+        let err = TapeCalibration::from_toml(&text, path).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "calibration file tape-5001.toml is not valid: flat_offsets[0] is 70000.0 (counts \
+             are 0 to 65535)"
+        );
 
         let mut cal = tape();
         cal.flat_offsets.pop();
-        let err = TapeCalibration::from_toml(&cal.to_toml(), path)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("3 flat offsets for 2 regions"), "{err}");
+        let err = TapeCalibration::from_toml(&cal.to_toml(), path).unwrap_err();
+        assert_eq!(
+            invalid(err),
+            "3 flat offsets for 2 regions (two per region)"
+        );
 
-        let err = TapeCalibration::load(Path::new("/nonexistent/tape-1.toml"))
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("cannot read") && err.contains("/nonexistent/tape-1.toml"));
+        let missing = Path::new("/nonexistent/tape-1.toml");
+        let err = TapeCalibration::load(missing).unwrap_err();
+        let CalibrationError::Read {
+            path: named,
+            source,
+        } = &err
+        else {
+            panic!("{err}");
+        };
+        assert_eq!(named, missing);
+        assert_eq!(
+            err.to_string(),
+            format!("cannot read calibration file /nonexistent/tape-1.toml: {source}")
+        );
 
-        let err = TapeCalibration::from_toml("this is = not [toml", path)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("is not valid"), "{err}");
+        let err = TapeCalibration::from_toml("this is = not [toml", path).unwrap_err();
+        invalid(err);
+
+        let err = CalibrationError::Write {
+            path: "/cal/tape-1.toml".into(),
+            source: std::io::Error::new(std::io::ErrorKind::PermissionDenied, "denied"),
+        };
+        assert_eq!(
+            err.to_string(),
+            "cannot write calibration file /cal/tape-1.toml: denied"
+        );
     }
 }

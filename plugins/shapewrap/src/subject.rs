@@ -209,18 +209,34 @@ impl Subject {
 mod tests {
     use super::*;
 
+    /// The reason an invalid subject file at `path` gives: text for people, naming the
+    /// field.
+    fn invalid_reason(error: SubjectError, path: &Path) -> String {
+        match error {
+            SubjectError::Invalid {
+                path: named,
+                reason,
+            } if named == path => reason,
+            other => panic!("{other}"),
+        }
+    }
+
     #[test]
     fn a_hand_geometry_that_is_not_a_number_is_refused_naming_the_field() {
         let path = Path::new("performer.toml");
         let text = "[hand_geometry]\nsplay_degrees = [45.0, nan, 0.0, -6.0, -12.0]\n";
-        let e = Subject::from_toml(text, path).unwrap_err().to_string();
-        assert!(
-            e.contains("performer.toml") && e.contains("splay_degrees"),
-            "{e}"
+        let e = Subject::from_toml(text, path).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "subject file performer.toml is not valid: hand_geometry.splay_degrees has NaN \
+             (finite, within ±1000)"
         );
         let text = "[hand_geometry]\nbases = [[0.0, 0.0], [1e9, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]\n";
-        let e = Subject::from_toml(text, path).unwrap_err().to_string();
-        assert!(e.contains("hand_geometry.bases has 1000000000"), "{e}");
+        let reason = invalid_reason(Subject::from_toml(text, path).unwrap_err(), path);
+        assert!(
+            reason.starts_with("hand_geometry.bases has 1000000000"),
+            "{reason}"
+        );
     }
 
     #[test]
@@ -247,16 +263,10 @@ mod tests {
     #[test]
     fn bad_values_and_fields_are_named() {
         let p = Path::new("s.toml");
-        let err = Subject::from_toml("shin = -4.0", p)
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.contains("s.toml") && err.contains("shin is -4"),
-            "{err}"
-        );
-        let err = Subject::from_toml("shinn = 400.0", p)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("shinn"), "{err}");
+        let reason = invalid_reason(Subject::from_toml("shin = -4.0", p).unwrap_err(), p);
+        assert_eq!(reason, "shin is -4 mm (a length is above 0 and below 3000)");
+        // the parser's own words, which name the field
+        let reason = invalid_reason(Subject::from_toml("shinn = 400.0", p).unwrap_err(), p);
+        assert!(reason.contains("shinn"), "{reason}");
     }
 }

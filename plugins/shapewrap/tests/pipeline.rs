@@ -3,11 +3,13 @@
 
 use bevy_app::{App, Update};
 use bevy_ecs::prelude::*;
-use shapewrap::reader::{ReaderConfig, SuitReader};
+use shapewrap::calibration::CalibrationError;
+use shapewrap::plugin::{CalibrationChange, FlatCancel, FlatSaved, TapeRefusal};
+use shapewrap::reader::{PortProblem, ReaderConfig, SuitReader};
 use shapewrap::sim::{Motion, SimConfig, SimSuit};
 use shapewrap::{
     BodyPart, BodyPose, CalibrationDir, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice,
-    TapeCalibration, TapeStatuses,
+    TapeCalibration, TapeProblem, TapeStatuses,
 };
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -20,10 +22,32 @@ fn temp_dir(name: &str) -> PathBuf {
 
 /// Everything the suit said, kept for the test to read.
 #[derive(Resource, Default)]
-struct Said(Vec<String>);
+struct Said(Vec<SuitNotice>);
 
 fn keep_notices(mut notices: MessageReader<SuitNotice>, mut said: ResMut<Said>) {
-    said.0.extend(notices.read().map(|n| n.to_string()));
+    said.0.extend(notices.read().cloned());
+}
+
+/// The tape a notice is about, for the notices that name one.
+fn part_of(notice: &SuitNotice) -> Option<BodyPart> {
+    match notice {
+        SuitNotice::Connected { part, .. }
+        | SuitNotice::Disconnected { part, .. }
+        | SuitNotice::TapeSilent { part, .. }
+        | SuitNotice::FlatTapeRefused { part, .. }
+        | SuitNotice::FlatCaptured { part, .. }
+        | SuitNotice::PreviousFlatRestored { part, .. }
+        | SuitNotice::PreviousFlatNotRestored { part, .. } => Some(*part),
+        _ => None,
+    }
+}
+
+fn flat_captured(notice: &SuitNotice) -> bool {
+    matches!(notice, SuitNotice::FlatCaptured { .. })
+}
+
+fn flat_not_captured(notice: &SuitNotice) -> bool {
+    matches!(notice, SuitNotice::FlatNotCaptured { .. })
 }
 
 fn app_on(sim: &SimSuit, cal_dir: PathBuf) -> App {
@@ -54,7 +78,7 @@ fn statuses(app: &App) -> &TapeStatuses {
     app.world().resource::<TapeStatuses>()
 }
 
-fn notices(app: &mut App) -> Vec<String> {
+fn notices(app: &mut App) -> Vec<SuitNotice> {
     std::mem::take(&mut app.world_mut().resource_mut::<Said>().0)
 }
 
@@ -90,6 +114,12 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
     let pose = app.world().resource::<BodyPose>();
     assert!(BodyPart::ALL.iter().all(|p| pose.is_present(*p)));
 
+    let leg_port = sim
+        .port_configs()
+        .into_iter()
+        .find(|port| port.part == BodyPart::LeftLeg)
+        .unwrap()
+        .path;
     sim.unplug(BodyPart::LeftLeg);
     let before: Vec<u64> = statuses(&app).0.iter().map(|s| s.frames).collect();
     run_until(&mut app, Duration::from_secs(10), "the disconnect", |app| {
@@ -105,13 +135,14 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
     let s = statuses(&app);
     assert!(!s.0[leg].connected);
     assert_eq!(s.0[leg].frames, frozen);
+    // lost, or failing to open again: either way the leg's own port is named
     assert!(
-        s.0[leg]
-            .problem
-            .as_ref()
-            .unwrap()
-            .to_string()
-            .contains("left-leg"),
+        matches!(
+            &s.0[leg].problem,
+            Some(TapeProblem::Port(
+                PortProblem::Lost { path, .. } | PortProblem::CannotOpen { path, .. }
+            )) if *path == leg_port
+        ),
         "{:?}",
         s.0[leg].problem
     );
@@ -127,8 +158,13 @@ fn an_unplugged_tape_is_reported_and_picked_up_again() {
         .is_present(BodyPart::LeftLeg));
     let said = notices(&mut app);
     assert!(
-        said.iter()
-            .any(|n| n.starts_with("left-leg:") && n.contains("lost")),
+        said.iter().any(|n| matches!(
+            n,
+            SuitNotice::Disconnected {
+                part: BodyPart::LeftLeg,
+                reason: PortProblem::Lost { .. },
+            }
+        )),
         "{said:?}"
     );
 
@@ -169,10 +205,7 @@ fn flat_and_homing_capture_through_commands() {
     let mut said = Vec::new();
     run_until(&mut app, Duration::from_secs(10), "flat capture", |app| {
         said.extend(notices(app));
-        said.iter()
-            .filter(|n| n.contains("flat offsets captured"))
-            .count()
-            == 8
+        said.iter().filter(|n| flat_captured(n)).count() == 8
     });
     for part in BodyPart::ALL {
         let truth = sim.performer().calibration(part);
@@ -266,17 +299,20 @@ fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
             .all(|(s, before)| s.frames > before + 20)
     });
     let arm = statuses(&app).get(BodyPart::LeftArm);
-    let problem = arm
-        .problem
-        .as_ref()
-        .map(|p| p.to_string())
-        .unwrap_or_default();
-    assert!(
-        problem.contains(&file.display().to_string())
-            && problem.contains("left-arm tape")
-            && problem.contains("8 regions"),
-        "{problem}"
-    );
+    let named = match &arm.problem {
+        Some(TapeProblem::Calibration(error)) => match &**error {
+            CalibrationError::Layout {
+                path,
+                part,
+                serial,
+                regions,
+                ..
+            } => (path.clone(), *part, *serial, *regions),
+            other => panic!("{other}"),
+        },
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(named, (file, BodyPart::LeftArm, short.serial, 8));
     let pose = app.world().resource::<BodyPose>();
     assert!(!pose.is_present(BodyPart::LeftArm));
     for part in BodyPart::ALL.iter().filter(|p| **p != BodyPart::LeftArm) {
@@ -347,17 +383,19 @@ fn flat_offsets_are_refused_while_the_performer_moves_and_restorable_once_taken(
     let mut said = Vec::new();
     run_until(&mut app, Duration::from_secs(10), "the refusal", |app| {
         said.extend(notices(app));
-        said.iter()
-            .any(|n| n.starts_with("flat offsets not captured"))
+        said.iter().any(flat_not_captured)
     });
     assert!(
-        said.iter().any(|n| n.contains(": not still: sensor")),
+        said.iter().any(|n| matches!(
+            n,
+            SuitNotice::FlatTapeRefused {
+                why: TapeRefusal::NotStill { .. },
+                ..
+            }
+        )),
         "{said:?}"
     );
-    assert!(
-        !said.iter().any(|n| n.contains("flat offsets captured")),
-        "{said:?}"
-    );
+    assert!(!said.iter().any(flat_captured), "{said:?}");
     assert_eq!(calibration_files(&cal_dir), before, "no file touched");
     assert!(!model(&app).homing_stale());
 
@@ -370,15 +408,20 @@ fn flat_offsets_are_refused_while_the_performer_moves_and_restorable_once_taken(
     let mut said = Vec::new();
     run_until(&mut app, Duration::from_secs(10), "flat capture", |app| {
         said.extend(notices(app));
-        said.iter().any(|n| n.starts_with("homing is stale"))
+        said.iter().any(|n| {
+            *n == SuitNotice::HomingStale {
+                why: CalibrationChange::FlatOffsetsCaptured,
+            }
+        })
     });
-    assert_eq!(
-        said.iter()
-            .filter(|n| n.contains("flat offsets captured") && n.contains(".previous"))
-            .count(),
-        8,
-        "{said:?}"
-    );
+    // each saved, the file it replaced kept as `.previous`
+    let kept_previous = |n: &&SuitNotice| {
+        matches!(n, SuitNotice::FlatCaptured {
+            saved: FlatSaved::To { previous, .. },
+            ..
+        } if previous.extension().is_some_and(|e| e == "previous"))
+    };
+    assert_eq!(said.iter().filter(kept_previous).count(), 8, "{said:?}");
     assert!(model(&app).is_homed() && model(&app).homing_stale());
     for (part, old) in BodyPart::ALL.iter().zip(&stale) {
         let truth = sim.performer().calibration(*part);
@@ -395,7 +438,7 @@ fn flat_offsets_are_refused_while_the_performer_moves_and_restorable_once_taken(
     run_until(&mut app, Duration::from_secs(5), "the restore", |app| {
         said.extend(notices(app));
         said.iter()
-            .filter(|n| n.contains("previous flat offsets restored"))
+            .filter(|n| matches!(n, SuitNotice::PreviousFlatRestored { .. }))
             .count()
             == 8
     });
@@ -487,19 +530,20 @@ fn a_silent_tape_refuses_the_flat_capture_and_a_later_one_can_start() {
         let mut said = Vec::new();
         run_until(&mut app, Duration::from_secs(10), "the refusal", |app| {
             said.extend(notices(app));
-            said.iter()
-                .any(|n| n.starts_with("flat offsets not captured"))
+            said.iter().any(flat_not_captured)
         });
+        let silent = SuitNotice::TapeSilent {
+            part: BodyPart::RightLeg,
+            limit: Duration::from_millis(500),
+            got: 0,
+            wanted: 20,
+        };
+        assert!(said.contains(&silent), "attempt {attempt}: {said:?}");
+        // nothing about the tapes that answer, and no capture taken or left running
         assert!(
-            said.iter()
-                .any(|n| n == "right-leg: no frames in 0.5 s (is the tape switched on?)"),
-            "attempt {attempt}: {said:?}"
-        );
-        assert!(
-            !said.iter().any(|n| n.contains("under way already")
-                || n.starts_with("back:")
-                || n.starts_with("left-leg:")
-                || n.contains("flat offsets captured")),
+            !said.iter().any(|n| *n == SuitNotice::FlatCaptureUnderWay
+                || matches!(part_of(n), Some(BodyPart::Back | BodyPart::LeftLeg))
+                || flat_captured(n)),
             "attempt {attempt}: {said:?}"
         );
         assert_eq!(calibration_files(&cal_dir), before, "no file touched");
@@ -578,14 +622,12 @@ fn opening_a_take_cancels_a_flat_capture_under_way() {
         .collect();
     assert!(previous.is_empty(), "{previous:?}");
     assert!(
-        said.iter()
-            .any(|n| n.starts_with("flat capture cancelled: a take was opened")),
+        said.contains(&SuitNotice::FlatCaptureCancelled {
+            why: FlatCancel::TakeOpened,
+        }),
         "{said:?}"
     );
-    assert!(
-        !said.iter().any(|n| n.contains("flat offsets captured")),
-        "{said:?}"
-    );
+    assert!(!said.iter().any(flat_captured), "{said:?}");
     let _ = std::fs::remove_dir_all(cal_dir);
     let _ = std::fs::remove_dir_all(take_dir);
 }

@@ -517,10 +517,9 @@ fn a_client_whose_port_closes_is_dropped_at_once_and_the_rest_get_every_line() {
     assert_eq!(get(&server.counters().unreachable), 1);
     let logged: Vec<StreamNotice> = server.log().try_iter().collect();
     assert!(
-        logged.iter().any(|l| *l
-            == StreamNotice::PortUnreachable {
-                target: gone_address
-            }),
+        logged.contains(&StreamNotice::PortUnreachable {
+            target: gone_address
+        }),
         "{logged:?}"
     );
     // the error reported for the dead client made no other client's datagram fail
@@ -699,9 +698,12 @@ fn ipv4_clients_are_served_on_a_dual_stack_bind() {
     })
     .err()
     .expect("refused");
-    assert!(
-        error.to_string().contains("[::1]:0") && error.to_string().contains("[::] (dual-stack"),
-        "{error}"
+    assert_eq!(error.kind(), std::io::ErrorKind::InvalidInput, "{error}");
+    // an I/O error's only data is its text: what the user reads
+    assert_eq!(
+        error.to_string(),
+        "[::1]:0: the output server's clients are IPv4 (a request names an IPv4 address): \
+         bind an IPv4 address, or [::] (dual-stack, which serves them too)"
     );
     if !dual_stack_works() {
         eprintln!("skipped: no dual-stack sockets on this machine");

@@ -35,7 +35,7 @@ pub mod take;
 pub mod trigger;
 
 pub use messages::{TakeClosed, TakeCommand};
-pub use notice::{RecordProblem, TakeNotice};
+pub use notice::{RecordProblem, TakeFailure, TakeNotice};
 pub use player::{TakePlayer, Transport};
 pub use plugin::{TakeSystems, TakesPlugin};
 pub use remote::RemoteTakes;

@@ -4,12 +4,15 @@
 
 use crate::messages::TakeCommand;
 use crate::remote::SourceFilter;
+use crate::take::TakeError;
 use crate::trigger::{PortProblem, TriggerError};
 use bevy_ecs::message::Message;
 use shapewrap::BodyPart;
 use std::fmt;
 use std::net::IpAddr;
+use std::ops::Deref;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// What the takes tell the user.
 #[derive(Message, Clone, Debug, PartialEq)]
@@ -19,7 +22,7 @@ pub enum TakeNotice {
     /// Raw data is being recorded on at the end of the take `dir`.
     Appending { dir: PathBuf },
     /// A recording into `dir` could not start.
-    CannotRecord { dir: PathBuf, why: String },
+    CannotRecord { dir: PathBuf, why: TakeFailure },
     /// Recording was asked for while a take is open for playback.
     CloseTheTakeFirst,
     /// A command other than [`TakeCommand::Stop`] while recording.
@@ -38,7 +41,7 @@ pub enum TakeNotice {
         damaged: Option<(u64, String)>,
     },
     /// The take `dir` could not be opened.
-    CannotOpen { dir: PathBuf, why: String },
+    CannotOpen { dir: PathBuf, why: TakeFailure },
     /// The open take was closed: the live tapes again.
     Closed,
     /// A raw recording was closed: its take, the frames recorded over all tapes, and
@@ -181,6 +184,38 @@ impl fmt::Display for TakeNotice {
     }
 }
 
+/// A [`TakeError`] in a notice, shared so that the notice clones (an I/O error does
+/// not). Errors cannot be compared (an I/O error has no equality), so two are equal only
+/// when they are the one error: a notice and its clones.
+#[derive(Clone, Debug)]
+pub struct TakeFailure(pub Arc<TakeError>);
+
+impl From<TakeError> for TakeFailure {
+    fn from(error: TakeError) -> Self {
+        TakeFailure(Arc::new(error))
+    }
+}
+
+impl Deref for TakeFailure {
+    type Target = TakeError;
+
+    fn deref(&self) -> &TakeError {
+        &self.0
+    }
+}
+
+impl PartialEq for TakeFailure {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl fmt::Display for TakeFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
 /// What a raw recording met. A tape whose file failed stops being recorded; the
 /// others go on.
 #[derive(Clone, Debug, PartialEq)]
@@ -316,5 +351,182 @@ mod tests {
         for (notice, line) in lines {
             assert_eq!(notice.to_string(), line);
         }
+    }
+
+    /// The notices not above, and each raw-recording problem and trigger-port problem,
+    /// word for word.
+    #[test]
+    fn the_other_notices_read_as_before() {
+        let dir = PathBuf::from("takes/walk");
+        let base = PathBuf::from("takes/shot");
+        let port = PathBuf::from("/dev/ttyS0");
+        let used_up = || TriggerError::NumbersUsedUp { base: base.clone() };
+        let lines = [
+            (
+                TakeNotice::Appending { dir: dir.clone() },
+                "recording raw data on at the end of takes/walk",
+            ),
+            (
+                TakeNotice::CannotRecord {
+                    dir: dir.clone(),
+                    why: TakeError::Exists { path: dir.clone() }.into(),
+                },
+                "cannot record: takes/walk: the take already exists; takes are never overwritten",
+            ),
+            (
+                TakeNotice::CloseTheTakeFirst,
+                "close the open take before recording",
+            ),
+            (
+                TakeNotice::Opened {
+                    name: "walk".into(),
+                    dir: dir.clone(),
+                    frames: 50,
+                    tapes: 2,
+                    cut_short: Vec::new(),
+                    damaged: None,
+                },
+                "opened take walk (takes/walk): 50 frames of 2 tapes",
+            ),
+            (
+                TakeNotice::CannotOpen {
+                    dir: dir.clone(),
+                    why: TakeError::NoTapes { path: dir.clone() }.into(),
+                },
+                "cannot open the take: takes/walk: no .rsd files: not a take",
+            ),
+            (TakeNotice::Closed, "take closed: the live tapes again"),
+            (
+                TakeNotice::Finished {
+                    dir: dir.clone(),
+                    frames: 0,
+                    problems: Vec::new(),
+                },
+                "take takes/walk: 0 raw frames",
+            ),
+            (
+                TakeNotice::Recorder(RecordProblem::Uncalibrated {
+                    part: BodyPart::Head,
+                    serial: 5006,
+                }),
+                "head: not recorded: the tape (serial 5006) has no calibration, and a take's \
+                 tapes are solved with the calibrations copied into it",
+            ),
+            (
+                TakeNotice::Recorder(RecordProblem::ForeignFrame {
+                    part: BodyPart::Head,
+                    serial: 9,
+                    why: "tape 9 is not the head tape".into(),
+                }),
+                "head: a frame skipped: tape 9 is not the head tape; this tape's own go on \
+                 being recorded",
+            ),
+            (
+                TakeNotice::Recorder(RecordProblem::TapeStopped {
+                    part: BodyPart::Back,
+                    why: "disk full".into(),
+                }),
+                "back: raw recording stopped: disk full",
+            ),
+            (
+                TakeNotice::Recorder(RecordProblem::OutOfTicks {
+                    dir: dir.clone(),
+                    tick: u32::MAX,
+                }),
+                "takes/walk: raw recording stopped: tick 4294967295 was the last a take can \
+                 number",
+            ),
+            (
+                TakeNotice::Recorder(RecordProblem::NotSynced {
+                    why: "takes/walk: cannot sync".into(),
+                }),
+                "takes/walk: cannot sync",
+            ),
+            (
+                TakeNotice::TriggerRefused(used_up()),
+                "trigger refused: takes/shot: the highest take number there is 4294967295, the \
+                 last a take can have; choose another base name or move those takes away (the \
+                 next trigger looks again)",
+            ),
+            (
+                TakeNotice::TriggerIgnoredNotArmed,
+                "trigger ignored: not armed yet (homing)",
+            ),
+            (
+                TakeNotice::TriggerPort(PortProblem::CannotOpen {
+                    path: port.clone(),
+                    why: "No such file or directory".into(),
+                }),
+                "trigger port /dev/ttyS0: No such file or directory",
+            ),
+            (
+                TakeNotice::TriggerPort(PortProblem::Lost {
+                    path: port.clone(),
+                    why: "broken pipe".into(),
+                }),
+                "trigger port /dev/ttyS0: broken pipe",
+            ),
+            (
+                TakeNotice::TriggerPort(PortProblem::Noise {
+                    path: port.clone(),
+                    data: 12,
+                }),
+                "trigger port /dev/ttyS0: 12 data bytes and no break — a trigger must hold the \
+                 line low ≥ 10 bit times (some USB adapters deliver a break as a plain 0x00 \
+                 byte)",
+            ),
+            (
+                TakeNotice::Triggered {
+                    base: base.clone(),
+                    port: Some(port.clone()),
+                },
+                "serial-port triggered: takes go to takes/shot, triggered by /dev/ttyS0",
+            ),
+            (
+                TakeNotice::CannotTrigger(used_up()),
+                "serial-port triggered: takes/shot: the highest take number there is \
+                 4294967295, the last a take can have; choose another base name or move those \
+                 takes away (the next trigger looks again)",
+            ),
+            (
+                TakeNotice::RemoteRefused {
+                    refused: 1,
+                    allowed: crate::remote::AllowedSources::loopback().into(),
+                    last: None,
+                },
+                "remote trigger: 1 packets refused from sources outside 127.0.0.0/8; name the \
+                 optical system's address or network in Output Settings › \"Remote trigger \
+                 accepted from\" (or --remote-trigger-from ADDR[/PREFIX])",
+            ),
+            (
+                TakeNotice::RemoteNotATakeName {
+                    name: "../escape".into(),
+                },
+                "remote CaptureStart refused: `../escape` is not a take name",
+            ),
+            (
+                TakeNotice::RemoteSources {
+                    allowed: crate::remote::AllowedSources::loopback().into(),
+                },
+                "remote trigger: capture packets taken from 127.0.0.0/8",
+            ),
+        ];
+        for (notice, line) in lines {
+            assert_eq!(notice.to_string(), line, "{notice:?}");
+        }
+    }
+
+    /// A notice's error is equal in its clones only: errors themselves cannot be compared.
+    #[test]
+    fn a_failure_equals_its_clones_only() {
+        let failure = || {
+            TakeFailure::from(TakeError::Exists {
+                path: "walk".into(),
+            })
+        };
+        let one = failure();
+        assert_eq!(one, one.clone());
+        assert_ne!(one, failure());
+        assert!(matches!(*one, TakeError::Exists { .. }));
     }
 }

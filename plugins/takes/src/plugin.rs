@@ -142,7 +142,7 @@ fn take_commands(
                         say(TakeNotice::Recording { dir: dir.clone() });
                         takes.recorder = Some(recorder);
                     }
-                    Err(e) => say(cannot_record(dir, &e)),
+                    Err(e) => say(cannot_record(dir, e)),
                 }
             }
             TakeCommand::AppendTo(dir) => {
@@ -155,7 +155,7 @@ fn take_commands(
                         say(TakeNotice::Appending { dir: dir.clone() });
                         takes.recorder = Some(recorder);
                     }
-                    Err(e) => say(cannot_record(dir, &e)),
+                    Err(e) => say(cannot_record(dir, e)),
                 }
             }
             TakeCommand::Stop => {
@@ -188,7 +188,7 @@ fn take_commands(
                 }
                 Err(e) => say(TakeNotice::CannotOpen {
                     dir: dir.clone(),
-                    why: e.to_string(),
+                    why: e.into(),
                 }),
             },
             TakeCommand::Close => {
@@ -253,10 +253,10 @@ fn opened(player: &TakePlayer) -> TakeNotice {
     }
 }
 
-fn cannot_record(dir: &std::path::Path, error: &crate::take::TakeError) -> TakeNotice {
+fn cannot_record(dir: &std::path::Path, error: crate::take::TakeError) -> TakeNotice {
     TakeNotice::CannotRecord {
         dir: dir.to_path_buf(),
-        why: error.to_string(),
+        why: error.into(),
     }
 }
 

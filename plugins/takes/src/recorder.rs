@@ -321,12 +321,12 @@ impl RawRecorder {
     fn take_in(&mut self, frame: &ReceivedFrame) -> Result<Option<RecordProblem>, TakeError> {
         let i = frame.part.index();
         if self.expected[i] == Expected::Uncalibrated {
-            return Ok((!std::mem::replace(&mut self.told[i], true)).then(|| {
+            return Ok((!std::mem::replace(&mut self.told[i], true)).then_some(
                 RecordProblem::Uncalibrated {
                     part: frame.part,
                     serial: frame.frame.serial,
-                }
-            }));
+                },
+            ));
         }
         match self.append(frame) {
             Err(e) if is_foreign(&e) => {

@@ -80,7 +80,7 @@ fn a_thousand_damaged_files() {
             Err(e) => {
                 // only a damaged header refuses the whole file
                 assert!(first_damage < HEADER_LEN, "trial {trial}: {e}");
-                assert!(e.to_string().contains("right-leg.rsd"), "{e}");
+                assert_eq!(e.path(), path, "{e}");
                 refused += 1;
                 continue;
             }
@@ -97,15 +97,13 @@ fn a_thousand_damaged_files() {
                 Err(e) => {
                     assert!(index >= intact_before, "trial {trial}: record {index}: {e}");
                     match &e {
-                        RsdError::Record { index: named, .. } => assert_eq!(*named, index),
+                        RsdError::Record {
+                            path: file,
+                            index: named,
+                            ..
+                        } => assert_eq!((file, *named), (&path, index), "{e}"),
                         other => panic!("trial {trial}: {other}"),
                     }
-                    let message = e.to_string();
-                    assert!(
-                        message.contains("right-leg.rsd")
-                            && message.contains(&format!("record {index} ")),
-                        "{message}"
-                    );
                     damaged_records += 1;
                 }
             }

@@ -9,15 +9,15 @@ use shapewrap::protocol::DecodeStats;
 use shapewrap::reader::ReceivedFrame;
 use shapewrap::sim::SimPerformer;
 use shapewrap::{BodyModel, BodyPart, Calibrations, ShapeWrapPlugin, Subject, TapeReadings};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Barrier};
 use std::time::{Duration, Instant};
 use takes::recorder::RawRecorder;
 use takes::rsd::KEPT_ERRORS;
 use takes::take::{create_take, rsd_path, META_FILE};
 use takes::{
-    RecordProblem, RsdHeader, RsdReader, RsdWriter, Take, TakeCommand, TakeError, TakeNotice,
-    TakePlayer, TakesPlugin,
+    RecordProblem, RsdError, RsdHeader, RsdReader, RsdWriter, Take, TakeCommand, TakeError,
+    TakeNotice, TakePlayer, TakesPlugin,
 };
 
 mod common;
@@ -34,10 +34,22 @@ fn edit_meta(dir: &Path, edit: impl FnOnce(&mut toml::Table)) {
 /// A change to `take.toml`.
 type Edit = Box<dyn Fn(&mut toml::Table)>;
 
-fn open_error(dir: &Path) -> String {
+fn open_error(dir: &Path) -> TakeError {
     match Take::open(dir) {
         Ok(_) => panic!("{} opened", dir.display()),
-        Err(e) => e.to_string(),
+        Err(e) => e,
+    }
+}
+
+/// The file a take's error names, and its reason, for an error of a file's contents (a
+/// field out of range, a header that does not fit): the reason is text for people,
+/// which names the field.
+fn refused_file(error: &TakeError) -> (PathBuf, &str) {
+    match error {
+        TakeError::Meta { path, reason } | TakeError::Rsd(RsdError::Header { path, reason }) => {
+            (path.clone(), reason)
+        }
+        other => panic!("{other}"),
     }
 }
 
@@ -126,10 +138,9 @@ fn take_toml_out_of_the_cli_ranges_is_refused_naming_the_field() {
         std::fs::write(dir.join(META_FILE), &original).unwrap();
         edit_meta(&dir, edit);
         let error = open_error(&dir);
-        assert!(
-            error.contains("take.toml") && error.contains(field),
-            "{field}: {error}"
-        );
+        let (file, reason) = refused_file(&error);
+        assert_eq!(file, dir.join(META_FILE), "{field}: {error}");
+        assert!(reason.contains(field), "{field}: {error}");
     }
     std::fs::write(dir.join(META_FILE), &original).unwrap();
     Take::open(&dir).unwrap();
@@ -160,10 +171,9 @@ fn a_tape_file_out_of_range_or_from_another_take_is_refused() {
             .append(0, 0, &walk_frame(&performer, BodyPart::Head, 0))
             .unwrap();
         let error = open_error(&dir);
-        assert!(
-            error.contains("head.rsd") && error.contains(what),
-            "{what}: {error}"
-        );
+        let (file, reason) = refused_file(&error);
+        assert_eq!(file, rsd_path(&dir, BodyPart::Head), "{what}: {error}");
+        assert!(reason.contains(what), "{what}: {error}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
@@ -201,8 +211,11 @@ fn damaged_records_past_the_first_few_hundred_are_counted_not_kept() {
     assert_eq!(scan.intact, 0);
     assert_eq!(scan.damaged.count(), RECORDS);
     assert_eq!(scan.damaged.kept().len(), KEPT_ERRORS);
-    let first = scan.damaged.kept()[0].to_string();
-    assert!(first.contains("head.rsd: record 0 (byte 64)"), "{first}");
+    let first = &scan.damaged.kept()[0];
+    assert!(
+        matches!(first, RsdError::Record { path: named, index: 0, offset: 64, .. } if *named == path),
+        "{first}"
+    );
 
     let player = TakePlayer::new(Take::open(&dir).unwrap());
     assert!(player.is_empty());
@@ -271,9 +284,11 @@ fn a_host_time_near_the_end_of_u64_is_damage_not_a_panic_at_play() {
     );
     let player = TakePlayer::new(Take::open(&dir).unwrap());
     assert_eq!(player.damage.count(), 2);
-    let error = player.damage.kept()[0].to_string();
+    let error = &player.damage.kept()[0];
+    // the reason, for people, names the field
     assert!(
-        error.contains("head.rsd: record 2") && error.contains("host time"),
+        matches!(error, RsdError::Record { path, index: 2, reason, .. }
+            if *path == rsd_path(&dir, BodyPart::Head) && reason.contains("host time")),
         "{error}"
     );
 
@@ -326,12 +341,11 @@ fn appending_after_the_last_tick_or_record_number_is_an_error() {
     crafted_take(&dir, &[(0, 0), (u32::MAX, 10_000_000)]);
     let error = match RawRecorder::resume(&dir, &latest_head_frame(&performer, 2)) {
         Ok(_) => panic!("appended after tick {}", u32::MAX),
-        Err(e) => e.to_string(),
+        Err(e) => e,
     };
-    assert!(
-        error.contains("head.rsd") && error.contains("tick 4294967295"),
-        "{error}"
-    );
+    let (file, reason) = refused_file(&error);
+    assert_eq!(file, rsd_path(&dir, BodyPart::Head), "{error}");
+    assert!(reason.contains("tick 4294967295"), "{error}");
     let _ = std::fs::remove_dir_all(&dir);
 
     // one tick left: the append records it, then says that the ticks ran out
@@ -361,10 +375,10 @@ fn appending_after_the_last_tick_or_record_number_is_an_error() {
     let path = zero_filled_take(&dir, u64::from(u32::MAX) + 1);
     let error = match RsdWriter::append_to(&path) {
         Ok(writer) => panic!("appending as record {}", writer.records()),
-        Err(e) => e.to_string(),
+        Err(e) => e,
     };
     assert!(
-        error.contains("head.rsd") && error.contains("4294967296 records"),
+        matches!(&error, RsdError::Full { path: named, records: 4_294_967_296 } if *named == path),
         "{error}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -413,8 +427,7 @@ fn two_recorders_racing_for_one_take_name_never_overwrite_each_other() {
         );
         let loser = results.iter().find_map(|r| r.as_ref().err()).unwrap();
         assert!(
-            matches!(loser, TakeError::Exists { .. })
-                && loser.to_string().contains("already exists"),
+            matches!(loser, TakeError::Exists { path } if *path == dir),
             "{loser}"
         );
         // the winner's take, whole

@@ -134,19 +134,15 @@ fn packets_from_a_source_not_allowed_are_refused_and_counted() {
     }
     assert!(recording(&app), "a forged CaptureStop ended the take");
     // refusals are told, with where they came from
-    let told = notices
-        .iter()
-        .find(|n| {
+    // (its text says where to change that, the dialog's field and the flag: the notice's
+    // own test reads it)
+    assert!(
+        notices.iter().any(|n| {
             matches!(n, TakeNotice::RemoteRefused { allowed: from, last: Some(ip), .. }
                 if *from == SourceFilter::from(allowed)
                     && *ip == "127.0.0.2".parse::<IpAddr>().unwrap())
-        })
-        .unwrap_or_else(|| panic!("{notices:?}"));
-    // where to change it: the dialog's field, and the flag
-    let text = told.to_string();
-    assert!(
-        text.contains("\"Remote trigger accepted from\"") && text.contains("--remote-trigger-from"),
-        "{text}"
+        }),
+        "{notices:?}"
     );
 
     // the allowed source still stops it (its packet id 2 was never taken from the forger)

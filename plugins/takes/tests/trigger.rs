@@ -343,18 +343,12 @@ fn nul_bytes_alone_are_told_of_and_start_no_take() {
     }
     let told: Vec<_> = rig.notices.iter().filter(|n| noise(n)).collect();
     assert_eq!(told.len(), 1, "rate-limited: {:?}", rig.notices);
+    // told at the first bytes read, naming the port (what it says of breaks and
+    // adapters, the notice's own test reads)
     assert!(
-        matches!(told[0], TakeNotice::TriggerPort(PortProblem::Noise { path, .. })
+        matches!(told[0], TakeNotice::TriggerPort(PortProblem::Noise { path, data: 1..=12 })
             if path == rig.line.path()),
         "{told:?}"
-    );
-    let text = told[0].to_string();
-    let path = rig.line.path().display().to_string();
-    assert!(
-        text.starts_with(&format!("trigger port {path}: "))
-            && text.contains("a trigger must hold the line low ≥ 10 bit times")
-            && text.contains("some USB adapters deliver a break as a plain 0x00 byte"),
-        "{text}"
     );
     assert!(!rig.recording(), "{:?}", rig.notices);
     assert!(rig.closed.is_empty());

@@ -6,7 +6,7 @@ use bevy_ecs::message::Messages;
 use shapewrap::sim::SimPerformer;
 use shapewrap::{BodyPose, Joint, ShapeWrapPlugin, Subject};
 use std::time::{Duration, Instant};
-use takes::{Take, TakeCommand, TakeNotice, TakePlayer, TakesPlugin};
+use takes::{Take, TakeCommand, TakeError, TakeNotice, TakePlayer, TakesPlugin};
 
 mod common;
 use common::{expected_pose, walk_take, FRAMES};
@@ -145,7 +145,8 @@ fn while_recording_only_stop_works() {
     assert!(dir.join("take.toml").exists());
     let notices = command(&mut app, TakeCommand::StartRecording(dir.clone()));
     assert!(
-        matches!(&notices[0], TakeNotice::CannotRecord { why, .. } if why.contains("never overwritten")),
+        matches!(&notices[0], TakeNotice::CannotRecord { dir: named, why }
+            if *named == dir && matches!(**why, TakeError::Exists { .. })),
         "{notices:?}"
     );
     let _ = std::fs::remove_dir_all(&dir);

@@ -276,6 +276,16 @@ mod tests {
                 "left-arm: /dev/ttyUSB0 lost: broken pipe",
             ),
             (
+                SuitNotice::Disconnected {
+                    part,
+                    reason: PortProblem::CannotOpen {
+                        path: "/dev/ttyUSB0".into(),
+                        error: "No such file or directory".into(),
+                    },
+                },
+                "left-arm: cannot open /dev/ttyUSB0: No such file or directory",
+            ),
+            (
                 SuitNotice::ReaderPriority {
                     parts: vec![BodyPart::LeftArm, BodyPart::Back],
                     why: "normal priority: not asked for".into(),

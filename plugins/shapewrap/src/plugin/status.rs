@@ -115,3 +115,55 @@ impl TapeStatuses {
         self.0.iter().filter(|s| s.connected).count()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What the status line and the Suit panel show, word for word.
+    #[test]
+    fn every_problem_reads_as_before() {
+        let cases = [
+            (
+                TapeProblem::Port(PortProblem::CannotOpen {
+                    path: "/dev/ttyUSB3".into(),
+                    error: "Permission denied".into(),
+                }),
+                "cannot open /dev/ttyUSB3: Permission denied",
+            ),
+            (
+                TapeProblem::Port(PortProblem::Lost {
+                    path: "/dev/ttyUSB3".into(),
+                    error: "broken pipe".into(),
+                }),
+                "/dev/ttyUSB3 lost: broken pipe",
+            ),
+            (
+                TapeProblem::NoCalibrationDir { serial: 5001 },
+                "no calibration directory for tape 5001",
+            ),
+            (
+                TapeProblem::from(CalibrationError::Layout {
+                    path: "/cal/tape-5001.toml".into(),
+                    part: BodyPart::LeftArm,
+                    serial: 5001,
+                    regions: 8,
+                    needed: 16,
+                }),
+                "calibration file /cal/tape-5001.toml does not fit the left-arm tape (serial \
+                 5001): it has 8 regions, the left-arm tape's layout reads 16",
+            ),
+            (
+                TapeProblem::from(CalibrationError::SensorCount {
+                    serial: 5001,
+                    sensors: 16,
+                    calibrated: 32,
+                }),
+                "tape 5001 sends 16 sensors but its calibration covers 32",
+            ),
+        ];
+        for (problem, text) in cases {
+            assert_eq!(problem.to_string(), text, "{problem:?}");
+        }
+    }
+}

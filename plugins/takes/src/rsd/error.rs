@@ -34,6 +34,20 @@ pub enum RsdError {
     },
 }
 
+impl RsdError {
+    /// The file the error is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            RsdError::Io { path, .. }
+            | RsdError::Header { path, .. }
+            | RsdError::Record { path, .. }
+            | RsdError::OutOfRange { path, .. }
+            | RsdError::Full { path, .. }
+            | RsdError::WrongTape { path, .. } => path,
+        }
+    }
+}
+
 pub(super) fn io_error(path: &Path) -> impl FnOnce(io::Error) -> RsdError + '_ {
     move |source| RsdError::Io {
         path: path.to_path_buf(),

@@ -139,10 +139,23 @@ mod tests {
         let _ = std::fs::remove_file(&path);
         let mut writer = RsdWriter::create(&path, header()).unwrap();
         let other = TapeFrame::new(5004, &[0; 32]);
-        let error = writer.append(0, 0, &other).unwrap_err().to_string();
+        let error = writer.append(0, 0, &other).unwrap_err();
         assert!(
-            error.contains("tape 5004") && error.contains("left-leg.rsd"),
+            matches!(&error, RsdError::WrongTape {
+                path: named,
+                serial: 5004,
+                sensors: 32,
+                file_serial: 5003,
+                file_sensors: 32,
+            } if *named == path),
             "{error}"
+        );
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "{}: tape 5004 with 32 sensors cannot go in a file of tape 5003 with 32",
+                path.display()
+            )
         );
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -518,12 +518,10 @@ mod tests {
         };
         assert_eq!(notice, noise(12));
         // what the user reads: why data bytes are no trigger
-        let text = notice.to_string();
-        assert!(
-            text.starts_with("trigger port /dev/ttyS0: 12 data bytes and no break")
-                && text.contains("≥ 10 bit times")
-                && text.contains("0x00"),
-            "{text}"
+        assert_eq!(
+            notice.to_string(),
+            "trigger port /dev/ttyS0: 12 data bytes and no break — a trigger must hold the \
+             line low ≥ 10 bit times (some USB adapters deliver a break as a plain 0x00 byte)"
         );
         // not again until TELL_NOISE_EVERY has passed, and then only if more came
         assert_eq!(read(&[0; 3], t + TELL_NOISE_EVERY / 2), (0, None));

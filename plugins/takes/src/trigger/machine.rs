@@ -293,7 +293,15 @@ mod tests {
         let error = error.err().expect("no number is left");
         assert_eq!(error, TriggerError::NumbersUsedUp { base: base.clone() });
         // the message names the number that is used up
-        assert!(error.to_string().contains("4294967295"), "{error}");
+        assert_eq!(
+            error.to_string(),
+            format!(
+                "{}: the highest take number there is 4294967295, the last a take can have; \
+                 choose another base name or move those takes away (the next trigger looks \
+                 again)",
+                base.display()
+            )
+        );
         // appending needs no number
         assert!(TriggeredTakes::new(settings(StopRules::SECOND_PULSE, true, &base)).is_ok());
 

@@ -5,13 +5,13 @@
 //! assignment gives, the file then holds and loads back, so `settings` can never save a
 //! file the studio then refuses at launch.
 //!
-//! Long run: `FUZZ_CASES=1000000 cargo test --release -p shapestudio-console --test fuzz -- --ignored --nocapture`.
+//! Long run: `FUZZ_CASES=1000000 cargo test --release -p shapestudio-settings --test fuzz -- --ignored --nocapture`.
 
 #[path = "../../shapewrap/tests/fuzz/support.rs"]
 mod support;
 
-use console::settings::OutputSettings;
 use proptest::prelude::*;
+use settings::OutputSettings;
 use std::path::{Path, PathBuf};
 use support::{bound, bounded, fuzz, long_cases, mutate_text, mutations};
 
@@ -38,6 +38,8 @@ fn keys() -> Vec<String> {
         "max_clients_per_host",
         "max_bytes_per_host",
         "remote_trigger_from",
+        "stream_format",
+        "vmc",
         "no_such_option",
         "trigger.no_such_option",
         "nosection.x",
@@ -88,6 +90,9 @@ fn value() -> impl Strategy<Value = String> {
             Just("\"takes/take\""),
             Just("\"/dev/ttyS0\""),
             Just("\"\""),
+            Just("\"mobu\""),
+            Just("\"bvh\""),
+            Just("[\"gpo\", \"pbt\"]"),
             Just("[1, 2]"),
             Just("{ a = 1 }")
         ]

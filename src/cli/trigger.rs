@@ -1,0 +1,203 @@
+//! `shapestudio trigger`: capture live with triggered raw recording: each trigger (a
+//! serial port's break, or the tapes' external-trigger input) starts a take, closed by
+//! the stop rules given; joint data is written into each take's folder after it closes.
+//! It runs the Output Settings' defaults with serial-port triggered recording on, each
+//! flag given setting its field of the Triggered Output Properties.
+
+use crate::cli::live::LiveArgs;
+use crate::cli::serve::with_default;
+use crate::cli::values::Ranged;
+use anyhow::{bail, Result};
+use clap::Args;
+use export::Format;
+use shapestudio::app;
+use shapestudio::outputs::Outputs;
+use shapestudio::settings::{self, OutputSettings};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct TriggerArgs {
+    /// The serial port whose breaks (receive line low ≥ 10 bit times) are triggers.
+    #[arg(long, value_name = "PATH")]
+    trigger_port: Option<PathBuf>,
+    /// The tapes' external-trigger input going high is a trigger too.
+    #[arg(long)]
+    tape_trigger: bool,
+    /// Close each take after this many samples (or sooner, by another rule given).
+    #[arg(long, value_name = "N")]
+    stop_after_samples: Option<u64>,
+    /// Close each take after this time limit (or sooner, by another rule given).
+    #[arg(long, value_name = "SECONDS", value_parser = Ranged::of(settings::STOP_AFTER_SECONDS, "s"), allow_negative_numbers = true)]
+    stop_after_seconds: Option<f64>,
+    /// Close each take at the next trigger: the default when no rule is given; with
+    /// the others, whichever comes first.
+    #[arg(long)]
+    stop_on_second_trigger: bool,
+    /// Append every trigger's data to the take BASE instead of making BASE1, BASE2, …
+    #[arg(long)]
+    append: bool,
+    #[arg(long, value_name = "BASE", help = with_default(
+        "The takes' base name (a path): BASE1, BASE2, … or, appending, BASE.",
+        OutputSettings::default().trigger.base.display(),
+    ))]
+    base: Option<PathBuf>,
+    /// After each take closes, write its joint data in this format into its folder
+    /// (gpo, bvh, c3d, mobu, pbt); repeat for more. --toes and --comma apply.
+    #[arg(long = "export", value_name = "FORMAT", value_enum)]
+    export: Vec<Format>,
+    #[command(flatten)]
+    live: LiveArgs,
+}
+
+impl TriggerArgs {
+    /// The Output Settings `trigger` runs with: the defaults with serial-port triggered
+    /// recording on, and each flag given set in its field.
+    fn output_settings(&self) -> OutputSettings {
+        let mut s = OutputSettings {
+            serial_port_triggered: true,
+            ..OutputSettings::default()
+        };
+        // the files' `--toes` and `--comma` are the settings' boxes for every file
+        s.bvh_toes |= self.live.files.toes;
+        s.comma_delimited |= self.live.files.comma;
+        let t = &mut s.trigger;
+        t.port = self.trigger_port.clone().or(t.port.take());
+        t.tape_trigger |= self.tape_trigger;
+        // the stop rules are the ones given, as a set: every one applies, and none
+        // given is the next trigger (not the dialog's default of the 2nd transition
+        // beside the others)
+        t.stop_after_samples = self.stop_after_samples;
+        t.stop_after_seconds = self.stop_after_seconds;
+        t.stop_on_second_transition = self.stop_on_second_trigger;
+        t.append |= self.append;
+        if let Some(base) = &self.base {
+            t.base.clone_from(base);
+        }
+        t.export.extend(&self.export);
+        s
+    }
+}
+
+pub fn run(args: TriggerArgs) -> Result<()> {
+    if args.trigger_port.is_none() && !args.tape_trigger {
+        bail!("no trigger source: give --trigger-port PATH and/or --tape-trigger");
+    }
+    if args.stop_after_samples == Some(0) {
+        bail!("--stop-after-samples 0 would record nothing");
+    }
+    let settings = args.output_settings();
+    if settings.trigger.base.file_name().is_none() {
+        bail!(
+            "--base {} has no name to number",
+            settings.trigger.base.display()
+        );
+    }
+    let mut options = args.live.options()?;
+    options.outputs = Outputs::Fixed(settings);
+    app::run_headless(options)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{CommandFactory, Parser};
+    use shapestudio::outputs::{after_trigger_export, TriggerOptions};
+    use std::time::Duration;
+    use takes::trigger::StopRules;
+
+    #[derive(Parser)]
+    struct Trigger {
+        #[command(flatten)]
+        args: TriggerArgs,
+    }
+
+    fn settings(flags: &[&str]) -> OutputSettings {
+        let args = std::iter::once("trigger").chain(flags.iter().copied());
+        Trigger::try_parse_from(args)
+            .unwrap()
+            .args
+            .output_settings()
+    }
+
+    #[test]
+    fn the_stop_rules_are_the_ones_given() {
+        let stop = |flags: &[&str]| {
+            TriggerOptions::from_settings(&settings(flags))
+                .settings
+                .stop
+        };
+        // none: the next trigger
+        assert_eq!(stop(&["--tape-trigger"]), StopRules::SECOND_PULSE);
+        // one: that one alone, not the next trigger beside it
+        assert_eq!(
+            stop(&["--tape-trigger", "--stop-after-samples", "10"]),
+            StopRules {
+                samples: Some(10),
+                time: None,
+                second_pulse: false,
+            }
+        );
+        // several: whichever comes first
+        assert_eq!(
+            stop(&[
+                "--tape-trigger",
+                "--stop-after-seconds",
+                "2.5",
+                "--stop-on-second-trigger"
+            ]),
+            StopRules {
+                samples: None,
+                time: Some(Duration::from_millis(2500)),
+                second_pulse: true,
+            }
+        );
+    }
+
+    #[test]
+    fn each_flag_given_sets_its_field() {
+        let s = settings(&[
+            "--trigger-port",
+            "/dev/ttyS1",
+            "--tape-trigger",
+            "--append",
+            "--base",
+            "shots/shot",
+            "--export",
+            "pbt",
+            "--export",
+            "gpo",
+            "--toes",
+            "--comma",
+        ]);
+        assert!(s.serial_port_triggered && s.bvh_toes && s.comma_delimited);
+        let t = &s.trigger;
+        assert_eq!(t.port, Some(PathBuf::from("/dev/ttyS1")));
+        assert!(t.tape_trigger && t.append);
+        assert_eq!(t.base, PathBuf::from("shots/shot"));
+        let trigger = TriggerOptions::from_settings(&s);
+        assert!(trigger.settings.from_tapes, "the port and the tapes");
+        let export = after_trigger_export(&s);
+        assert_eq!(export.formats, [Format::Gpo, Format::Pbt]);
+        assert!(export.toes);
+        assert_eq!(export.delimiter, export::Delimiter::Comma);
+        // no flag: the default base, and nothing written after a take
+        let plain = settings(&["--tape-trigger"]);
+        assert_eq!(plain.trigger.base, OutputSettings::default().trigger.base);
+        assert!(after_trigger_export(&plain).formats.is_empty());
+        assert!(
+            !TriggerOptions::from_settings(&settings(&["--trigger-port", "/dev/x"]))
+                .settings
+                .from_tapes
+        );
+    }
+
+    #[test]
+    fn the_help_says_the_settings_default_base_as_before() {
+        // unwrapped, so that the help ends on one line
+        let help = Trigger::command().term_width(0).render_help().to_string();
+        assert!(
+            help.contains("appending, BASE. [default: takes/take]"),
+            "{help}"
+        );
+    }
+}

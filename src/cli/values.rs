@@ -1,0 +1,248 @@
+//! The value parsers the subcommands share, so that a bad value is refused by the
+//! parser, with a message that says what is allowed: a number in a range of a unit
+//! ([`Ranged`]), a name of a [`ValueEnum`] type ([`Named`]), a tape's `PART=PATH`
+//! port and a window's `WIDTHxHEIGHT` size.
+
+use clap::builder::{PossibleValue, TypedValueParser};
+use clap::ValueEnum;
+use shapewrap::reader::PortConfig;
+use shapewrap::sim::Motion;
+use shapewrap::{BodyPart, Joint};
+use std::ffi::OsStr;
+use std::marker::PhantomData;
+use std::ops::RangeInclusive;
+
+/// The longest time any option takes (seconds, about 11.5 days): long enough for any
+/// session, short enough that every time on the command line is a valid `Duration` and
+/// `Instant` arithmetic cannot overflow.
+const MAX_SECONDS: f64 = 1.0e6;
+
+/// A duration in seconds: `--seconds`, `--until`.
+pub const SECONDS: Ranged = Ranged::new(0.0, MAX_SECONDS, "s");
+
+/// A poll or sample rate: `--rate`, `--vmc-rate`, `listen --per-sample`.
+pub const RATE: Ranged = Ranged::new(1.0, 1000.0, "Hz");
+
+/// A number refused unless it is finite and within `min..=max` (of `unit`); the
+/// message names the range. Finite and in range, it converts to a `Duration` (in
+/// seconds) or a period (a rate's inverse) without a panic.
+#[derive(Clone, Copy, Debug)]
+pub struct Ranged {
+    min: f64,
+    max: f64,
+    unit: &'static str,
+}
+
+impl Ranged {
+    pub const fn new(min: f64, max: f64, unit: &'static str) -> Ranged {
+        Ranged { min, max, unit }
+    }
+
+    /// The range the Output Settings file takes for the same option.
+    pub const fn of(range: RangeInclusive<f64>, unit: &'static str) -> Ranged {
+        Ranged::new(*range.start(), *range.end(), unit)
+    }
+
+    fn check(self, text: &str) -> Result<f64, String> {
+        let Ranged { min, max, unit } = self;
+        let value: f64 = text
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{text}` is not a number ({min} to {max} {unit})"))?;
+        if value.is_finite() && (min..=max).contains(&value) {
+            Ok(value)
+        } else {
+            Err(format!("{text} is out of range ({min} to {max} {unit})"))
+        }
+    }
+}
+
+impl TypedValueParser for Ranged {
+    type Value = f64;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &OsStr,
+    ) -> Result<f64, clap::Error> {
+        // clap's own framing of a function's message: "invalid value '…' for '--flag'"
+        let range = *self;
+        (move |text: &str| range.check(text)).parse_ref(cmd, arg, value)
+    }
+}
+
+/// A tape: `--part`, and a port's `PART`.
+pub const BODY_PART: Named<BodyPart> = Named::new("body part", false);
+
+/// A simulated motion: `--motion`, `--sim`.
+pub const MOTION: Named<Motion> = Named::new("motion", false);
+
+/// A joint, in any case (`leftwrist` too): `--screenshot-click`. Named by examples:
+/// the hands' joints make the whole list too long to read.
+pub const JOINT: Named<Joint> = Named::new("joint", true).by_examples("LeftWrist, Head, RightKnee");
+
+/// A value of `T` by its [`ValueEnum`] name; the help lists the names, and a name that
+/// is none of them is refused with "`x` is not a {what} (one of …)", or, given
+/// examples, "(e.g. …)" and no list in the help.
+pub struct Named<T> {
+    what: &'static str,
+    ignore_case: bool,
+    examples: Option<&'static str>,
+    values: PhantomData<fn() -> T>,
+}
+
+// by hand: derived, they would ask `T` for the same
+impl<T> Clone for Named<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T> Copy for Named<T> {}
+
+impl<T: ValueEnum> Named<T> {
+    pub const fn new(what: &'static str, ignore_case: bool) -> Named<T> {
+        Named {
+            what,
+            ignore_case,
+            examples: None,
+            values: PhantomData,
+        }
+    }
+
+    pub const fn by_examples(self, examples: &'static str) -> Named<T> {
+        Named {
+            examples: Some(examples),
+            ..self
+        }
+    }
+
+    fn check(self, text: &str) -> Result<T, String> {
+        T::from_str(text, self.ignore_case).map_err(|_| {
+            let what = self.what;
+            if let Some(examples) = self.examples {
+                return format!("`{text}` is not a {what} (e.g. {examples})");
+            }
+            let names: Vec<String> = T::value_variants()
+                .iter()
+                .filter_map(ValueEnum::to_possible_value)
+                .map(|value| value.get_name().to_owned())
+                .collect();
+            format!("`{text}` is not a {what} (one of {})", names.join(", "))
+        })
+    }
+}
+
+impl<T: ValueEnum + Send + Sync + 'static> TypedValueParser for Named<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &OsStr,
+    ) -> Result<T, clap::Error> {
+        let named = *self;
+        (move |text: &str| named.check(text)).parse_ref(cmd, arg, value)
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = PossibleValue> + '_>> {
+        if self.examples.is_some() {
+            return None;
+        }
+        Some(Box::new(
+            T::value_variants()
+                .iter()
+                .filter_map(ValueEnum::to_possible_value),
+        ))
+    }
+}
+
+/// `--port PART=PATH`.
+pub fn port(text: &str) -> Result<PortConfig, String> {
+    let (part, path) = text
+        .split_once('=')
+        .ok_or_else(|| format!("`{text}` is not PART=PATH"))?;
+    let part = BODY_PART.check(part)?;
+    if path.is_empty() {
+        return Err(format!("no path for {part}"));
+    }
+    Ok(PortConfig {
+        part,
+        path: path.into(),
+    })
+}
+
+/// `--window-size WIDTHxHEIGHT`, each 64 to 16384 pixels.
+pub fn window_size(text: &str) -> Result<(u32, u32), String> {
+    let (w, h) = text
+        .split_once('x')
+        .ok_or_else(|| format!("`{text}` is not WIDTHxHEIGHT"))?;
+    match (w.parse::<u32>(), h.parse::<u32>()) {
+        (Ok(w), Ok(h)) if (64..=16384).contains(&w) && (64..=16384).contains(&h) => Ok((w, h)),
+        _ => Err(format!("`{text}` is not WIDTHxHEIGHT (64 to 16384 each)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_range_takes_its_edges_and_refuses_the_rest_naming_itself() {
+        let range = Ranged::new(0.01, 3600.0, "s");
+        assert_eq!(range.check("0.01"), Ok(0.01));
+        assert_eq!(range.check(" 3600 "), Ok(3600.0));
+        assert_eq!(
+            range.check("0"),
+            Err("0 is out of range (0.01 to 3600 s)".to_owned())
+        );
+        for text in ["inf", "NaN", "1e300", "-1"] {
+            assert!(range.check(text).unwrap_err().contains("out of range"));
+        }
+        assert_eq!(
+            SECONDS.check("soon"),
+            Err("`soon` is not a number (0 to 1000000 s)".to_owned())
+        );
+    }
+
+    #[test]
+    fn a_name_is_taken_as_its_value_enum_has_it() {
+        assert_eq!(MOTION.check("arm-wave"), Ok(Motion::ArmWave));
+        assert_eq!(JOINT.check("leftwrist"), Ok(Joint::LeftWrist));
+        assert!(BODY_PART.check("Left-Arm").is_err());
+        assert_eq!(
+            JOINT.check("Tail"),
+            Err("`Tail` is not a joint (e.g. LeftWrist, Head, RightKnee)".to_owned())
+        );
+        assert_eq!(
+            MOTION.check("dance"),
+            Err(
+                "`dance` is not a motion (one of flat, homing, idle, arm-wave, walk, squat, reach)"
+                    .to_owned()
+            )
+        );
+    }
+
+    #[test]
+    fn ports_and_sizes_are_checked() {
+        let port = port("back=/dev/ttyUSB0").unwrap();
+        assert_eq!(
+            (port.part, port.path.to_str()),
+            (BodyPart::Back, Some("/dev/ttyUSB0"))
+        );
+        assert!(super::port("back")
+            .unwrap_err()
+            .contains("is not PART=PATH"));
+        assert!(super::port("elbow=/a")
+            .unwrap_err()
+            .contains("`elbow` is not a body part"));
+        assert_eq!(super::port("back="), Err("no path for back".to_owned()));
+        assert_eq!(window_size("1280x800"), Ok((1280, 800)));
+        assert!(window_size("10x10").unwrap_err().contains("64 to 16384"));
+        assert!(window_size("wide")
+            .unwrap_err()
+            .contains("is not WIDTHxHEIGHT"));
+    }
+}
