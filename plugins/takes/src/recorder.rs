@@ -65,7 +65,43 @@ pub struct RawRecorder {
     out_of_ticks: bool,
 }
 
+/// Where a recording's clocks start: what a new take and an appended one differ in.
+struct Start {
+    /// Host time stamps count from here.
+    reference: Instant,
+    started_unix_ns: u64,
+    rate_hz: f64,
+    /// The first record's tick.
+    tick: u32,
+}
+
 impl RawRecorder {
+    fn new(
+        dir: &Path,
+        start: Start,
+        writers: [Option<RsdWriter>; PARTS],
+        expected: [Expected; PARTS],
+        now: Instant,
+    ) -> Self {
+        RawRecorder {
+            dir: dir.to_path_buf(),
+            reference: start.reference,
+            started_unix_ns: start.started_unix_ns,
+            rate_hz: start.rate_hz,
+            tick: start.tick,
+            writers,
+            failed: Default::default(),
+            expected,
+            foreign: [0; PARTS],
+            told: [false; PARTS],
+            pending: Vec::new(),
+            frames: 0,
+            last_sync: now,
+            new_files: false,
+            out_of_ticks: false,
+        }
+    }
+
     /// Creates the take folder and records, as frame 0, each tape's latest frame.
     pub fn start(
         dir: &Path,
@@ -121,24 +157,13 @@ impl RawRecorder {
                 }
             }
         });
-        let recorder = RawRecorder {
-            dir: dir.to_path_buf(),
+        let start = Start {
             reference,
             started_unix_ns: meta.started_unix_ns,
             rate_hz,
             tick: 0,
-            writers: Default::default(),
-            failed: Default::default(),
-            expected,
-            foreign: [0; PARTS],
-            told: [false; PARTS],
-            pending: Vec::new(),
-            frames: 0,
-            last_sync: now,
-            new_files: false,
-            out_of_ticks: false,
         };
-        recorder.primed(readings)
+        RawRecorder::new(dir, start, Default::default(), expected, now).primed(readings)
     }
 
     /// Each tape's latest frame recorded first: the state the live solve is in.
@@ -202,24 +227,13 @@ impl RawRecorder {
             drop(tape);
             writers[part.index()] = Some(RsdWriter::append_to(&rsd_path(dir, part))?);
         }
-        RawRecorder {
-            dir: dir.to_path_buf(),
+        let start = Start {
             reference,
             started_unix_ns: take.meta.started_unix_ns,
             rate_hz: take.meta.rate_hz,
             tick,
-            writers,
-            failed: Default::default(),
-            expected,
-            foreign: [0; PARTS],
-            told: [false; PARTS],
-            pending: Vec::new(),
-            frames: 0,
-            last_sync: now,
-            new_files: false,
-            out_of_ticks: false,
-        }
-        .primed(readings)
+        };
+        RawRecorder::new(dir, start, writers, expected, now).primed(readings)
     }
 
     pub fn dir(&self) -> &Path {
