@@ -182,6 +182,30 @@ fn bad_options_get_clear_errors() {
 }
 
 #[test]
+fn serve_refuses_no_clients_and_the_windows_options_as_usage_errors() {
+    for (args, said) in [
+        (
+            &["serve", "--max-clients", "0"][..],
+            "invalid value '0' for '--max-clients <MAX_CLIENTS>'",
+        ),
+        // it runs headless: the window's options are not its own
+        (
+            &["serve", "--headless"],
+            "unexpected argument '--headless' found",
+        ),
+        (
+            &["serve", "--avatar", "a.glb"],
+            "unexpected argument '--avatar' found",
+        ),
+    ] {
+        let out = shapestudio().args(args).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(said), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
 fn ports_lists_without_failing() {
     let (ok, stdout, stderr) = run(&["ports"]);
     assert!(ok, "{stderr}");

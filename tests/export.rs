@@ -124,6 +124,35 @@ fn export_errors_are_clear() {
 }
 
 #[test]
+fn what_export_cannot_do_is_a_usage_error() {
+    // refused by the parser (issue 13): clap's usage error (2), nothing written
+    for (args, said) in [
+        (
+            &["export", "--sim", "flat", "--gpo", "a.txt"][..],
+            "invalid value 'flat' for '--sim <SIM>': `flat` is the tapes lying on a table, not a performance to export",
+        ),
+        // a flag of the other source is refused, not ignored
+        (
+            &["export", "--sim", "walk", "--until", "2", "--gpo", "a.txt"],
+            "the argument '--sim <SIM>' cannot be used with '--until <SECONDS>'",
+        ),
+        (
+            &["export", "take", "--seconds", "2", "--gpo", "a.txt"],
+            "the argument '[TAKE]' cannot be used with '--seconds <SECONDS>'",
+        ),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+            .args(args)
+            .output()
+            .expect("running shapestudio");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(said), "{args:?}: {stderr}");
+    }
+    assert!(!std::path::Path::new("a.txt").exists());
+}
+
+#[test]
 fn mobu_export_has_the_manuals_columns_and_turns() {
     use export::mobu::{base_pose, mobu_position, MobuItem, MobuLayout};
     let path = temp("reach.mobu.txt");

@@ -3,7 +3,7 @@
 
 use bevy::prelude::*;
 use capture::follow_settings::{FollowSettingsPlugin, StreamedSuit};
-use shapestudio::settings::OutputSettings;
+use shapestudio::settings::{Format, OutputSettings};
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, BodyPose, ShapeWrapPlugin, Subject};
 use std::net::{SocketAddr, UdpSocket};
@@ -76,7 +76,7 @@ fn toggling_options_changes_the_stream_and_they_survive_a_restart() {
     // "MotionBuilder": the server sends its lines instead
     app.world_mut()
         .resource_mut::<OutputSettings>()
-        .motionbuilder = true;
+        .set_checked(Format::Mobu, true);
     app.update();
     let line = one_line(&mut app, server, 3).expect("a line");
     // (always spaced: "Comma delimited" names the GPO and PBT files only)

@@ -3,6 +3,7 @@
 //! restart), and the window rendered on a software Vulkan driver: the avatar moving in
 //! its screenshots, and a click on a joint picking it.
 
+use capture::triggered_export::TakeExportNotice;
 use console::dialog::SettingsDialog;
 use console::panels::CalibrationPhase;
 use egui::accesskit::{Role, Toggled};
@@ -10,11 +11,13 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use shapestudio::app::{headless_app, LiveOptions, Source};
 use shapestudio::offline::JointFiles;
-use shapestudio::settings::OutputSettings;
-use shapestudio::studio::link::{CaptureLink, CaptureLinkPlugin, CaptureView, StudioCommand};
+use shapestudio::settings::{Format, OutputSettings};
+use shapestudio::studio::link::{
+    CaptureLink, CaptureLinkPlugin, CaptureView, StudioCommand, StudioNotice,
+};
 use shapestudio::studio::ui::start_export;
 use shapewrap::sim::Motion;
-use shapewrap::Subject;
+use shapewrap::{Subject, SuitNotice};
 use std::net::{SocketAddr, UdpSocket};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -22,7 +25,7 @@ use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use stream::encode_request;
-use takes::TakeCommand;
+use takes::{TakeCommand, TakeNotice};
 
 mod common;
 use common::{free_port, run, scratch, text};
@@ -157,7 +160,7 @@ fn an_export_from_the_studio_stops_part_way_with_complete_files() {
     // long enough that the export cannot finish between the first frames and the Stop
     record_take_for(&take, 8);
     let settings = OutputSettings::default();
-    assert!(settings.bvh && settings.global_position_and_orientation);
+    assert!(settings.checked(Format::Bvh) && settings.checked(Format::Gpo));
     let export = start_export(&take, &settings);
     // stopped soon after it starts (the Stop button beside its progress)
     while export.progress.done.load(Ordering::Relaxed) < 10 && !export.is_finished() {
@@ -263,7 +266,10 @@ fn linked_capture(
     Arc<Mutex<CaptureView>>,
 ) {
     let (commands, received) = crossbeam_channel::unbounded();
-    let view = Arc::new(Mutex::new(CaptureView::default()));
+    let model = shapewrap::BodyModel::new(Subject::default(), 5);
+    let view = Arc::new(Mutex::new(CaptureView::new(shapewrap::BodyPose::homing(
+        &model,
+    ))));
     let mut capture = headless_app(LiveOptions {
         source: Source::Simulated {
             motion: Motion::Walk,
@@ -349,10 +355,25 @@ fn the_dialogs_serial_port_trigger_records_takes_in_the_running_capture() {
     run_until(&mut capture, "shot1.txt written", || {
         std::fs::read_to_string(&gpo).is_ok_and(|t| t.lines().count() > 10)
     });
-    let notices = view.lock().unwrap().status.notices.clone();
+    // the window is told the trigger is on, and (the export's notice) that the take's
+    // joint data is written
+    let told = |wanted: &dyn Fn(&StudioNotice) -> bool| {
+        view.lock().unwrap().status.notices.iter().any(wanted)
+    };
+    run_until(&mut capture, "shot1's joint data told", || {
+        told(&|n| {
+            matches!(n, StudioNotice::TakeExport(TakeExportNotice::Exported { take: t, samples })
+                if *t == take && *samples > 0)
+        })
+    });
     assert!(
-        notices.iter().any(|n| n.contains("serial-port triggered")),
-        "{notices:?}"
+        told(&|n| matches!(
+            n,
+            StudioNotice::Take(TakeNotice::Triggered { base: b, port: Some(p) })
+                if *b == base && p == line.path()
+        )),
+        "{:?}",
+        view.lock().unwrap().status.notices
     );
     let take = takes::Take::open(&take).unwrap();
     assert_eq!(take.tapes.len(), 8);
@@ -438,11 +459,10 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
     send(StudioCommand::Take(TakeCommand::Close));
     // the notices about the take go with it
     let about_take = |view: &CaptureView| {
-        let name = second.display().to_string();
         view.status
             .notices
             .iter()
-            .filter(|n| n.contains(&name))
+            .filter(|n| n.take_dir() == Some(second.as_path()))
             .cloned()
             .collect::<Vec<_>>()
     };
@@ -465,7 +485,7 @@ fn the_transport_and_calibration_buttons_reach_the_running_capture() {
         view.status
             .notices
             .back()
-            .is_some_and(|n| n.contains("homing captured"))
+            .is_some_and(|n| matches!(n, StudioNotice::Suit(SuitNotice::HomingCaptured { .. })))
     });
     let _ = std::fs::remove_dir_all(&dir);
 }

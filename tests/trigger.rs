@@ -42,7 +42,7 @@ fn triggers_make_numbered_takes_with_their_joint_data() {
             "--base",
         ])
         .arg(&base)
-        .args(["--headless", "--seconds", "30"])
+        .args(["--seconds", "30"])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -124,7 +124,7 @@ impl Session {
             .args(args)
             .arg("--base")
             .arg(dir.join("shot"))
-            .args(["--headless", "--seconds", "60"])
+            .args(["--seconds", "60"])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
@@ -304,7 +304,7 @@ fn no_take_number_left_is_a_clear_error() {
     let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
         .args(["trigger", "--tape-trigger", "--base"])
         .arg(dir.join("take"))
-        .args(["--headless", "--seconds", "5"])
+        .args(["--seconds", "5"])
         .output()
         .unwrap();
     assert!(!out.status.success());
@@ -314,4 +314,36 @@ fn no_take_number_left_is_a_clear_error() {
         "{stderr}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_trigger_that_could_record_nothing_is_a_usage_error() {
+    // refused by the parser: clap's usage error (2), before anything starts
+    for (args, said) in [
+        (
+            &["trigger", "--seconds", "5"][..],
+            "the following required arguments were not provided:\n  <--trigger-port <PATH>|--tape-trigger>",
+        ),
+        (
+            &["trigger", "--tape-trigger", "--stop-after-samples", "0"],
+            "invalid value '0' for '--stop-after-samples <N>': 0 would record nothing",
+        ),
+        (
+            &["trigger", "--tape-trigger", "--export", "fbx"],
+            "invalid value 'fbx' for '--export <FORMAT>': `fbx` is not a joint-data format (one of bvh, c3d, gpo, mobu, pbt)",
+        ),
+        // the window's options are not the trigger's (it runs headless)
+        (
+            &["trigger", "--tape-trigger", "--headless"],
+            "unexpected argument '--headless' found",
+        ),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
+            .args(args)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(said), "{args:?}: {stderr}");
+    }
 }

@@ -3,7 +3,7 @@
 
 use crate::cli::files::FileArgs;
 use crate::cli::subject::load_subject;
-use crate::cli::values::{BODY_PART, MOTION, RATE, SECONDS};
+use crate::cli::values::{Named, BODY_PART, MOTION, RATE, SECONDS};
 use anyhow::{bail, Result};
 use clap::Args;
 use shapestudio::offline::{export_simulated, export_take, stop_flag, SimExport, TakeExport};
@@ -11,6 +11,12 @@ use shapewrap::sim::Motion;
 use shapewrap::BodyPart;
 use std::path::PathBuf;
 use std::time::Duration;
+
+/// A motion to export: any but `flat`, which the simulated suit lies in to calibrate.
+const EXPORTED_MOTION: Named<Motion> = MOTION.except(
+    "flat",
+    "is the tapes lying on a table, not a performance to export",
+);
 
 #[derive(Args)]
 pub struct ExportArgs {
@@ -21,15 +27,15 @@ pub struct ExportArgs {
         conflicts_with = "sim"
     )]
     take: Option<PathBuf>,
-    /// Instead of a take: a simulated motion (homing, idle, arm-wave, walk, squat, reach).
-    // the names listed by hand: `flat` is a motion, but not one to export
-    #[arg(long, value_parser = MOTION, hide_possible_values = true)]
+    /// Instead of a take: a simulated motion.
+    #[arg(long, value_parser = EXPORTED_MOTION)]
     sim: Option<Motion>,
     /// From a take: stop at this many seconds into it.
-    #[arg(long, value_name = "SECONDS", value_parser = SECONDS, allow_negative_numbers = true)]
+    #[arg(long, value_name = "SECONDS", value_parser = SECONDS, allow_negative_numbers = true, conflicts_with = "sim")]
     until: Option<f64>,
     /// With --sim: how long a take to make.
-    #[arg(long, default_value_t = 10.0, value_parser = SECONDS, allow_negative_numbers = true)]
+    // its default is no conflict: clap checks only the flags given
+    #[arg(long, default_value_t = 10.0, value_parser = SECONDS, allow_negative_numbers = true, conflicts_with = "take")]
     seconds: f64,
     /// Samples per second.
     #[arg(long, default_value_t = 100.0, value_parser = RATE, allow_negative_numbers = true)]
@@ -71,9 +77,6 @@ pub fn run(args: ExportArgs) -> Result<()> {
         }
         return Ok(());
     };
-    if motion == Motion::Flat {
-        bail!("`flat` is the tapes lying on a table, not a performance to export");
-    }
     let job = SimExport {
         motion,
         seconds: args.seconds,
@@ -92,4 +95,60 @@ pub fn run(args: ExportArgs) -> Result<()> {
         println!("{samples} samples of {} to {}", job.motion, path.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::error::ErrorKind;
+    use clap::{CommandFactory, Parser};
+
+    #[derive(Parser)]
+    struct Export {
+        #[command(flatten)]
+        args: ExportArgs,
+    }
+
+    fn refused(flags: &[&str]) -> Option<(ErrorKind, String)> {
+        let args = std::iter::once("export").chain(flags.iter().copied());
+        Export::try_parse_from(args)
+            .err()
+            .map(|e| (e.kind(), e.to_string()))
+    }
+
+    #[test]
+    fn flat_is_refused_by_the_parser_and_listed_nowhere() {
+        let (kind, said) = refused(&["--sim", "flat"]).unwrap();
+        assert_eq!(kind, ErrorKind::ValueValidation);
+        assert!(
+            said.contains("`flat` is the tapes lying on a table, not a performance to export"),
+            "{said}"
+        );
+        assert_eq!(refused(&["--sim", "homing"]), None);
+        // unwrapped, so that the help ends on one line
+        let help = Export::command().term_width(0).render_help().to_string();
+        assert!(
+            help.contains(
+                "a simulated motion [possible values: homing, idle, arm-wave, walk, squat, reach]"
+            ),
+            "{help}"
+        );
+    }
+
+    #[test]
+    fn a_flag_of_the_other_source_is_refused_not_ignored() {
+        let (kind, said) = refused(&["--sim", "walk", "--until", "2"]).unwrap();
+        assert_eq!(kind, ErrorKind::ArgumentConflict);
+        assert!(said.contains("--until") && said.contains("--sim"), "{said}");
+        let (kind, said) = refused(&["take", "--seconds", "2"]).unwrap();
+        assert_eq!(kind, ErrorKind::ArgumentConflict);
+        assert!(
+            said.contains("--seconds") && said.contains("[TAKE]"),
+            "{said}"
+        );
+        // each with its own source, and the default of --seconds no conflict
+        assert_eq!(refused(&["take", "--until", "2"]), None);
+        assert_eq!(refused(&["take"]), None);
+        assert_eq!(refused(&["--sim", "walk", "--seconds", "2"]), None);
+    }
 }

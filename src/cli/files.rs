@@ -1,7 +1,7 @@
 //! [`FileArgs`]: the joint-data files to write, one `--FORMAT FILE` flag for each
 //! [`Format`] and named by it (`--bvh`, `--c3d`, …), BVH toes and the text delimiter:
 //! the Output Settings' formats on the command line (`live`, `export`; `serve` and
-//! `trigger` through `live`'s arguments).
+//! `trigger` through the capture's arguments).
 
 use clap::{value_parser, Arg, ArgAction, ArgMatches, Args, Command, FromArgMatches};
 use export::{Delimiter, Format};

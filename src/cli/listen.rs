@@ -12,7 +12,7 @@ use stream::{Asking, ListenOptions, Listener};
 #[derive(Args)]
 pub struct ListenArgs {
     /// The output server.
-    #[arg(long, default_value = "127.0.0.1:7000")]
+    #[arg(long, default_value_t = stream::ServerConfig::default().bind)]
     server: SocketAddr,
     /// Where to listen (the request names this address); port 0 picks one.
     #[arg(long, default_value = "127.0.0.1:0")]

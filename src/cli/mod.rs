@@ -1,8 +1,10 @@
 //! The command line: [`Cli`] and its subcommands, one file each (its clap `Args` and
-//! its `run`); the argument groups they share ([`live::LiveArgs`] — with
-//! [`files::FileArgs`] and [`window::WindowArgs`] — is also the capture of `serve`
-//! and `trigger`), and the value parsers that check every value ([`values`]).
+//! its `run`); the argument groups they share ([`capture::CaptureArgs`], with
+//! [`files::FileArgs`], is the capture of `live`, `serve` and `trigger`;
+//! [`window::WindowArgs`] is `live`'s alone), and the value parsers that check every
+//! value ([`values`]).
 
+mod capture;
 mod check;
 mod export;
 mod files;

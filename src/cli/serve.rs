@@ -5,22 +5,25 @@
 //! setting its field (the one the studio's dialog sets); their help says those
 //! defaults, taken from the settings themselves.
 
-use crate::cli::live::LiveArgs;
+use crate::cli::capture::CaptureArgs;
 use crate::cli::values::Ranged;
 use anyhow::Result;
+use clap::builder::RangedU64ValueParser;
 use clap::Args;
 use export::Format;
-use shapestudio::app;
-use shapestudio::outputs::{Outputs, StreamOptions};
+use shapestudio::outputs::StreamOptions;
 use shapestudio::settings::{self, OutputSettings};
 use std::fmt::Display;
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use stream::server::{DEFAULT_BYTES_PER_HOST, DEFAULT_CLIENTS_PER_HOST};
 
-/// A flag's help, with the default of the field it sets as clap shows a default
-/// (`serve`'s and `trigger`'s flags have no clap default: one not given leaves the
-/// Output Settings' own).
+/// A flag's help, with the default of the field it sets as clap shows a default: after
+/// the help with its full stop dropped, as clap drops a doc comment's (`serve`'s and
+/// `trigger`'s flags have no clap default: one not given leaves the Output Settings'
+/// own).
 pub(super) fn with_default(help: &str, default: impl Display) -> String {
+    let help = help.strip_suffix('.').unwrap_or(help);
     format!("{help} [default: {default}]")
 }
 
@@ -43,18 +46,32 @@ pub struct ServeArgs {
     /// Let a request name another host than the one it came from (legacy setups).
     #[arg(long)]
     allow_forwarding: bool,
-    #[arg(long, help = with_default(
-        "Continuous clients at most.",
-        OutputSettings::default().max_clients,
-    ))]
+    #[arg(
+        long,
+        value_parser = RangedU64ValueParser::<usize>::new().range(1..),
+        help = with_default("Continuous clients at most.", OutputSettings::default().max_clients)
+    )]
     max_clients: Option<usize>,
-    /// Continuous clients one target IP address may have, at most (default: 4 bound off
-    /// loopback, no cap on loopback).
-    #[arg(long, value_name = "N", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    #[arg(
+        long,
+        value_name = "N",
+        value_parser = RangedU64ValueParser::<usize>::new().range(1..),
+        help = format!(
+            "Continuous clients one target IP address may have, at most (default: \
+             {DEFAULT_CLIENTS_PER_HOST} bound off loopback, no cap on loopback)"
+        )
+    )]
     max_clients_per_host: Option<usize>,
-    /// Bytes a second sent to one target IP address, at most; what goes past it is not
-    /// sent (default: 2000000 bound off loopback, no cap on loopback).
-    #[arg(long, value_name = "BYTES", value_parser = clap::value_parser!(u64).range(settings::MIN_BYTES_PER_HOST..))]
+    #[arg(
+        long,
+        value_name = "BYTES",
+        value_parser = clap::value_parser!(u64).range(settings::MIN_BYTES_PER_HOST..),
+        help = format!(
+            "Bytes a second sent to one target IP address, at most; what goes past it is \
+             not sent (default: {DEFAULT_BYTES_PER_HOST} bound off loopback, no cap on \
+             loopback)"
+        )
+    )]
     max_bytes_per_host: Option<u64>,
     #[arg(
         long,
@@ -83,9 +100,17 @@ pub struct ServeArgs {
     /// until the server stops, as the manual has it, off loopback too.
     #[arg(long)]
     trusted_network: bool,
-    /// Also send VMC (OSC over UDP) to this receiver (default 127.0.0.1:39539).
-    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = "127.0.0.1:39539")]
-    vmc: Option<SocketAddr>,
+    /// `--vmc` alone: the usual receiver.
+    #[arg(
+        long,
+        value_name = "HOST:PORT",
+        num_args = 0..=1,
+        help = format!(
+            "Also send VMC (OSC over UDP) to this receiver (default {})",
+            stream::vmc::DEFAULT_RECEIVER
+        )
+    )]
+    vmc: Option<Option<SocketAddr>>,
     #[arg(
         long,
         value_name = "HZ",
@@ -98,7 +123,7 @@ pub struct ServeArgs {
     #[arg(long, value_name = "TAKE")]
     play: Option<PathBuf>,
     #[command(flatten)]
-    live: LiveArgs,
+    capture: CaptureArgs,
 }
 
 /// `--format`: a [`Format`]'s name (through its `ValueEnum`), refused unless the
@@ -131,10 +156,13 @@ impl ServeArgs {
         s.client_timeout = self.client_timeout.unwrap_or(s.client_timeout);
         s.max_request_rate = self.max_request_rate.unwrap_or(s.max_request_rate);
         s.trusted_network |= self.trusted_network;
-        s.vmc = self.vmc.or(s.vmc);
+        s.vmc = self
+            .vmc
+            .map(|receiver| receiver.unwrap_or(stream::vmc::DEFAULT_RECEIVER))
+            .or(s.vmc);
         s.vmc_rate = self.vmc_rate.unwrap_or(s.vmc_rate);
         // the files' `--comma` is the settings' one box for GPO lines and files alike
-        s.comma_delimited |= self.live.files.comma;
+        s.comma_delimited |= self.capture.files.comma;
         s
     }
 }
@@ -144,9 +172,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
     if let Some(take) = args.play {
         return shapestudio::playback::serve_take(take, &StreamOptions::from_settings(&settings));
     }
-    let mut options = args.live.options()?;
-    options.outputs = Outputs::Fixed(settings);
-    app::run_headless(options)
+    args.capture.run_headless_with(settings)
 }
 
 #[cfg(test)]
@@ -225,19 +251,54 @@ mod tests {
             ..OutputSettings::default()
         };
         assert_eq!(set, want);
+        // a receiver given is that one
+        let elsewhere = settings(&["--vmc", "10.0.0.2:40000"]).vmc;
+        assert_eq!(elsewhere, Some("10.0.0.2:40000".parse().unwrap()));
+    }
+
+    #[test]
+    fn no_count_of_clients_is_zero() {
+        for flag in ["--max-clients", "--max-clients-per-host"] {
+            let refused = Serve::try_parse_from(["serve", flag, "0"]).err().unwrap();
+            assert_eq!(refused.kind(), clap::error::ErrorKind::ValueValidation);
+            assert!(refused.to_string().contains(flag), "{refused}");
+            assert!(settings(&[flag, "1"]) != settings(&[]), "{flag} 1 is set");
+        }
+    }
+
+    #[test]
+    fn serve_takes_the_capture_and_no_window() {
+        for window in [
+            "--headless",
+            "--mirror",
+            "--avatar=a.glb",
+            "--window-size=640x480",
+        ] {
+            let refused = Serve::try_parse_from(["serve", window]).err().unwrap();
+            assert_eq!(
+                refused.kind(),
+                clap::error::ErrorKind::UnknownArgument,
+                "{window}"
+            );
+        }
+        assert!(Serve::try_parse_from(["serve", "--seconds", "3", "--gpo", "a.txt"]).is_ok());
     }
 
     #[test]
     fn the_help_says_the_settings_defaults_as_before() {
         // unwrapped, so that each help ends on one line
         let help = Serve::command().term_width(0).render_help().to_string();
+        // each as clap gives its own, without a full stop before the default
         for default in [
-            "otherwise). [default: 127.0.0.1:7000]",
-            "(MotionBuilder). [default: gpo]",
-            "Continuous clients at most. [default: 256]",
-            "server stops). [default: 10]",
-            "of a fifth). [default: 1000]",
-            "VMC bundles per second. [default: 60]",
+            "(loopback unless told otherwise) [default: 127.0.0.1:7000]",
+            "or mobu (MotionBuilder) [default: gpo]",
+            "Continuous clients at most [default: 256]",
+            "until the server stops) [default: 10]",
+            "(on average; bursts of a fifth) [default: 1000]",
+            "VMC bundles per second [default: 60]",
+            "(default: 4 bound off loopback, no cap on loopback)",
+            "(default: 2000000 bound off loopback, no cap on loopback)",
+            "to this receiver (default 127.0.0.1:39539)",
         ] {
             assert!(help.contains(default), "{default}: {help}");
         }

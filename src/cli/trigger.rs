@@ -4,18 +4,23 @@
 //! It runs the Output Settings' defaults with serial-port triggered recording on, each
 //! flag given setting its field of the Triggered Output Properties.
 
-use crate::cli::live::LiveArgs;
+use crate::cli::capture::CaptureArgs;
 use crate::cli::serve::with_default;
-use crate::cli::values::Ranged;
+use crate::cli::values::{Ranged, FORMAT};
 use anyhow::{bail, Result};
-use clap::Args;
+use clap::{ArgGroup, Args};
 use export::Format;
-use shapestudio::app;
-use shapestudio::outputs::Outputs;
 use shapestudio::settings::{self, OutputSettings};
 use std::path::PathBuf;
 
 #[derive(Args)]
+// a trigger source or two: without one no take would ever start
+#[command(group(
+    ArgGroup::new("trigger_source")
+        .args(["trigger_port", "tape_trigger"])
+        .required(true)
+        .multiple(true)
+))]
 pub struct TriggerArgs {
     /// The serial port whose breaks (receive line low ≥ 10 bit times) are triggers.
     #[arg(long, value_name = "PATH")]
@@ -24,7 +29,7 @@ pub struct TriggerArgs {
     #[arg(long)]
     tape_trigger: bool,
     /// Close each take after this many samples (or sooner, by another rule given).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = samples)]
     stop_after_samples: Option<u64>,
     /// Close each take after this time limit (or sooner, by another rule given).
     #[arg(long, value_name = "SECONDS", value_parser = Ranged::of(settings::STOP_AFTER_SECONDS, "s"), allow_negative_numbers = true)]
@@ -43,10 +48,19 @@ pub struct TriggerArgs {
     base: Option<PathBuf>,
     /// After each take closes, write its joint data in this format into its folder
     /// (gpo, bvh, c3d, mobu, pbt); repeat for more. --toes and --comma apply.
-    #[arg(long = "export", value_name = "FORMAT", value_enum)]
+    #[arg(long = "export", value_name = "FORMAT", value_parser = FORMAT)]
     export: Vec<Format>,
     #[command(flatten)]
-    live: LiveArgs,
+    capture: CaptureArgs,
+}
+
+/// `--stop-after-samples`: a count, refused at 0 (a take of no samples).
+fn samples(text: &str) -> Result<u64, String> {
+    match text.parse::<u64>() {
+        Ok(0) => Err("0 would record nothing".to_owned()),
+        Ok(samples) => Ok(samples),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 impl TriggerArgs {
@@ -58,8 +72,8 @@ impl TriggerArgs {
             ..OutputSettings::default()
         };
         // the files' `--toes` and `--comma` are the settings' boxes for every file
-        s.bvh_toes |= self.live.files.toes;
-        s.comma_delimited |= self.live.files.comma;
+        s.bvh_toes |= self.capture.files.toes;
+        s.comma_delimited |= self.capture.files.comma;
         let t = &mut s.trigger;
         t.port = self.trigger_port.clone().or(t.port.take());
         t.tape_trigger |= self.tape_trigger;
@@ -79,12 +93,6 @@ impl TriggerArgs {
 }
 
 pub fn run(args: TriggerArgs) -> Result<()> {
-    if args.trigger_port.is_none() && !args.tape_trigger {
-        bail!("no trigger source: give --trigger-port PATH and/or --tape-trigger");
-    }
-    if args.stop_after_samples == Some(0) {
-        bail!("--stop-after-samples 0 would record nothing");
-    }
     let settings = args.output_settings();
     if settings.trigger.base.file_name().is_none() {
         bail!(
@@ -92,9 +100,7 @@ pub fn run(args: TriggerArgs) -> Result<()> {
             settings.trigger.base.display()
         );
     }
-    let mut options = args.live.options()?;
-    options.outputs = Outputs::Fixed(settings);
-    app::run_headless(options)
+    args.capture.run_headless_with(settings)
 }
 
 #[cfg(test)]
@@ -196,8 +202,50 @@ mod tests {
         // unwrapped, so that the help ends on one line
         let help = Trigger::command().term_width(0).render_help().to_string();
         assert!(
-            help.contains("appending, BASE. [default: takes/take]"),
+            help.contains("appending, BASE [default: takes/take]"),
             "{help}"
         );
+    }
+
+    #[test]
+    fn the_parser_refuses_a_trigger_that_could_record_nothing() {
+        use clap::error::ErrorKind;
+        let refused = |flags: &[&str]| {
+            let args = std::iter::once("trigger").chain(flags.iter().copied());
+            Trigger::try_parse_from(args)
+                .err()
+                .map(|e| (e.kind(), e.to_string()))
+        };
+        // no source
+        let (kind, said) = refused(&["--stop-after-samples", "10"]).unwrap();
+        assert_eq!(kind, ErrorKind::MissingRequiredArgument);
+        assert!(
+            said.contains("--trigger-port <PATH>|--tape-trigger"),
+            "{said}"
+        );
+        // either source alone, or both
+        assert_eq!(refused(&["--tape-trigger"]), None);
+        assert_eq!(refused(&["--trigger-port", "/dev/x"]), None);
+        assert_eq!(
+            refused(&["--trigger-port", "/dev/x", "--tape-trigger"]),
+            None
+        );
+        // no samples
+        let (kind, said) = refused(&["--tape-trigger", "--stop-after-samples", "0"]).unwrap();
+        assert_eq!(kind, ErrorKind::ValueValidation);
+        assert!(
+            said.contains("'--stop-after-samples <N>': 0 would record nothing"),
+            "{said}"
+        );
+        // a format by name, as the other names are refused
+        let (kind, said) = refused(&["--tape-trigger", "--export", "fbx"]).unwrap();
+        assert_eq!(kind, ErrorKind::ValueValidation);
+        assert!(
+            said.contains("`fbx` is not a joint-data format (one of bvh, c3d, gpo, mobu, pbt)"),
+            "{said}"
+        );
+        // the window's options are not the trigger's
+        let (kind, _) = refused(&["--tape-trigger", "--headless"]).unwrap();
+        assert_eq!(kind, ErrorKind::UnknownArgument);
     }
 }

@@ -5,6 +5,7 @@
 
 use clap::builder::{PossibleValue, TypedValueParser};
 use clap::ValueEnum;
+use export::Format;
 use shapewrap::reader::PortConfig;
 use shapewrap::sim::Motion;
 use shapewrap::{BodyPart, Joint};
@@ -82,13 +83,19 @@ pub const MOTION: Named<Motion> = Named::new("motion", false);
 /// the hands' joints make the whole list too long to read.
 pub const JOINT: Named<Joint> = Named::new("joint", true).by_examples("LeftWrist, Head, RightKnee");
 
+/// A joint-data file's format: `trigger --export`.
+pub const FORMAT: Named<Format> = Named::new("joint-data format", false);
+
 /// A value of `T` by its [`ValueEnum`] name; the help lists the names, and a name that
 /// is none of them is refused with "`x` is not a {what} (one of …)", or, given
-/// examples, "(e.g. …)" and no list in the help.
+/// examples, "(e.g. …)" and no list in the help. One name may be refused though a
+/// `T` ([`Named::except`]).
 pub struct Named<T> {
     what: &'static str,
     ignore_case: bool,
     examples: Option<&'static str>,
+    /// A name refused, and why.
+    except: Option<(&'static str, &'static str)>,
     values: PhantomData<fn() -> T>,
 }
 
@@ -107,6 +114,7 @@ impl<T: ValueEnum> Named<T> {
             what,
             ignore_case,
             examples: None,
+            except: None,
             values: PhantomData,
         }
     }
@@ -118,19 +126,44 @@ impl<T: ValueEnum> Named<T> {
         }
     }
 
+    /// `name`, though a `T`, refused with "`name` {why}"; the help and the list of
+    /// names leave it out.
+    pub const fn except(self, name: &'static str, why: &'static str) -> Named<T> {
+        Named {
+            except: Some((name, why)),
+            ..self
+        }
+    }
+
+    /// The names taken, as the help lists them.
+    fn taken(self) -> Vec<PossibleValue> {
+        T::value_variants()
+            .iter()
+            .filter_map(ValueEnum::to_possible_value)
+            .filter(|value| !self.refuses(value))
+            .collect()
+    }
+
+    fn refuses(self, value: &PossibleValue) -> bool {
+        matches!(self.except, Some((name, _)) if value.get_name() == name)
+    }
+
     fn check(self, text: &str) -> Result<T, String> {
-        T::from_str(text, self.ignore_case).map_err(|_| {
+        let value = T::from_str(text, self.ignore_case).map_err(|_| {
             let what = self.what;
             if let Some(examples) = self.examples {
                 return format!("`{text}` is not a {what} (e.g. {examples})");
             }
-            let names: Vec<String> = T::value_variants()
-                .iter()
-                .filter_map(ValueEnum::to_possible_value)
-                .map(|value| value.get_name().to_owned())
-                .collect();
+            let taken = self.taken();
+            let names: Vec<&str> = taken.iter().map(PossibleValue::get_name).collect();
             format!("`{text}` is not a {what} (one of {})", names.join(", "))
-        })
+        })?;
+        match self.except {
+            Some((_, why)) if value.to_possible_value().is_some_and(|v| self.refuses(&v)) => {
+                Err(format!("`{text}` {why}"))
+            }
+            _ => Ok(value),
+        }
     }
 }
 
@@ -151,11 +184,7 @@ impl<T: ValueEnum + Send + Sync + 'static> TypedValueParser for Named<T> {
         if self.examples.is_some() {
             return None;
         }
-        Some(Box::new(
-            T::value_variants()
-                .iter()
-                .filter_map(ValueEnum::to_possible_value),
-        ))
+        Some(Box::new(self.taken().into_iter()))
     }
 }
 
@@ -222,6 +251,32 @@ mod tests {
                 "`dance` is not a motion (one of flat, homing, idle, arm-wave, walk, squat, reach)"
                     .to_owned()
             )
+        );
+        assert_eq!(
+            FORMAT.check("fbx"),
+            Err("`fbx` is not a joint-data format (one of bvh, c3d, gpo, mobu, pbt)".to_owned())
+        );
+    }
+
+    #[test]
+    fn a_name_excepted_is_refused_with_its_reason_and_listed_nowhere() {
+        let played = MOTION.except("flat", "is not played");
+        assert_eq!(played.check("squat"), Ok(Motion::Squat));
+        assert_eq!(played.check("flat"), Err("`flat` is not played".to_owned()));
+        assert_eq!(
+            played.check("dance"),
+            Err(
+                "`dance` is not a motion (one of homing, idle, arm-wave, walk, squat, reach)"
+                    .to_owned()
+            )
+        );
+        let listed: Vec<String> = TypedValueParser::possible_values(&played)
+            .unwrap()
+            .map(|value| value.get_name().to_owned())
+            .collect();
+        assert_eq!(
+            listed,
+            ["homing", "idle", "arm-wave", "walk", "squat", "reach"]
         );
     }
 

@@ -4,22 +4,26 @@
 //! shows the latest [`CaptureView`] it publishes and sends it [`StudioCommand`]s.
 
 use bevy::prelude::*;
+use bevy::time::common_conditions::on_real_timer;
 use capture::inspect::{InspectPlugin, JointInspector, JointSample};
 use capture::session::Session;
 use capture::status::stream_status;
+use capture::triggered_export::TakeExportNotice;
 use console::panels::{CalibrationPhase, PlaybackView, TransportView};
 use crossbeam_channel::{Receiver, Sender};
+use export::{ExportNotice, ExportSystems};
 use settings::OutputSettings;
 use shapewrap::{
     BodyModel, BodyPart, BodyPose, Joint, SuitCommand, SuitInput, SuitNotice, TapeStatuses,
 };
 use std::collections::VecDeque;
-use std::path::PathBuf;
+use std::fmt;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use stream::{OutputStream, StreamNotice};
-use takes::{TakeCommand, TakeNotice, Takes};
+use takes::{RecordProblem, TakeCommand, TakeNotice, Takes};
 
 /// What the studio asks of the capture.
 #[derive(Clone, Debug)]
@@ -36,7 +40,7 @@ pub enum StudioCommand {
 }
 
 /// What the capture publishes for the studio.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct CaptureView {
     /// The latest pose, for the characters.
     pub pose: BodyPose,
@@ -44,6 +48,17 @@ pub struct CaptureView {
     pub status: CaptureStatus,
     /// The inspected joint's samples not yet taken by the studio, oldest first.
     pub inspected: Vec<(Joint, JointSample)>,
+}
+
+impl CaptureView {
+    /// A view of `pose` (the capture's model's homing pose) until the capture publishes.
+    pub fn new(pose: BodyPose) -> Self {
+        CaptureView {
+            pose,
+            status: CaptureStatus::default(),
+            inspected: Vec::new(),
+        }
+    }
 }
 
 /// The capture's state as the panels show it.
@@ -54,9 +69,73 @@ pub struct CaptureStatus {
     pub phase: CalibrationPhase,
     pub transport: TransportView,
     /// The latest notices, oldest first.
-    pub notices: VecDeque<String>,
+    pub notices: VecDeque<StudioNotice>,
     /// The output server's clients and counters, while it runs.
     pub stream: Option<String>,
+}
+
+/// A notice from the capture, kept as the data it came as: the panel shows its
+/// `Display` (the line the command line prints), and a closed take's notices are found
+/// by the take they name.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StudioNotice {
+    Suit(SuitNotice),
+    Take(TakeNotice),
+    Stream(StreamNotice),
+    /// Joint-data files completed (or failed).
+    Export(ExportNotice),
+    /// A closed take's joint data written (or not).
+    TakeExport(TakeExportNotice),
+}
+
+impl StudioNotice {
+    /// The take folder this notice is about, if it is about one: it goes from the list
+    /// when that take is closed.
+    pub fn take_dir(&self) -> Option<&Path> {
+        match self {
+            StudioNotice::Take(
+                TakeNotice::Recording { dir }
+                | TakeNotice::Appending { dir }
+                | TakeNotice::CannotRecord { dir, .. }
+                | TakeNotice::Opened { dir, .. }
+                | TakeNotice::CannotOpen { dir, .. }
+                | TakeNotice::Finished { dir, .. }
+                | TakeNotice::Recorder(RecordProblem::OutOfTicks { dir, .. }),
+            ) => Some(dir),
+            StudioNotice::TakeExport(
+                TakeExportNotice::Exported { take, .. } | TakeExportNotice::Failed { take, .. },
+            ) => Some(take),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for StudioNotice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StudioNotice::Suit(notice) => notice.fmt(f),
+            StudioNotice::Take(notice) => notice.fmt(f),
+            StudioNotice::Stream(notice) => notice.fmt(f),
+            StudioNotice::Export(notice) => notice.fmt(f),
+            StudioNotice::TakeExport(notice) => notice.fmt(f),
+        }
+    }
+}
+
+/// The take open for playback, as the takes' notices tell it.
+#[derive(Default)]
+struct OpenTake(Option<PathBuf>);
+
+impl OpenTake {
+    /// Follows `notice`; returns the take it closed, if any (closed, or replaced by
+    /// another one opened).
+    fn follow(&mut self, notice: &TakeNotice) -> Option<PathBuf> {
+        match notice {
+            TakeNotice::Opened { dir, .. } => self.0.replace(dir.clone()).filter(|was| was != dir),
+            TakeNotice::Closed => self.0.take(),
+            _ => None,
+        }
+    }
 }
 
 /// Notices kept for the studio.
@@ -83,7 +162,14 @@ impl Plugin for CaptureLinkPlugin {
         app.insert_resource(self.0.clone())
             .add_plugins(InspectPlugin)
             .add_systems(First, carry_out_studio_commands)
-            .add_systems(Last, publish_view);
+            .add_systems(
+                Last,
+                (
+                    // the joint-data files' notices come as they are completed
+                    publish_view.after(ExportSystems::Finish),
+                    publish_status.run_if(on_real_timer(STATUS_EVERY)),
+                ),
+            );
     }
 }
 
@@ -144,23 +230,18 @@ fn carry_out_studio_commands(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments)] // a system: each is a resource or message it reads
 fn publish_view(
     link: Res<CaptureLink>,
     pose: Res<BodyPose>,
-    input: Res<SuitInput>,
-    statuses: Res<TapeStatuses>,
-    session: Res<Session>,
-    model: Res<BodyModel>,
-    takes: Res<Takes>,
-    stream: Option<Res<OutputStream>>,
     inspector: Res<JointInspector>,
     mut published: Local<Option<(Joint, f32)>>,
-    mut open_take: Local<Option<PathBuf>>,
-    mut status_at: Local<Option<Instant>>,
+    mut open_take: Local<OpenTake>,
     mut suit_notices: MessageReader<SuitNotice>,
     mut take_notices: MessageReader<TakeNotice>,
     mut stream_notices: MessageReader<StreamNotice>,
+    mut export_notices: MessageReader<ExportNotice>,
+    mut take_exports: MessageReader<TakeExportNotice>,
 ) {
     let Ok(mut view) = link.view.lock() else {
         return;
@@ -168,43 +249,32 @@ fn publish_view(
     if view.pose.sequence != pose.sequence {
         view.pose.clone_from(&pose);
     }
+    let mut closed = Vec::new();
+    let take_notices = take_notices.read().inspect(|notice| {
+        closed.extend(open_take.follow(notice));
+    });
     let notices = suit_notices
         .read()
-        .map(|n| n.to_string())
-        .chain(take_notices.read().map(|n| n.to_string()))
-        .chain(stream_notices.read().map(|n| n.to_string()));
-    let shown = &mut view.status;
+        .cloned()
+        .map(StudioNotice::Suit)
+        .chain(take_notices.cloned().map(StudioNotice::Take))
+        .chain(stream_notices.read().cloned().map(StudioNotice::Stream))
+        .chain(export_notices.read().cloned().map(StudioNotice::Export))
+        .chain(take_exports.read().cloned().map(StudioNotice::TakeExport));
+    let shown = &mut view.status.notices;
     for notice in notices {
-        if shown.notices.len() == NOTICES {
-            shown.notices.pop_front();
+        if shown.len() == NOTICES {
+            shown.pop_front();
         }
-        shown.notices.push_back(notice);
+        shown.push_back(notice);
     }
     // a closed take's notices (opened, damaged records, …) go with it
-    let now_open = takes.player.as_ref().map(|p| p.take().dir.clone());
-    if *open_take != now_open {
-        if let Some(closed) = open_take.take() {
-            let name = closed.display().to_string();
-            shown.notices.retain(|n| !mentions(n, &name));
-        }
-        *open_take = now_open;
-    }
-    let now = Instant::now();
-    if status_at.is_none_or(|at| now - at >= STATUS_EVERY) {
-        *status_at = Some(now);
-        publish_status(
-            shown,
-            &input,
-            &statuses,
-            &session,
-            &takes,
-            stream.as_deref(),
-            now,
-        );
-        if model.homing_stale() && shown.phase == CalibrationPhase::Live {
-            // homed with flat offsets that have changed since
-            shown.phase = CalibrationPhase::HomingStale;
-        }
+    if !closed.is_empty() {
+        shown.retain(|notice| {
+            notice
+                .take_dir()
+                .is_none_or(|dir| !closed.iter().any(|take| take == dir))
+        });
     }
     if let Some(joint) = inspector.joint() {
         let after = match *published {
@@ -221,38 +291,33 @@ fn publish_view(
     }
 }
 
-/// Whether `notice` names the folder `name` (not just one whose name starts so:
-/// `take-1` is not `take-10`).
-fn mentions(notice: &str, name: &str) -> bool {
-    notice.match_indices(name).any(|(at, _)| {
-        notice[at + name.len()..]
-            .chars()
-            .next()
-            .is_none_or(|c| !(c.is_alphanumeric() || c == '-' || c == '_' || c == '.'))
-    })
-}
-
-/// The panels' state, from the capture's resources.
+/// The panels' state, from the capture's resources (every [`STATUS_EVERY`]).
 fn publish_status(
-    shown: &mut CaptureStatus,
-    input: &SuitInput,
-    statuses: &TapeStatuses,
-    session: &Session,
-    takes: &Takes,
-    stream: Option<&OutputStream>,
-    now: Instant,
+    link: Res<CaptureLink>,
+    input: Res<SuitInput>,
+    statuses: Res<TapeStatuses>,
+    session: Res<Session>,
+    model: Res<BodyModel>,
+    takes: Res<Takes>,
+    stream: Option<Res<OutputStream>>,
 ) {
+    let Ok(mut view) = link.view.lock() else {
+        return;
+    };
+    let shown = &mut view.status;
     if shown.parts.is_empty() {
         shown.parts = input.0.ports().iter().map(|p| p.part).collect();
     }
-    shown.statuses.clone_from(statuses);
-    shown.phase = match session {
+    shown.statuses.clone_from(&statuses);
+    shown.phase = match *session {
         Session::WaitingForTapes => CalibrationPhase::WaitingForTapes,
         Session::CapturingFlat { .. } => CalibrationPhase::CapturingFlat,
         Session::HoldingHoming { .. } => CalibrationPhase::HoldingHoming,
         Session::CountingDown { until, .. } => CalibrationPhase::CountingDown {
-            seconds_left: until.saturating_duration_since(now).as_secs() + 1,
+            seconds_left: until.saturating_duration_since(Instant::now()).as_secs() + 1,
         },
+        // homed with flat offsets that have changed since
+        Session::Live if model.homing_stale() => CalibrationPhase::HomingStale,
         Session::Live => CalibrationPhase::Live,
     };
     shown.transport = TransportView {
@@ -282,5 +347,91 @@ impl StudioLink {
     pub fn send(&self, command: StudioCommand) {
         // a capture that has stopped is told by `stopped`
         let _ = self.commands.send(command);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opened(dir: &str) -> TakeNotice {
+        TakeNotice::Opened {
+            name: dir.into(),
+            dir: dir.into(),
+            frames: 10,
+            tapes: 8,
+            cut_short: Vec::new(),
+            damaged: None,
+        }
+    }
+
+    /// The panel shows the line the command line prints.
+    #[test]
+    fn a_notice_reads_as_the_capture_prints_it() {
+        let lines = [
+            (
+                StudioNotice::Take(TakeNotice::Closed),
+                "take closed: the live tapes again",
+            ),
+            (
+                StudioNotice::Suit(SuitNotice::HomingCleared),
+                "homing cleared",
+            ),
+            (
+                StudioNotice::Stream(StreamNotice::PortUnreachable {
+                    target: "127.0.0.1:9000".parse().unwrap(),
+                }),
+                "output server: dropped 127.0.0.1:9000: port unreachable",
+            ),
+            (
+                StudioNotice::Export(ExportNotice::Failed("cannot create a.bvh".into())),
+                "cannot create a.bvh",
+            ),
+            (
+                StudioNotice::TakeExport(TakeExportNotice::Exported {
+                    take: "takes/shot1".into(),
+                    samples: 12,
+                }),
+                "joint data of takes/shot1: 12 samples",
+            ),
+        ];
+        for (notice, line) in lines {
+            assert_eq!(notice.to_string(), line);
+        }
+    }
+
+    /// A notice is about the take it names, and not about one whose name only starts
+    /// so (`take-1` is not `take-10`).
+    #[test]
+    fn a_notice_names_its_take() {
+        let take = Path::new("takes/take-1");
+        let recording = StudioNotice::Take(TakeNotice::Recording {
+            dir: "takes/take-1".into(),
+        });
+        assert_eq!(recording.take_dir(), Some(take));
+        let other = StudioNotice::Take(opened("takes/take-10"));
+        assert_ne!(other.take_dir(), Some(take));
+        let exported = StudioNotice::TakeExport(TakeExportNotice::Failed {
+            take: take.into(),
+            why: "disk full".into(),
+        });
+        assert_eq!(exported.take_dir(), Some(take));
+        assert_eq!(StudioNotice::Take(TakeNotice::Closed).take_dir(), None);
+        assert_eq!(
+            StudioNotice::Suit(SuitNotice::HomingCleared).take_dir(),
+            None
+        );
+    }
+
+    /// A take is closed by the close, or by another take opened over it.
+    #[test]
+    fn the_open_take_follows_the_notices() {
+        let mut open = OpenTake::default();
+        assert_eq!(open.follow(&opened("a")), None);
+        assert_eq!(open.follow(&opened("a")), None, "opened again: not closed");
+        assert_eq!(open.follow(&opened("b")), Some("a".into()));
+        assert_eq!(open.follow(&TakeNotice::CloseTheTakeFirst), None);
+        assert_eq!(open.follow(&TakeNotice::Closed), Some("b".into()));
+        assert_eq!(open.follow(&TakeNotice::Closed), None);
     }
 }

@@ -120,8 +120,8 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     .insert_resource(scene::picking_settings())
     .init_gizmo_group::<scene::OverlayGizmos>()
     .init_gizmo_group::<scene::TapeGizmos>()
+    .insert_resource(shapewrap::BodyPose::homing(&model))
     .insert_resource(model)
-    .init_resource::<shapewrap::BodyPose>()
     .insert_resource(StudioLink {
         view: capture.view.clone(),
         commands: capture.commands.clone(),
@@ -182,7 +182,11 @@ impl Capture {
     /// Builds the headless app on a thread of its own and runs it there; returns once it
     /// is built (or with the error that stopped it).
     fn start(live: LiveOptions) -> Result<Capture> {
-        let view = Arc::new(Mutex::new(CaptureView::default()));
+        // until the capture's first pose: its model's homing pose
+        let model = BodyModel::new(live.subject.clone(), live.interval);
+        let view = Arc::new(Mutex::new(CaptureView::new(shapewrap::BodyPose::homing(
+            &model,
+        ))));
         let (commands, received) = crossbeam_channel::unbounded();
         let (built, built_rx) = crossbeam_channel::bounded(1);
         let link = CaptureLink {

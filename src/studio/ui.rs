@@ -343,7 +343,8 @@ fn suit_section(
         .stick_to_bottom(true)
         .show(ui, |ui| {
             for notice in &capture.notices {
-                ui.add(egui::Label::new(egui::RichText::new(notice).small()).wrap());
+                let line = egui::RichText::new(notice.to_string()).small();
+                ui.add(egui::Label::new(line).wrap());
             }
         });
 }

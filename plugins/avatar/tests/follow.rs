@@ -26,7 +26,7 @@ fn app(mirrored: bool) -> (App, Entity, Vec<(Joint, Entity)>) {
     avatar.mirror = mirrored;
     let mut app = App::new();
     app.add_plugins((TransformPlugin, AvatarPlugin))
-        .init_resource::<BodyPose>();
+        .insert_resource(BodyPose::homing(&model));
     // off to the side, as the mannequin stands beside a user's character
     let root = app
         .world_mut()
@@ -133,7 +133,7 @@ fn in_mirror_mode_a_follower_sits_where_its_joint_is_shown() {
 fn mirrored_tapes_keep_their_place_on_the_mirrored_body() {
     let performer = SimPerformer::new(Subject::default(), 1);
     let model = shapewrap::BodyModel::new(Subject::default(), 5);
-    let mut solved = BodyPose::default();
+    let mut solved = BodyPose::homing(&model);
     // the tapes' shapes as the solve leaves them, from the simulator's counts
     let counts = performer.all_counts(Motion::ArmWave, 0.0);
     let homing = performer.all_counts(Motion::Homing, 0.0);

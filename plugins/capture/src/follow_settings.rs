@@ -5,7 +5,7 @@
 //! format box checked for take exports never restarts the output server:
 //!
 //! - the output server (and VMC): [`ServedStream`], restarted before the frames are
-//!   read;
+//!   read (one that cannot start is a [`StreamNotice::CannotStart`]);
 //! - serial-port triggered recording: [`ArmedTrigger`], set up anew (a triggered take
 //!   still recording is stopped first, so that it closes complete) or removed;
 //! - what each triggered take gets written: [`AfterTakeExport`];
@@ -18,7 +18,7 @@ use crate::triggered_export::AfterTakeExport;
 use bevy::prelude::*;
 use settings::OutputSettings;
 use shapewrap::{BodyModel, BodyPart};
-use stream::{OutputStream, VmcOutput};
+use stream::{OutputStream, StreamNotice, VmcOutput};
 use takes::remote::{AllowedSources, SourceFilter};
 use takes::{RemoteTakes, SerialTrigger, TakeCommand, TakeNotice, Takes};
 
@@ -34,6 +34,7 @@ impl Plugin for FollowSettingsPlugin {
             .init_resource::<AfterTakeExport>()
             .add_message::<TakeCommand>()
             .add_message::<TakeNotice>()
+            .add_message::<StreamNotice>()
             .add_systems(
                 PreUpdate,
                 (
@@ -75,6 +76,16 @@ pub struct ArmedTrigger(pub Option<TriggerOptions>);
 #[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
 pub struct FollowedRemoteSources(pub Option<AllowedSources>);
 
+/// The outputs `settings` ask for, followed as they change, for a suit of `parts` at
+/// `rate_hz`: the settings and the suit inserted, for the [`FollowSettingsPlugin`] to
+/// start each output from in the first update.
+pub fn follow_outputs(app: &mut App, settings: OutputSettings, parts: &[BodyPart], rate_hz: f64) {
+    app.insert_resource(settings).insert_resource(StreamedSuit {
+        parts: parts.to_vec(),
+        rate_hz,
+    });
+}
+
 /// Each output's part of the changed settings, set where it differs.
 fn wanted_outputs(
     settings: Res<OutputSettings>,
@@ -91,6 +102,8 @@ fn wanted_outputs(
     }
 }
 
+/// The output server (and VMC) the settings ask for, started anew; one that cannot
+/// start is told ([`StreamNotice::CannotStart`]) and the capture goes on without it.
 fn restart_output_server(world: &mut World) {
     let Some(suit) = world.get_resource::<StreamedSuit>().cloned() else {
         return;
@@ -101,15 +114,13 @@ fn restart_output_server(world: &mut World) {
     let Some(options) = world.resource::<ServedStream>().0.clone() else {
         return;
     };
-    let started = options.start_all(world.resource::<BodyModel>(), &suit.parts, suit.rate_hz);
-    match started {
-        Ok((stream, vmc)) => {
-            world.insert_resource(stream);
-            if let Some(vmc) = vmc {
-                world.insert_resource(vmc);
-            }
-        }
-        Err(e) => eprintln!("{e:#}"),
+    let started = world.resource_scope(|world, model: Mut<BodyModel>| {
+        options.start_in(world, &model, &suit.parts, suit.rate_hz)
+    });
+    if let Err(e) = started {
+        world.write_message(StreamNotice::CannotStart {
+            why: format!("{e:#}"),
+        });
     }
 }
 

@@ -88,6 +88,21 @@ impl JointFiles {
         Ok(writers)
     }
 
+    /// Every file created, in a [`JointRecording`] at `rate_hz`; if any cannot be
+    /// created, fails naming every one that could not (a live capture's files).
+    pub fn open_recording(
+        &self,
+        model: &BodyModel,
+        parts: &[BodyPart],
+        rate_hz: f64,
+    ) -> Result<JointRecording> {
+        let mut recording = JointRecording::new(rate_hz);
+        for (writer, path) in self.open(model, parts, rate_hz)? {
+            recording.add(writer, path);
+        }
+        Ok(recording)
+    }
+
     /// Creates every file it can; the others come back with why, so that an export
     /// can still write the rest.
     pub fn open_each(

@@ -9,6 +9,7 @@ use crate::joint_files::finish;
 use anyhow::{bail, Result};
 use bevy::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
+use shapewrap::body::DEFAULT_INTERVAL;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, BodyPose, Subject};
 use std::path::{Path, PathBuf};
@@ -52,7 +53,7 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
             .collect()
     };
     // homing from the tapes' counts, as a session starts
-    let mut model = BodyModel::new(job.subject.clone(), 5);
+    let mut model = BodyModel::new(job.subject.clone(), DEFAULT_INTERVAL);
     let homing = decode(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| homing[i].as_deref()));
     let mut recording = job.files.recording(&model, &job.parts, job.rate_hz)?;
@@ -63,7 +64,7 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
         ProgressStyle::with_template("{bar:40} {pos}/{len} samples, {eta} left")
             .expect("a valid template"),
     );
-    let mut pose = BodyPose::default();
+    let mut pose = BodyPose::homing(&model);
     for k in 0..samples {
         let t = k as f64 / job.rate_hz;
         let sample = decode(job.motion, t as f32);

@@ -234,21 +234,9 @@ fn in_range(value: f64, range: &std::ops::RangeInclusive<f64>, default: f64) -> 
     }
 }
 
-/// Whether `format`'s box is checked: the one table from the Output Settings' format
-/// boxes to [`Format`].
-pub fn format_checked(settings: &OutputSettings, format: Format) -> bool {
-    match format {
-        Format::Gpo => settings.global_position_and_orientation,
-        Format::C3d => settings.c3d,
-        Format::Bvh => settings.bvh,
-        Format::Mobu => settings.motionbuilder,
-        Format::Pbt => settings.position_bend_twist,
-    }
-}
-
 /// What exporting a take writes: the formats checked, with their toes and delimiter.
 pub fn take_export(settings: &OutputSettings) -> AutoExport {
-    formats_where(settings, |format| format_checked(settings, format))
+    formats_where(settings, |format| settings.checked(format))
 }
 
 /// What is written after each triggered take closes: Cartesian data (GPO) if "Save
@@ -260,7 +248,7 @@ pub fn after_trigger_export(settings: &OutputSettings) -> AutoExport {
         t.export.contains(&format)
             || match format {
                 Format::Gpo => t.save_cartesian,
-                Format::Bvh | Format::C3d => t.save_joint_data && format_checked(settings, format),
+                Format::Bvh | Format::C3d => t.save_joint_data && settings.checked(format),
                 Format::Mobu | Format::Pbt => false,
             }
     })
@@ -376,10 +364,8 @@ mod tests {
             Some(("127.0.0.1:39539".parse().unwrap(), 30.0))
         );
         // the box decides only when no format is chosen
-        let boxed = OutputSettings {
-            motionbuilder: true,
-            ..OutputSettings::default()
-        };
+        let mut boxed = OutputSettings::default();
+        boxed.set_checked(Format::Mobu, true);
         assert_eq!(StreamOptions::from_settings(&boxed).format, Format::Mobu);
     }
 

@@ -4,10 +4,14 @@
 //! take asked for and the serial-port trigger all start in the same update, so that the
 //! take replays into the same joint data.
 
+use anyhow::{bail, Context, Result};
 use bevy::prelude::*;
 use export::JointRecording;
-use shapewrap::sim::{Motion, SimSuit};
-use shapewrap::{BodyModel, SuitCommand, SuitInput, SuitNotice, TapeStatuses};
+use shapewrap::reader::{PortConfig, ReaderConfig, SuitReader};
+use shapewrap::sim::{Motion, SimConfig, SimSuit};
+use shapewrap::{
+    BodyModel, BodyPart, CalibrationDir, Subject, SuitCommand, SuitInput, SuitNotice, TapeStatuses,
+};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use takes::{SerialTrigger, TakeCommand};
@@ -21,6 +25,106 @@ impl Plugin for SessionPlugin {
         app.insert_resource(Session::WaitingForTapes)
             .init_resource::<TakeToRecord>()
             .add_systems(Update, (run_session, start_recording).chain());
+    }
+}
+
+/// Where the tapes' data comes from.
+#[derive(Clone, Debug)]
+pub enum Source {
+    /// The built-in simulated suit on pseudo-terminals, calibrated automatically
+    /// (flat offsets, then homing), then playing `motion`.
+    Simulated { motion: Motion },
+    /// Real tapes; homing is captured `home_after` the start.
+    Ports {
+        ports: Vec<PortConfig>,
+        home_after: Duration,
+    },
+}
+
+/// The tapes a session will read, their source started ([`Source::start`]).
+pub struct SessionTapes {
+    ports: Vec<PortConfig>,
+    calibration_dir: PathBuf,
+    home_after: Duration,
+    motion: Motion,
+}
+
+impl Source {
+    /// Starts the source. The simulated suit starts on its pseudo-terminals, its tapes'
+    /// calibration files written into `calibration_dir` (none: a `calibration` folder
+    /// beside its ports), and is kept as a [`SimulatedSuit`] in `app`; real tapes need
+    /// `calibration_dir`, the folder of their files.
+    pub fn start(
+        self,
+        app: &mut App,
+        subject: &Subject,
+        calibration_dir: Option<PathBuf>,
+    ) -> Result<SessionTapes> {
+        match self {
+            Source::Simulated { motion } => {
+                let sim = SimSuit::start(SimConfig {
+                    subject: subject.clone(),
+                    motion: Motion::Flat,
+                    ..SimConfig::default()
+                })?;
+                let dir = calibration_dir
+                    .unwrap_or_else(|| sim.port_path(BodyPart::Back).with_file_name("calibration"));
+                sim.write_calibrations(&dir)
+                    .context("writing the simulated tapes' calibration files")?;
+                println!(
+                    "simulated suit: {} tapes, calibration in {}",
+                    sim.parts().len(),
+                    dir.display()
+                );
+                let tapes = SessionTapes {
+                    ports: sim.port_configs(),
+                    calibration_dir: dir,
+                    home_after: Duration::ZERO,
+                    motion,
+                };
+                app.insert_resource(SimulatedSuit(sim));
+                Ok(tapes)
+            }
+            Source::Ports { ports, home_after } => {
+                let Some(calibration_dir) = calibration_dir else {
+                    bail!(
+                        "real tapes need --calibration-dir: the folder of their tape-<serial>.toml files"
+                    );
+                };
+                Ok(SessionTapes {
+                    ports,
+                    calibration_dir,
+                    home_after,
+                    motion: Motion::Idle,
+                })
+            }
+        }
+    }
+}
+
+impl SessionTapes {
+    /// The body parts of the tapes, in their ports' order.
+    pub fn parts(&self) -> Vec<BodyPart> {
+        self.ports.iter().map(|port| port.part).collect()
+    }
+
+    /// Starts reading the tapes (a reader thread per port, polled `poll_hz` times a
+    /// second) and the session's clock: with real tapes, homing is captured
+    /// `home_after` the capture `started`.
+    pub fn start_reading(self, app: &mut App, poll_hz: f64, started: Instant) {
+        let reader = SuitReader::start(
+            self.ports,
+            ReaderConfig {
+                poll_hz,
+                ..ReaderConfig::default()
+            },
+        );
+        app.insert_resource(SuitInput(reader))
+            .insert_resource(CalibrationDir(Some(self.calibration_dir)))
+            .insert_resource(SessionOptions {
+                homing_at: started + self.home_after,
+                motion: self.motion,
+            });
     }
 }
 

@@ -44,6 +44,22 @@ impl Default for StatusClock {
     }
 }
 
+/// The status line's second: a repeating timer ticked by real time.
+struct StatusTimer(Timer);
+
+impl FromWorld for StatusTimer {
+    /// Made in the first update, with the time since the capture started already on
+    /// it (real time's first update counts none): the lines fall on whole seconds of
+    /// [`StatusClock`]'s, the first a second after the start (at once, if starting
+    /// took longer).
+    fn from_world(world: &mut World) -> Self {
+        let mut timer = Timer::new(Duration::from_secs(1), TimerMode::Repeating);
+        // set, not ticked: the first tick finds it finished when over a second
+        timer.set_elapsed(world.resource::<StatusClock>().started.elapsed());
+        StatusTimer(timer)
+    }
+}
+
 fn print_notices(
     mut notices: MessageReader<SuitNotice>,
     mut take_notices: MessageReader<TakeNotice>,
@@ -53,7 +69,11 @@ fn print_notices(
         println!("{notice}");
     }
     for notice in stream_notices.read() {
-        println!("{notice}");
+        match notice {
+            // as the capture's other errors
+            StreamNotice::CannotStart { .. } => eprintln!("{notice}"),
+            _ => println!("{notice}"),
+        }
     }
     for notice in take_notices.read() {
         println!("{notice}");
@@ -87,14 +107,12 @@ fn print_status(
     remote: Option<Res<RemoteTakes>>,
     trigger: Option<Res<SerialTrigger>>,
     priority: Option<Res<CapturePriority>>,
-    mut next: Local<Option<Instant>>,
+    real: Res<Time<Real>>,
+    mut timer: Local<StatusTimer>,
 ) {
-    let now = Instant::now();
-    let due = next.get_or_insert(clock.started + Duration::from_secs(1));
-    if now < *due {
+    if !timer.0.tick(real.delta()).just_finished() {
         return;
     }
-    *due += Duration::from_secs(1);
     let mut line = status_line(
         clock.started.elapsed(),
         &statuses,

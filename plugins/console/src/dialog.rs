@@ -3,7 +3,7 @@
 //! dialog needs no OK button and a restart finds what was last chosen.
 
 use egui::{Color32, DragValue, Ui};
-use settings::OutputSettings;
+use settings::{Format, OutputSettings};
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use takes::remote::AllowedSources;
@@ -59,23 +59,21 @@ pub fn output_settings_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
     });
     ui.separator();
     ui.heading("Joint data files");
-    changed |= ui
-        .checkbox(
-            &mut s.global_position_and_orientation,
-            "Global Position and Orientation",
-        )
-        .changed();
-    changed |= ui.checkbox(&mut s.c3d, "C3D").changed();
-    ui.horizontal(|ui| {
-        changed |= ui.checkbox(&mut s.bvh, "BVH").changed();
-        ui.add_enabled_ui(s.bvh, |ui| {
-            changed |= ui.checkbox(&mut s.bvh_toes, "with toes").changed();
+    for format in Format::SETTINGS_ORDER {
+        let mut checked = s.checked(format);
+        ui.horizontal(|ui| {
+            if ui.checkbox(&mut checked, format.label()).changed() {
+                s.set_checked(format, checked);
+                changed = true;
+            }
+            // BVH's toes beside its box, as in the manual's dialog
+            if format == Format::Bvh {
+                ui.add_enabled_ui(checked, |ui| {
+                    changed |= ui.checkbox(&mut s.bvh_toes, "with toes").changed();
+                });
+            }
         });
-    });
-    changed |= ui.checkbox(&mut s.motionbuilder, "MotionBuilder").changed();
-    changed |= ui
-        .checkbox(&mut s.position_bend_twist, "Position/Bend/Twist")
-        .changed();
+    }
     changed |= ui
         .checkbox(&mut s.comma_delimited, "Comma delimited")
         .changed();

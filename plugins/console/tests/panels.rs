@@ -425,7 +425,7 @@ fn number_after(text: &str, name: &str) -> f32 {
 #[test]
 fn the_joint_window_names_roll_pitch_and_yaw_as_the_gpo_file_does() {
     use shapewrap::Joint;
-    let mut pose = shapewrap::BodyPose::default();
+    let mut pose = shapewrap::BodyPose::homing(&shapewrap::BodyModel::default());
     pose.rotations[Joint::LeftElbow.index()] =
         shapewrap::conventions::from_roll_pitch_yaw([10.0, 20.0, 30.0]);
     let view = inspecting(Joint::LeftElbow, [pose]);
@@ -531,23 +531,19 @@ fn the_dialogs_position_bend_twist_box_is_saved() {
         SettingsDialog::open(path.clone()).unwrap(),
     );
     harness.run();
-    assert!(
-        !settings::OutputSettings::load(&path)
-            .unwrap()
-            .position_bend_twist
-    );
+    assert!(!settings::OutputSettings::load(&path)
+        .unwrap()
+        .checked(settings::Format::Pbt));
     harness.get_by_label("Position/Bend/Twist").click();
     harness.run();
     let saved = settings::OutputSettings::load(&path).unwrap();
-    assert!(saved.position_bend_twist);
+    assert!(saved.checked(settings::Format::Pbt));
     // and back off again
     harness.get_by_label("Position/Bend/Twist").click();
     harness.run();
-    assert!(
-        !settings::OutputSettings::load(&path)
-            .unwrap()
-            .position_bend_twist
-    );
+    assert!(!settings::OutputSettings::load(&path)
+        .unwrap()
+        .checked(settings::Format::Pbt));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -1,8 +1,10 @@
 //! [`Format`]: the one list of joint-data formats, and everything that differs between
 //! them outside their writers: the name the command line takes, the file a take's folder
 //! gets, the label people read, whether the output server can send it, and opening its
-//! writer. A new format is a variant here (and its writer module); the command line,
-//! the capture's files and the output server follow from this table.
+//! writer. A new format is a variant here (and its writer module); the command line
+//! (its flags and their help), the Output Settings (their boxes and their file's
+//! keys), the capture's files, the studio's list of takes and the output server
+//! follow from this table.
 
 use crate::bvh::{BvhSkeleton, BvhWriter};
 use crate::c3d::C3dWriter;
@@ -78,6 +80,16 @@ impl Format {
         Format::Pbt,
     ];
 
+    /// Every format in the Output Settings' order: the manual's dialog shows the boxes
+    /// so, and the settings file has their keys so.
+    pub const SETTINGS_ORDER: [Format; 5] = [
+        Format::Gpo,
+        Format::C3d,
+        Format::Bvh,
+        Format::Mobu,
+        Format::Pbt,
+    ];
+
     /// Its name on the command line (`--export gpo`, `--gpo FILE`, `serve --format`).
     pub fn name(self) -> &'static str {
         match self {
@@ -86,6 +98,35 @@ impl Format {
             Format::Gpo => "gpo",
             Format::Mobu => "mobu",
             Format::Pbt => "pbt",
+        }
+    }
+
+    /// Every format's name, for help texts: `bvh, c3d, gpo, mobu, pbt`.
+    pub fn names() -> String {
+        let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+        names.join(", ")
+    }
+
+    /// Its box's key in the Output Settings file and in `shapestudio settings KEY=VALUE`
+    /// (`bvh = true`): the names the settings have always had, which users' files hold.
+    pub fn settings_key(self) -> &'static str {
+        match self {
+            Format::Bvh => "bvh",
+            Format::C3d => "c3d",
+            Format::Gpo => "global_position_and_orientation",
+            Format::Mobu => "motionbuilder",
+            Format::Pbt => "position_bend_twist",
+        }
+    }
+
+    /// The help of its file flag (`--bvh FILE`, …).
+    pub fn flag_help(self) -> &'static str {
+        match self {
+            Format::Bvh => "Write BVH here",
+            Format::C3d => "Write C3D here (3 points per joint)",
+            Format::Gpo => "Write Global Position and Orientation text here",
+            Format::Mobu => "Write MotionBuilder / Quest3D / Virtools quaternion text here",
+            Format::Pbt => "Write Position/Bend/Twist text here (per tape, per region)",
         }
     }
 
@@ -125,6 +166,17 @@ impl Format {
             .iter()
             .filter(|f| f.streams())
             .map(|f| f.name())
+            .collect();
+        names.join(" or ")
+    }
+
+    /// The streamed formats' names with their labels, for help texts: `gpo (Global
+    /// Position and Orientation) or mobu (MotionBuilder)`.
+    pub fn streamed_names_and_labels() -> String {
+        let names: Vec<String> = Format::ALL
+            .iter()
+            .filter(|f| f.streams())
+            .map(|f| format!("{} ({})", f.name(), f.label()))
             .collect();
         names.join(" or ")
     }
@@ -216,6 +268,38 @@ mod tests {
             }
         }
         assert_eq!(Format::streamed_names(), "gpo or mobu");
+        assert_eq!(
+            Format::streamed_names_and_labels(),
+            "gpo (Global Position and Orientation) or mobu (MotionBuilder)"
+        );
+        assert_eq!(Format::names(), "bvh, c3d, gpo, mobu, pbt");
+    }
+
+    #[test]
+    fn the_settings_order_and_keys_cover_every_format_once() {
+        let mut sorted = Format::SETTINGS_ORDER;
+        sorted.sort();
+        assert_eq!(sorted, Format::ALL, "each format once");
+        let keys: Vec<&str> = Format::SETTINGS_ORDER
+            .iter()
+            .map(|f| f.settings_key())
+            .collect();
+        // the keys users' files hold, in the file's order
+        assert_eq!(
+            keys,
+            [
+                "global_position_and_orientation",
+                "c3d",
+                "bvh",
+                "motionbuilder",
+                "position_bend_twist"
+            ]
+        );
+        for (k, a) in Format::ALL.iter().enumerate() {
+            for b in &Format::ALL[k + 1..] {
+                assert_ne!(a.flag_help(), b.flag_help());
+            }
+        }
     }
 
     #[test]

@@ -273,7 +273,7 @@ mod tests {
 
     #[test]
     fn a_line_carries_the_pose() {
-        let mut pose = BodyPose::default();
+        let mut pose = BodyPose::homing(&shapewrap::BodyModel::default());
         pose.positions[Joint::Hips.index()] = Vec3::new(1.5, 930.25, -2.0);
         pose.rotations[Joint::Hips.index()] = from_roll_pitch_yaw([10.0, 20.0, 30.0]);
         let layout = GpoLayout::new(&[BodyPart::LeftLeg]);

@@ -269,7 +269,7 @@ mod tests {
         // the legs and the back, solved; then the right leg comes loose
         let angles = performer.all_region_angles(Motion::Walk, 0.4);
         let solve = |model: &mut BodyModel, parts: &[BodyPart]| {
-            let mut pose = BodyPose::default();
+            let mut pose = BodyPose::homing(model);
             let fed = std::array::from_fn(|i| {
                 parts.contains(&BodyPart::ALL[i]).then_some(&angles[i][..])
             });
@@ -363,7 +363,7 @@ mod tests {
         // no delimiter to pass: the manual's "Comma delimited" is for GPO and PBT
         let model = BodyModel::new(Subject::default(), 5);
         let mut writer = MobuWriter::new(Vec::new(), &model);
-        writer.write_pose(&BodyPose::default(), 10.0).unwrap();
+        writer.write_pose(&BodyPose::homing(&model), 10.0).unwrap();
         let text = String::from_utf8(writer.into_inner()).unwrap();
         assert!(!text.contains(','), "{text}");
         assert_eq!(text.trim_end().split(' ').count(), 256);
@@ -426,7 +426,7 @@ mod tests {
     #[test]
     fn a_line_carries_the_pose() {
         let model = BodyModel::new(Subject::default(), 5);
-        let pose = BodyPose::default();
+        let pose = BodyPose::homing(&model);
         let layout = MobuLayout::full_suit();
         let mut writer = MobuWriter::new(Vec::new(), &model);
         writer.write_pose(&pose, 20.0).unwrap();

@@ -104,7 +104,7 @@ mod tests {
         let performer = SimPerformer::new(Subject::default(), 1);
         let mut model = performer.homed_model(5);
         let sample = performer.all_region_angles(Motion::Walk, 0.3);
-        let mut pose = BodyPose::default();
+        let mut pose = BodyPose::homing(&model);
         model.solve(&std::array::from_fn(|i| Some(&sample[i][..])), &mut pose);
         let parts = [BodyPart::LeftLeg, BodyPart::LeftHand];
         let layout = PbtLayout::new(&model, &parts);

@@ -325,7 +325,7 @@ mod tests {
     #[test]
     fn the_files_completed_at_exit_are_told_as_notices() {
         let mut app = App::new();
-        app.init_resource::<BodyPose>()
+        app.insert_resource(BodyPose::homing(&shapewrap::BodyModel::default()))
             .init_resource::<TapeReadings>()
             .add_plugins(ExportPlugin);
         let mut recording = JointRecording::new(100.0);
@@ -367,7 +367,7 @@ mod tests {
         let mut recording = JointRecording::new(100.0);
         recording.add(Box::new(Counter(count.clone())), "count".into());
         recording.start();
-        let pose = BodyPose::default();
+        let pose = BodyPose::homing(&shapewrap::BodyModel::default());
         let base = Instant::now();
         let at = |ms: f64| base + Duration::from_secs_f64(ms / 1000.0);
         // frames every 10 ms, jittering by up to 3 ms around the grid: one sample each
@@ -425,7 +425,7 @@ mod tests {
         let mut recording = JointRecording::new(100.0);
         recording.add(Box::new(log), "log".into());
         recording.start();
-        let pose = BodyPose::default();
+        let pose = BodyPose::homing(&shapewrap::BodyModel::default());
         let base = Instant::now() + Duration::from_secs(5);
         let at = |ms: f64| base + Duration::from_secs_f64(ms / 1000.0);
         // 50 frames, then nothing for 2 s (a dropped stretch, or the pause between
@@ -470,7 +470,7 @@ mod tests {
             "cannot create /readonly/d.txt".into(),
         );
         recording.start();
-        let pose = BodyPose::default();
+        let pose = BodyPose::homing(&shapewrap::BodyModel::default());
         let base = Instant::now();
         for k in 0..20 {
             recording.record(&pose, base + Duration::from_millis(10 * k));

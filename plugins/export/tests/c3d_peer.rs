@@ -61,7 +61,7 @@ fn c3dio_reads_points_labels_units_and_rate() {
 fn a_take_longer_than_65535_frames_is_written_whole() {
     use export::c3d::SHORT_FRAMES;
     let frames = SHORT_FRAMES + 4465; // 70,000: 11 min 40 s at 100 Hz
-    let mut pose = BodyPose::default();
+    let mut pose = BodyPose::homing(&shapewrap::BodyModel::default());
     let mut writer = C3dWriter::new(Cursor::new(Vec::new()), vec![Joint::Hips], 100.0).unwrap();
     for k in 0..frames {
         pose.positions[Joint::Hips.index()] = Vec3::new(k as f32, 900.0, 0.0);
@@ -103,7 +103,7 @@ fn joints_of_a_missing_or_disconnected_tape_are_invalid_points() {
     let poses: Vec<BodyPose> = [&suit[..], &suit[1..], &suit[..]]
         .iter()
         .map(|parts| {
-            let mut pose = BodyPose::default();
+            let mut pose = BodyPose::homing(&model);
             let fed = std::array::from_fn(|i| {
                 parts.contains(&BodyPart::ALL[i]).then_some(&angles[i][..])
             });

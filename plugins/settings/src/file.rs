@@ -91,7 +91,7 @@ impl OutputSettings {
     }
 
     /// Settings with every optional field present, to name them all.
-    fn every_field() -> Self {
+    pub(crate) fn every_field() -> Self {
         let mut all = Self::default();
         all.trigger.port = Some(PathBuf::new());
         all.trigger.stop_after_samples = Some(0);

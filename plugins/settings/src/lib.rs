@@ -15,12 +15,16 @@
 //!    command line takes too ([`STOP_AFTER_SECONDS`], [`CLIENT_TIMEOUT_SECONDS`],
 //!    [`REQUEST_RATE`], [`VMC_RATE`], [`MIN_BYTES_PER_HOST`]); formats go by their
 //!    command-line names, and only a streamed one may be the server's.
-//! 3. **The file.** [`OutputSettings::default_path`], [`OutputSettings::load`] (the
+//! 3. **The file's keys.** Each field by its name, each format box by its
+//!    [`Format::settings_key`] (`bvh = true`), laid out as they always were
+//!    (`file_keys`).
+//! 4. **The file.** [`OutputSettings::default_path`], [`OutputSettings::load`] (the
 //!    defaults when there is no file, and for each field a file lacks),
 //!    [`OutputSettings::save`] (whole or not at all) and [`OutputSettings::with`] (one
 //!    option changed by name).
 
 mod file;
+mod file_keys;
 mod model;
 mod validate;
 

@@ -6,14 +6,20 @@ use crate::validate;
 use bevy_ecs::prelude::Resource;
 use export::{Delimiter, Format};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use stream::ServerConfig;
 
 /// The Output Settings. Every field has a default (`#[serde(default)]`), so that a file
 /// from an older version, without the newer fields, still loads.
-#[derive(Resource, Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+///
+/// Their file is written and read in `crate::file_keys`: the fields by their names, and
+/// each format box by its [`Format::settings_key`] (`bvh = true`). The derive here
+/// reads the fields only (`remote = "Self"` makes it an inherent function for
+/// `file_keys` to wrap): deserialise through the [`Deserialize`] trait.
+#[derive(Resource, Clone, Debug, PartialEq, Deserialize)]
+#[serde(remote = "Self", default)]
 pub struct OutputSettings {
     /// "Implement output server".
     pub output_server: bool,
@@ -49,7 +55,7 @@ pub struct OutputSettings {
     /// The lines the output server sends (`serve --format`); none: as the manual has
     /// it, MotionBuilder lines when that box is checked, GPO otherwise
     /// ([`OutputSettings::streamed_format`]).
-    #[serde(with = "validate::streamed_format")]
+    #[serde(deserialize_with = "validate::streamed_format")]
     pub stream_format: Option<Format>,
     /// VMC (OSC over UDP) to this receiver too, while the output server runs
     /// (`serve --vmc`).
@@ -57,15 +63,12 @@ pub struct OutputSettings {
     /// VMC bundles a second.
     #[serde(deserialize_with = "validate::vmc_rate")]
     pub vmc_rate: f64,
-    /// The joint-data formats: Global Position and Orientation, C3D, BVH (with toes),
-    /// MotionBuilder.
-    pub global_position_and_orientation: bool,
-    pub c3d: bool,
-    pub bvh: bool,
+    /// The joint-data formats whose boxes are checked (in the file, each box is its
+    /// [`Format::settings_key`]: `bvh = true`).
+    #[serde(skip)]
+    pub formats: BTreeSet<Format>,
+    /// BVH with toe joints.
     pub bvh_toes: bool,
-    pub motionbuilder: bool,
-    /// "Position / Bend / Twist": each tape's regions as the solve read them.
-    pub position_bend_twist: bool,
     /// "Comma delimited".
     pub comma_delimited: bool,
     /// "Serial Port Triggered" and its Triggered Output Properties.
@@ -142,12 +145,8 @@ impl Default for OutputSettings {
             stream_format: None,
             vmc: None,
             vmc_rate: 60.0,
-            global_position_and_orientation: true,
-            c3d: false,
-            bvh: true,
+            formats: BTreeSet::from([Format::Gpo, Format::Bvh]),
             bvh_toes: false,
-            motionbuilder: false,
-            position_bend_twist: false,
             comma_delimited: false,
             serial_port_triggered: false,
             trigger: TriggeredOutput::default(),
@@ -157,6 +156,20 @@ impl Default for OutputSettings {
 }
 
 impl OutputSettings {
+    /// Whether `format`'s box is checked.
+    pub fn checked(&self, format: Format) -> bool {
+        self.formats.contains(&format)
+    }
+
+    /// Checks or unchecks `format`'s box.
+    pub fn set_checked(&mut self, format: Format, checked: bool) {
+        if checked {
+            self.formats.insert(format);
+        } else {
+            self.formats.remove(&format);
+        }
+    }
+
     pub fn delimiter(&self) -> Delimiter {
         if self.comma_delimited {
             Delimiter::Comma
@@ -168,7 +181,7 @@ impl OutputSettings {
     /// The lines the output server sends: [`stream_format`](Self::stream_format) if
     /// chosen, else MotionBuilder's if its box is checked, else GPO's.
     pub fn streamed_format(&self) -> Format {
-        self.stream_format.unwrap_or(if self.motionbuilder {
+        self.stream_format.unwrap_or(if self.checked(Format::Mobu) {
             Format::Mobu
         } else {
             Format::Gpo

@@ -101,25 +101,14 @@ fn format_named<E: serde::de::Error>(name: &str) -> Result<Format, E> {
 }
 
 /// `stream_format`: a format the output server can send, by name.
-pub(crate) mod streamed_format {
-    use super::*;
-
-    pub fn serialize<S: serde::Serializer>(
-        format: &Option<Format>,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        serde::Serialize::serialize(&format.map(Format::name), s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Format>, D::Error> {
-        let Some(name) = Option::<String>::deserialize(d)? else {
-            return Ok(None);
-        };
-        let format = format_named(&name)?;
-        stream::streamed(format)
-            .map(Some)
-            .map_err(|e| serde::de::Error::custom(format!("stream_format = {name:?}: {e}")))
-    }
+pub(crate) fn streamed_format<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Format>, D::Error> {
+    let Some(name) = Option::<String>::deserialize(d)? else {
+        return Ok(None);
+    };
+    let format = format_named(&name)?;
+    stream::streamed(format)
+        .map(Some)
+        .map_err(|e| serde::de::Error::custom(format!("stream_format = {name:?}: {e}")))
 }
 
 /// `trigger.export`: formats by name.

@@ -1,5 +1,7 @@
 //! The full-suit solve: six 16-region tapes at interval 5 and two ShapeHand gloves,
-//! from angles to a BodyPose, and from raw counts (calibration included).
+//! from angles to a BodyPose, and from raw counts (calibration included); and the same
+//! solve in its AVX2 build against its portable one, the pair that justifies the AVX2
+//! build (`shapewrap::body::model`'s doc quotes it).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use shapewrap::body::TapeAngles;
@@ -22,7 +24,7 @@ fn full_suit(c: &mut Criterion) {
     let angles: Vec<Vec<RegionAngles>> = (0..8)
         .map(|i| calibrations[i].angles(&counts[i]).unwrap())
         .collect();
-    let mut pose = BodyPose::default();
+    let mut pose = BodyPose::homing(&model);
 
     c.bench_function("full suit solve (angles to BodyPose)", |b| {
         b.iter(|| {
@@ -31,6 +33,28 @@ fn full_suit(c: &mut Criterion) {
             black_box(&pose);
         })
     });
+
+    // `solve` picks the AVX2 build where the processor has it; `solve_portable` is the
+    // same code built for the baseline alone
+    let mut builds = c.benchmark_group("full suit solve, by build");
+    let input: TapeAngles = std::array::from_fn(|i| Some(&angles[i][..]));
+    if has_avx2() {
+        builds.bench_function("AVX2 (solve)", |b| {
+            b.iter(|| {
+                model.solve(black_box(&input), &mut pose);
+                black_box(&pose);
+            })
+        });
+    } else {
+        eprintln!("no AVX2 on this processor: only the portable build is measured");
+    }
+    builds.bench_function("portable (solve_portable)", |b| {
+        b.iter(|| {
+            model.solve_portable(black_box(&input), &mut pose);
+            black_box(&pose);
+        })
+    });
+    builds.finish();
 
     let mut scratch: Vec<Vec<RegionAngles>> = (0..8).map(|_| Vec::with_capacity(16)).collect();
     c.bench_function("full suit solve (counts to BodyPose)", |b| {
@@ -45,6 +69,14 @@ fn full_suit(c: &mut Criterion) {
             black_box(&pose);
         })
     });
+}
+
+/// Whether `solve` runs its AVX2 build here (it checks the same way).
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 criterion_group!(benches, full_suit);

@@ -13,7 +13,7 @@ fn main() {
     let performer = SimPerformer::new(Subject::default(), 1);
     let mut model = performer.homed_model(5);
     let angles = performer.all_region_angles(Motion::Walk, 0.37);
-    let mut pose = BodyPose::default();
+    let mut pose = BodyPose::homing(&model);
     let input: TapeAngles = std::array::from_fn(|i| Some(&angles[i][..]));
     let started = std::time::Instant::now();
     for _ in 0..iterations {

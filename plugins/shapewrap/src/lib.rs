@@ -39,6 +39,7 @@ pub mod reader;
 pub mod sim;
 pub mod skeleton;
 pub mod subject;
+pub mod vendor;
 
 pub use body::{BodyModel, BodyPose};
 pub use calibration::{RegionAngles, TapeCalibration};

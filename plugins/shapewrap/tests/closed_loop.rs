@@ -104,7 +104,7 @@ fn every_joint_follows_the_simulated_performer() {
     let homing = decode(FLAT + HOMING - 1);
     model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
 
-    let mut pose = BodyPose::default();
+    let mut pose = BodyPose::homing(&model);
     let mut report = Vec::new();
     for (m, motion) in motions.iter().enumerate() {
         let (mut max, mut sum, mut count, mut worst) = (0f32, 0f64, 0usize, Joint::Hips);

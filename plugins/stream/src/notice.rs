@@ -1,5 +1,6 @@
 //! [`StreamNotice`]: what the output server tells the operator (refused requests,
-//! dropped clients), a few a second at most; its `Display` is the line printed.
+//! dropped clients, a few a second at most; a server that could not start); its
+//! `Display` is the line printed.
 
 use bevy_ecs::prelude::Message;
 use std::fmt;
@@ -26,6 +27,10 @@ pub enum StreamNotice {
     PortUnreachable { target: SocketAddrV4 },
     /// `dropped` continuous clients at `ip` dropped: the host answered "unreachable".
     HostUnreachable { ip: Ipv4Addr, dropped: usize },
+    /// The output server (or its VMC sender) could not start where the Output Settings
+    /// changed: why, each cause after the last (`cannot start the output server on
+    /// 0.0.0.0:9763: Address in use`). The capture goes on without it.
+    CannotStart { why: String },
 }
 
 impl fmt::Display for StreamNotice {
@@ -54,6 +59,7 @@ impl fmt::Display for StreamNotice {
                 f,
                 "output server: dropped {dropped} clients at {ip}: host unreachable"
             ),
+            StreamNotice::CannotStart { why } => f.write_str(why),
         }
     }
 }
@@ -83,6 +89,9 @@ mod tests {
                 ip: *target.ip(),
                 dropped: 3,
             },
+            StreamNotice::CannotStart {
+                why: "cannot start the output server on 127.0.0.2:9000: Address in use".into(),
+            },
         ]
         .map(|n| n.to_string());
         assert_eq!(
@@ -93,6 +102,7 @@ mod tests {
                 "output server: refused 127.0.0.2:9000: 4 clients at 127.0.0.2 already",
                 "output server: dropped 127.0.0.2:9000: port unreachable",
                 "output server: dropped 3 clients at 127.0.0.2: host unreachable",
+                "cannot start the output server on 127.0.0.2:9000: Address in use",
             ]
         );
     }

@@ -15,9 +15,13 @@ use shapewrap::body::forward_kinematics;
 use shapewrap::conventions::t_pose;
 use shapewrap::skeleton::JOINT_COUNT;
 use shapewrap::{BodyModel, BodyPose};
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
 
 /// VMC's usual receiving port.
 pub const DEFAULT_PORT: u16 = 39_539;
+/// Where VMC goes unless told otherwise: a receiver on this machine, on its usual port.
+pub const DEFAULT_RECEIVER: SocketAddr =
+    SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, DEFAULT_PORT));
 /// The largest datagram sent: an Ethernet frame's payload.
 pub const MAX_BUNDLE: usize = 1_500;
 

@@ -78,15 +78,6 @@ impl BodyPose {
     }
 }
 
-impl Default for BodyPose {
-    /// The default subject's homing pose: this builds a whole default [`BodyModel`]
-    /// (layouts and all) to find it. With a model at hand, [`BodyPose::homing`] gives
-    /// that model's own.
-    fn default() -> Self {
-        BodyPose::homing(&BodyModel::default())
-    }
-}
-
 impl BodyModel {
     /// The model of `subject`, solving each region in `interval` sub-steps.
     pub fn new(subject: Subject, interval: u32) -> Self {
@@ -249,8 +240,12 @@ impl BodyModel {
         self.solve_portable(angles, pose)
     }
 
+    /// The same solve built for the baseline instruction set alone (SSE2 on x86-64),
+    /// whatever the processor has: public only for the benchmark that compares the two
+    /// builds; use [`BodyModel::solve`].
+    #[doc(hidden)]
     #[inline(always)]
-    fn solve_portable(&mut self, angles: &TapeAngles, pose: &mut BodyPose) {
+    pub fn solve_portable(&mut self, angles: &TapeAngles, pose: &mut BodyPose) {
         let angles = &self.usable(angles);
         pose.rotations = self.homing;
         for part in BodyPart::ALL {
@@ -419,7 +414,7 @@ mod tests {
 
     #[test]
     fn the_homing_pose_stands_on_the_floor() {
-        let pose = BodyPose::default();
+        let pose = BodyPose::homing(&BodyModel::default());
         let subject = Subject::default();
         let hips = pose.position(Joint::Hips);
         assert!((hips.y - subject.standing_hip_height()).abs() < 1e-3);
@@ -442,9 +437,9 @@ mod tests {
         let straight = [RegionAngles::default(); REGIONS_PER_TAPE];
         let angles: TapeAngles = [Some(&straight[..]); 8];
         model.capture_homing(&angles);
-        let mut pose = BodyPose::default();
+        let reference = BodyPose::homing(&model);
+        let mut pose = reference.clone();
         model.solve(&angles, &mut pose);
-        let reference = BodyPose::default();
         for joint in Joint::ALL {
             let d = pose.position(*joint) - reference.position(*joint);
             assert!(d.length() < 1e-2, "{joint}: {d}");
@@ -462,7 +457,7 @@ mod tests {
         let mut angles: TapeAngles = [Some(&straight[..]); 8];
         angles[BodyPart::LeftArm.index()] = Some(&short[..]);
         model.capture_homing(&angles);
-        let mut pose = BodyPose::default();
+        let mut pose = BodyPose::homing(&model);
         model.solve(&angles, &mut pose);
         assert!(!pose.is_present(BodyPart::LeftArm));
         assert!(pose.is_present(BodyPart::Back) && pose.is_present(BodyPart::RightArm));
@@ -480,9 +475,9 @@ mod tests {
         bent[8].bend = FRAC_PI_2;
         let mut input = angles;
         input[BodyPart::LeftArm.index()] = Some(&bent[..]);
-        let mut pose = BodyPose::default();
+        let reference = BodyPose::homing(&model);
+        let mut pose = reference.clone();
         model.solve(&input, &mut pose);
-        let reference = BodyPose::default();
         let elbow = pose.position(Joint::LeftElbow) - reference.position(Joint::LeftElbow);
         assert!(elbow.length() < 1e-3, "{elbow}");
         let forearm = pose.position(Joint::LeftWrist) - pose.position(Joint::LeftElbow);

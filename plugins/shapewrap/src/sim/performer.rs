@@ -78,7 +78,7 @@ impl SimPerformer {
 
     /// The true pose of a motion at time `t`.
     pub fn truth(&self, motion: Motion, t: f32) -> BodyPose {
-        // built field by field: `BodyPose::default()` would set up a whole body model
+        // built field by field: `BodyPose::homing` would solve a pose only to replace it
         let mut pose = BodyPose {
             positions: [glam::Vec3::ZERO; JOINT_COUNT],
             rotations: world_rotations(self.model.homing_rotations(), &motion.local_rotations(t)),
@@ -272,7 +272,7 @@ mod tests {
         for (j, (found, truth)) in model.mounts().iter().zip(performer.mounts()).enumerate() {
             assert!(found.angle_between(*truth) < 1e-4, "{}", Joint::ALL[j]);
         }
-        let mut pose = BodyPose::default();
+        let mut pose = BodyPose::homing(&model);
         for motion in Motion::LIBRARY {
             for step in 0..20 {
                 let t = step as f32 * 0.173;
@@ -306,7 +306,7 @@ mod tests {
         };
         let homing = decode(Motion::Homing, 0.0);
         model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
-        let mut pose = BodyPose::default();
+        let mut pose = BodyPose::homing(&model);
         let (mut max, mut sum, mut n) = (0f32, 0f64, 0);
         for motion in Motion::LIBRARY {
             for step in 0..50 {

@@ -101,7 +101,7 @@ pub fn expected_pose(performer: &SimPerformer, k: usize) -> BodyPose {
     let homing = angles(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| Some(homing[i].as_slice())));
     let sample = angles(Motion::Walk, k as f32 / 100.0);
-    let mut pose = BodyPose::default();
+    let mut pose = BodyPose::homing(&model);
     model.solve(
         &std::array::from_fn(|i| Some(sample[i].as_slice())),
         &mut pose,
