@@ -11,7 +11,8 @@ use clap::Args;
 use shapestudio::app::{self, LiveOptions, Source};
 use shapestudio::outputs::Outputs;
 use shapestudio::settings::OutputSettings;
-use shapewrap::reader::PortConfig;
+use shapewrap::body::DEFAULT_INTERVAL;
+use shapewrap::reader::{PortConfig, ReaderConfig};
 use shapewrap::sim::Motion;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -30,10 +31,10 @@ pub struct CaptureArgs {
     #[arg(long, value_name = "FILE")]
     pub subject: Option<PathBuf>,
     /// Polls per second per tape.
-    #[arg(long, default_value_t = 100.0, value_parser = RATE, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = ReaderConfig::default().poll_hz, value_parser = RATE, allow_negative_numbers = true)]
     pub rate: f64,
     /// Interpolation sub-steps per region.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=64))]
+    #[arg(long, default_value_t = DEFAULT_INTERVAL, value_parser = values::interval())]
     pub interval: u32,
     /// With hardware: capture homing this many seconds after start (stand in the pose).
     #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = Ranged::new(0.0, 3600.0, "s"), allow_negative_numbers = true)]

@@ -7,7 +7,8 @@ use crate::cli::values::{Named, BODY_PART, MOTION, RATE, SECONDS};
 use anyhow::{bail, Result};
 use clap::Args;
 use shapestudio::offline::{export_simulated, export_take, stop_flag, SimExport, TakeExport};
-use shapewrap::sim::Motion;
+use shapewrap::reader::ReaderConfig;
+use shapewrap::sim::{Motion, SimConfig};
 use shapewrap::BodyPart;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -38,7 +39,8 @@ pub struct ExportArgs {
     #[arg(long, default_value_t = 10.0, value_parser = SECONDS, allow_negative_numbers = true, conflicts_with = "take")]
     seconds: f64,
     /// Samples per second.
-    #[arg(long, default_value_t = 100.0, value_parser = RATE, allow_negative_numbers = true)]
+    // as the suit is polled by default (`live --rate`)
+    #[arg(long, default_value_t = ReaderConfig::default().poll_hz, value_parser = RATE, allow_negative_numbers = true)]
     rate: f64,
     /// Which tapes the suit has (default: all eight).
     #[arg(long = "part", value_parser = BODY_PART)]
@@ -49,7 +51,7 @@ pub struct ExportArgs {
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
     /// Chooses the simulated suit's fit and calibration.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = SimConfig::default().seed)]
     seed: u64,
 }
 

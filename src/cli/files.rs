@@ -10,7 +10,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// The joint-data files asked for. By hand rather than derived, so that its flags are
-/// [`Format::ALL`]'s: a new format gets its flag here by its help line alone.
+/// [`Format::ALL`]'s, each named by [`Format::name`] with [`Format::flag_help`] as its
+/// help: a new format needs nothing here.
 #[derive(Clone, Debug)]
 pub struct FileArgs {
     paths: BTreeMap<Format, PathBuf>,
@@ -22,17 +23,6 @@ pub struct FileArgs {
 
 const TOES: &str = "toes";
 const COMMA: &str = "comma";
-
-/// The help of `--FORMAT FILE`.
-fn file_help(format: Format) -> &'static str {
-    match format {
-        Format::Bvh => "Write BVH here",
-        Format::C3d => "Write C3D here (3 points per joint)",
-        Format::Gpo => "Write Global Position and Orientation text here",
-        Format::Mobu => "Write MotionBuilder / Quest3D / Virtools quaternion text here",
-        Format::Pbt => "Write Position/Bend/Twist text here (per tape, per region)",
-    }
-}
 
 impl FileArgs {
     pub fn files(&self) -> JointFiles {
@@ -77,7 +67,7 @@ impl Args for FileArgs {
                     .value_name("FILE")
                     .value_parser(value_parser!(PathBuf))
                     .action(ArgAction::Set)
-                    .help(file_help(format)),
+                    .help(format.flag_help()),
             );
             // beside the file it shapes, as the Output Settings have it
             if format == Format::Bvh {

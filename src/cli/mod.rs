@@ -16,6 +16,7 @@ mod serve;
 mod settings;
 mod simulate;
 mod subject;
+mod tape;
 mod trigger;
 mod values;
 mod window;
@@ -57,6 +58,9 @@ enum Command {
     Trigger(trigger::TriggerArgs),
     /// List this machine's serial ports.
     Ports,
+    /// One tape on the bench: raw counts (a file, standard input or the tape) through its
+    /// vendor files into each region's bend and twist, or its shape.
+    Tape(tape::TapeArgs),
 }
 
 impl Cli {
@@ -74,6 +78,7 @@ impl Cli {
             Some(Command::Settings(args)) => settings::run(args),
             Some(Command::Trigger(args)) => trigger::run(args),
             Some(Command::Ports) => ports::run(),
+            Some(Command::Tape(args)) => tape::run(args),
         }
     }
 }

@@ -48,14 +48,14 @@ pub struct ServeArgs {
     allow_forwarding: bool,
     #[arg(
         long,
-        value_parser = RangedU64ValueParser::<usize>::new().range(1..),
+        value_parser = RangedU64ValueParser::<usize>::new().range(settings::MIN_CLIENTS as u64..),
         help = with_default("Continuous clients at most.", OutputSettings::default().max_clients)
     )]
     max_clients: Option<usize>,
     #[arg(
         long,
         value_name = "N",
-        value_parser = RangedU64ValueParser::<usize>::new().range(1..),
+        value_parser = RangedU64ValueParser::<usize>::new().range(settings::MIN_CLIENTS as u64..),
         help = format!(
             "Continuous clients one target IP address may have, at most (default: \
              {DEFAULT_CLIENTS_PER_HOST} bound off loopback, no cap on loopback)"
@@ -263,6 +263,28 @@ mod tests {
             assert_eq!(refused.kind(), clap::error::ErrorKind::ValueValidation);
             assert!(refused.to_string().contains(flag), "{refused}");
             assert!(settings(&[flag, "1"]) != settings(&[]), "{flag} 1 is set");
+        }
+    }
+
+    /// The settings file and the flags take the same numbers: their least and their
+    /// ranges are the settings crate's.
+    #[test]
+    fn the_file_and_the_flags_refuse_the_same_numbers() {
+        for (key, flag, refused, taken) in [
+            ("max_clients", "--max-clients", "0", "1"),
+            ("max_clients_per_host", "--max-clients-per-host", "0", "1"),
+            ("max_bytes_per_host", "--max-bytes-per-host", "999", "1000"),
+            ("client_timeout", "--client-timeout", "0.09", "0.1"),
+            ("client_timeout", "--client-timeout", "86401", "86400"),
+            ("max_request_rate", "--max-request-rate", "0.5", "1"),
+            ("vmc_rate", "--vmc-rate", "1001", "1000"),
+        ] {
+            for (value, ok) in [(refused, false), (taken, true)] {
+                let file = OutputSettings::default().with(&format!("{key}={value}"));
+                let parsed = Serve::try_parse_from(["serve", flag, value]);
+                assert_eq!(file.is_ok(), ok, "{key} = {value}");
+                assert_eq!(parsed.is_ok(), ok, "{flag} {value}");
+            }
         }
     }
 

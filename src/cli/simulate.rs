@@ -12,9 +12,6 @@ use shapewrap::BodyPart;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// The simulated tapes' serial line, unless `--no-pacing`.
-const PACED_BAUD: u32 = 115_200;
-
 #[derive(Args)]
 pub struct SimulateArgs {
     /// The motion to play.
@@ -28,10 +25,10 @@ pub struct SimulateArgs {
     parts: Vec<BodyPart>,
     /// Gaussian noise on every count (standard deviation, counts).
     // a count is about 1e-4 rad
-    #[arg(long, default_value_t = 0.0, value_parser = Ranged::new(0.0, 1000.0, "counts").map(|v| v as f32), allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().noise_counts, value_parser = Ranged::new(0.0, 1000.0, "counts").map(|v| v as f32), allow_negative_numbers = true)]
     noise: f32,
     /// Probability that a response carries a burst of garbage bytes.
-    #[arg(long, default_value_t = 0.0, value_parser = Ranged::new(0.0, 1.0, "as a probability"), allow_negative_numbers = true)]
+    #[arg(long, default_value_t = SimConfig::default().garbage, value_parser = Ranged::new(0.0, 1.0, "as a probability"), allow_negative_numbers = true)]
     garbage: f64,
     /// Answer as fast as possible instead of at 115200 baud.
     #[arg(long)]
@@ -49,7 +46,7 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
     /// Chooses the simulated suit's fit and calibration.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = SimConfig::default().seed)]
     seed: u64,
     /// Stop after this many seconds (default: run until interrupted).
     #[arg(long, value_parser = SECONDS, allow_negative_numbers = true)]
@@ -64,14 +61,16 @@ struct TriggerTimer {
 }
 
 pub fn run(args: SimulateArgs) -> Result<()> {
+    let defaults = SimConfig::default();
     let mut config = SimConfig {
         subject: load_subject(args.subject.as_deref())?,
         seed: args.seed,
         motion: args.motion,
         noise_counts: args.noise,
         garbage: args.garbage,
-        pace_baud: (!args.no_pacing).then_some(PACED_BAUD),
-        ..SimConfig::default()
+        // a real tape's serial line, unless `--no-pacing`
+        pace_baud: defaults.pace_baud.filter(|_| !args.no_pacing),
+        ..defaults
     };
     if !args.parts.is_empty() {
         config.parts = args.parts;

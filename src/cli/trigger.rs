@@ -54,10 +54,11 @@ pub struct TriggerArgs {
     capture: CaptureArgs,
 }
 
-/// `--stop-after-samples`: a count, refused at 0 (a take of no samples).
+/// `--stop-after-samples`: a count, refused below the settings file's least (0: a take
+/// of no samples).
 fn samples(text: &str) -> Result<u64, String> {
     match text.parse::<u64>() {
-        Ok(0) => Err("0 would record nothing".to_owned()),
+        Ok(n) if n < settings::MIN_STOP_AFTER_SAMPLES => Err(format!("{n} would record nothing")),
         Ok(samples) => Ok(samples),
         Err(e) => Err(e.to_string()),
     }
@@ -205,6 +206,29 @@ mod tests {
             help.contains("appending, BASE [default: takes/take]"),
             "{help}"
         );
+    }
+
+    /// The settings file and the flags take the same stop rules: their least and their
+    /// ranges are the settings crate's.
+    #[test]
+    fn the_file_and_the_flags_refuse_the_same_stop_rules() {
+        for (key, flag, refused, taken) in [
+            ("stop_after_samples", "--stop-after-samples", "0", "1"),
+            (
+                "stop_after_seconds",
+                "--stop-after-seconds",
+                "0.001",
+                "0.01",
+            ),
+            ("stop_after_seconds", "--stop-after-seconds", "1e7", "1e6"),
+        ] {
+            for (value, ok) in [(refused, false), (taken, true)] {
+                let file = OutputSettings::default().with(&format!("trigger.{key}={value}"));
+                let parsed = Trigger::try_parse_from(["trigger", "--tape-trigger", flag, value]);
+                assert_eq!(file.is_ok(), ok, "trigger.{key} = {value}");
+                assert_eq!(parsed.is_ok(), ok, "{flag} {value}");
+            }
+        }
     }
 
     #[test]

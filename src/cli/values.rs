@@ -21,8 +21,15 @@ const MAX_SECONDS: f64 = 1.0e6;
 /// A duration in seconds: `--seconds`, `--until`.
 pub const SECONDS: Ranged = Ranged::new(0.0, MAX_SECONDS, "s");
 
-/// A poll or sample rate: `--rate`, `--vmc-rate`, `listen --per-sample`.
-pub const RATE: Ranged = Ranged::new(1.0, 1000.0, "Hz");
+/// A poll or sample rate: `--rate`, `listen --per-sample`; the rates a take may be
+/// recorded at, which its file is checked against when it is opened.
+pub const RATE: Ranged = Ranged::of(takes::take::RATE_HZ, "Hz");
+
+/// Interpolation sub-steps per region: `--interval`, as a take's file may have them.
+pub fn interval() -> clap::builder::RangedI64ValueParser<u32> {
+    let range = takes::take::INTERVAL;
+    clap::value_parser!(u32).range(i64::from(*range.start())..=i64::from(*range.end()))
+}
 
 /// A number refused unless it is finite and within `min..=max` (of `unit`); the
 /// message names the range. Finite and in range, it converts to a `Duration` (in
@@ -197,10 +204,7 @@ pub fn port(text: &str) -> Result<PortConfig, String> {
     if path.is_empty() {
         return Err(format!("no path for {part}"));
     }
-    Ok(PortConfig {
-        part,
-        path: path.into(),
-    })
+    Ok(PortConfig::new(part, path))
 }
 
 /// `--window-size WIDTHxHEIGHT`, each 64 to 16384 pixels.

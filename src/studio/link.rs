@@ -384,8 +384,12 @@ mod tests {
                 "output server: dropped 127.0.0.1:9000: port unreachable",
             ),
             (
-                StudioNotice::Export(ExportNotice::Failed("cannot create a.bvh".into())),
-                "cannot create a.bvh",
+                StudioNotice::Export(ExportNotice::Failed(export::ExportFailure {
+                    path: "a.bvh".into(),
+                    stage: export::ExportStage::Create,
+                    why: "Permission denied".into(),
+                })),
+                "cannot create a.bvh: Permission denied",
             ),
             (
                 StudioNotice::TakeExport(TakeExportNotice::Exported {
@@ -413,7 +417,7 @@ mod tests {
         assert_ne!(other.take_dir(), Some(take));
         let exported = StudioNotice::TakeExport(TakeExportNotice::Failed {
             take: take.into(),
-            why: "disk full".into(),
+            why: capture::triggered_export::TakeExportFailure::Other("disk full".into()),
         });
         assert_eq!(exported.take_dir(), Some(take));
         assert_eq!(StudioNotice::Take(TakeNotice::Closed).take_dir(), None);

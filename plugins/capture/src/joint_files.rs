@@ -1,11 +1,11 @@
 //! Joint-data files: which to write ([`JointFiles`], each [`Format`] to a path, or
 //! [`AutoExport`], the formats to write into each closed take's folder), opening them,
-//! and completing them.
+//! and completing them; what failed is a [`FilesError`] of [`ExportFailure`]s.
 
-use anyhow::{bail, Result};
-use export::{BoxedWriter, Delimiter, Format, JointRecording, WriterOptions};
+use export::{BoxedWriter, Delimiter, ExportFailure, Format, JointRecording, WriterOptions};
 use shapewrap::{BodyModel, BodyPart};
 use std::collections::BTreeMap;
+use std::fmt;
 use std::path::{Path, PathBuf};
 
 /// The joint-data files a user asked for (the Output Settings' format boxes, or the
@@ -48,6 +48,49 @@ impl AutoExport {
 /// An open joint-data file.
 pub type OpenWriter = (BoxedWriter, PathBuf);
 
+/// Why a set of joint-data files failed, each file with its [`ExportFailure`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum FilesError {
+    /// These files could not be created (a live capture: any; an export: all).
+    Open(Vec<ExportFailure>),
+    /// These files failed; those in `complete` were completed all the same.
+    Finish {
+        failures: Vec<ExportFailure>,
+        complete: Vec<PathBuf>,
+    },
+}
+
+impl FilesError {
+    /// Every file that failed.
+    pub fn failures(&self) -> &[ExportFailure] {
+        match self {
+            FilesError::Open(failures) | FilesError::Finish { failures, .. } => failures,
+        }
+    }
+}
+
+/// A line per file that failed, then (completing) the files completed all the same.
+impl fmt::Display for FilesError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (k, failure) in self.failures().iter().enumerate() {
+            if k > 0 {
+                f.write_str("\n")?;
+            }
+            write!(f, "{failure}")?;
+        }
+        let FilesError::Finish { complete, .. } = self else {
+            return Ok(());
+        };
+        if complete.is_empty() {
+            return f.write_str("\nno file was completed");
+        }
+        let complete: Vec<String> = complete.iter().map(|p| p.display().to_string()).collect();
+        write!(f, "\ncompleted all the same: {}", complete.join(", "))
+    }
+}
+
+impl std::error::Error for FilesError {}
+
 impl JointFiles {
     /// The files of `files` that are given (`None`: not asked for).
     pub fn new(
@@ -80,10 +123,10 @@ impl JointFiles {
         model: &BodyModel,
         parts: &[BodyPart],
         rate_hz: f64,
-    ) -> Result<Vec<OpenWriter>> {
+    ) -> Result<Vec<OpenWriter>, FilesError> {
         let (writers, failures) = self.open_each(model, parts, rate_hz);
         if !failures.is_empty() {
-            bail!("{}", reasons(failures));
+            return Err(FilesError::Open(failures));
         }
         Ok(writers)
     }
@@ -95,7 +138,7 @@ impl JointFiles {
         model: &BodyModel,
         parts: &[BodyPart],
         rate_hz: f64,
-    ) -> Result<JointRecording> {
+    ) -> Result<JointRecording, FilesError> {
         let mut recording = JointRecording::new(rate_hz);
         for (writer, path) in self.open(model, parts, rate_hz)? {
             recording.add(writer, path);
@@ -110,7 +153,7 @@ impl JointFiles {
         model: &BodyModel,
         parts: &[BodyPart],
         rate_hz: f64,
-    ) -> (Vec<OpenWriter>, Vec<(PathBuf, String)>) {
+    ) -> (Vec<OpenWriter>, Vec<ExportFailure>) {
         let options = WriterOptions {
             model,
             parts,
@@ -124,7 +167,7 @@ impl JointFiles {
             match format.open(path, &options) {
                 Ok(writer) => writers.push((writer, path.clone())),
                 // the cause after the file: "cannot create x.bvh: Permission denied"
-                Err(e) => failures.push((path.clone(), format!("{:#}", anyhow::Error::new(e)))),
+                Err(e) => failures.push(ExportFailure::from(e)),
             }
         }
         (writers, failures)
@@ -138,49 +181,33 @@ impl JointFiles {
         model: &BodyModel,
         parts: &[BodyPart],
         rate_hz: f64,
-    ) -> Result<JointRecording> {
+    ) -> Result<JointRecording, FilesError> {
         let (writers, failures) = self.open_each(model, parts, rate_hz);
         if writers.is_empty() && !failures.is_empty() {
-            bail!("{}", reasons(failures));
+            return Err(FilesError::Open(failures));
         }
         let mut recording = JointRecording::new(rate_hz);
         for (writer, path) in writers {
             recording.add(writer, path);
         }
-        for (path, why) in failures {
-            recording.add_failed(path, why);
+        for failure in failures {
+            recording.add_failed(failure);
         }
         Ok(recording)
     }
 }
 
-/// Each failure's why, a line each.
-fn reasons(failures: Vec<(PathBuf, String)>) -> String {
-    let why: Vec<String> = failures.into_iter().map(|(_, why)| why).collect();
-    why.join("\n")
-}
-
 /// Completes the files; fails if any file failed, naming each with why, and the files
 /// that were completed all the same.
-pub(crate) fn finish(recording: &mut JointRecording) -> Result<()> {
+pub(crate) fn finish(recording: &mut JointRecording) -> Result<(), FilesError> {
     let finished = recording.finish();
     if finished.failures.is_empty() {
         return Ok(());
     }
-    let complete: Vec<String> = finished
-        .complete
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect();
-    bail!(
-        "{}\n{}",
-        finished.failures.join("\n"),
-        if complete.is_empty() {
-            "no file was completed".to_string()
-        } else {
-            format!("completed all the same: {}", complete.join(", "))
-        }
-    );
+    Err(FilesError::Finish {
+        failures: finished.failures,
+        complete: finished.complete,
+    })
 }
 
 #[cfg(test)]
@@ -210,6 +237,70 @@ mod tests {
         );
         assert!(files.toes);
         assert_eq!(files.delimiter, Delimiter::Comma);
+    }
+
+    fn denied(path: &str) -> ExportFailure {
+        ExportFailure {
+            path: path.into(),
+            stage: export::ExportStage::Create,
+            why: "Permission denied".into(),
+        }
+    }
+
+    /// The lines people read, as they were before failures were data.
+    #[test]
+    fn the_files_errors_read_as_before() {
+        let open = FilesError::Open(vec![denied("a.bvh"), denied("b.c3d")]);
+        assert_eq!(
+            open.to_string(),
+            "cannot create a.bvh: Permission denied\ncannot create b.c3d: Permission denied"
+        );
+        let none = FilesError::Finish {
+            failures: vec![denied("a.bvh")],
+            complete: vec![],
+        };
+        assert_eq!(
+            none.to_string(),
+            "cannot create a.bvh: Permission denied\nno file was completed"
+        );
+        let some = FilesError::Finish {
+            failures: vec![denied("a.bvh")],
+            complete: vec!["b.txt".into(), "c.c3d".into()],
+        };
+        assert_eq!(
+            some.to_string(),
+            "cannot create a.bvh: Permission denied\ncompleted all the same: b.txt, c.c3d"
+        );
+    }
+
+    #[test]
+    fn a_file_that_cannot_be_created_is_a_failure_of_its_own() {
+        let files = JointFiles::new(
+            [
+                (Format::Bvh, Some(PathBuf::from("/nonexistent-dir/a.bvh"))),
+                (Format::Gpo, Some(PathBuf::from("/nonexistent-dir/a.txt"))),
+            ],
+            false,
+            Delimiter::Space,
+        );
+        let model = BodyModel::new(shapewrap::Subject::default(), 5);
+        let Err(e) = files.recording(&model, &BodyPart::ALL, 100.0) else {
+            panic!("created");
+        };
+        let FilesError::Open(failures) = &e else {
+            panic!("{e:?}");
+        };
+        let paths: Vec<&Path> = failures.iter().map(|f| f.path.as_path()).collect();
+        assert_eq!(
+            paths,
+            [
+                Path::new("/nonexistent-dir/a.bvh"),
+                Path::new("/nonexistent-dir/a.txt")
+            ]
+        );
+        assert!(failures
+            .iter()
+            .all(|f| f.stage == export::ExportStage::Create));
     }
 
     #[test]

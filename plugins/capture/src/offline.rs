@@ -19,7 +19,7 @@ use std::time::Duration;
 use stream::StreamPlugin;
 use takes::{Take, TakeCommand, TakeNotice, Takes};
 
-pub use crate::joint_files::{AutoExport, JointFiles, OpenWriter};
+pub use crate::joint_files::{AutoExport, FilesError, JointFiles, OpenWriter};
 
 /// What to export and where.
 #[derive(Clone, Debug)]

@@ -5,7 +5,7 @@
 //! [`TakeExportNotice`]; at exit every queued take is waited for.
 
 use crate::export_queue::ExportQueue;
-use crate::joint_files::AutoExport;
+use crate::joint_files::{AutoExport, FilesError};
 use bevy::prelude::*;
 use std::fmt;
 use std::path::PathBuf;
@@ -33,7 +33,37 @@ pub enum TakeExportNotice {
     /// Its joint data is written: this many samples.
     Exported { take: PathBuf, samples: u64 },
     /// It could not be queued or written: why.
-    Failed { take: PathBuf, why: String },
+    Failed {
+        take: PathBuf,
+        why: TakeExportFailure,
+    },
+}
+
+/// Why a closed take's joint data was not written.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TakeExportFailure {
+    /// Its files failed, each with its stage and error.
+    Files(FilesError),
+    /// It could not be queued, read or replayed: the error, with its causes.
+    Other(String),
+}
+
+impl From<anyhow::Error> for TakeExportFailure {
+    fn from(e: anyhow::Error) -> Self {
+        match e.downcast::<FilesError>() {
+            Ok(files) => TakeExportFailure::Files(files),
+            Err(e) => TakeExportFailure::Other(format!("{e:#}")),
+        }
+    }
+}
+
+impl fmt::Display for TakeExportFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TakeExportFailure::Files(e) => e.fmt(f),
+            TakeExportFailure::Other(why) => f.write_str(why),
+        }
+    }
 }
 
 impl fmt::Display for TakeExportNotice {
@@ -64,7 +94,7 @@ pub(crate) fn export_closed_takes(
         if let Err(e) = queue.push(take, files) {
             notices.write(TakeExportNotice::Failed {
                 take: take.clone(),
-                why: format!("{e:#}"),
+                why: e.into(),
             });
         }
     }
@@ -78,7 +108,7 @@ pub(crate) fn export_closed_takes(
         Ok(samples) => TakeExportNotice::Exported { take, samples },
         Err(e) => TakeExportNotice::Failed {
             take,
-            why: format!("{e:#}"),
+            why: e.into(),
         },
     }));
 }
@@ -86,6 +116,16 @@ pub(crate) fn export_closed_takes(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use export::{ExportFailure, ExportStage};
+
+    fn denied() -> FilesError {
+        FilesError::Open(vec![ExportFailure {
+            path: "takes/take3/take3.bvh".into(),
+            stage: ExportStage::Create,
+            why: "Permission denied".into(),
+        }])
+    }
 
     #[test]
     fn the_notices_read_as_before() {
@@ -100,11 +140,35 @@ mod tests {
         );
         assert_eq!(
             TakeExportNotice::Failed {
-                take,
-                why: "cannot create takes/take3/take3.bvh: Permission denied".into()
+                take: take.clone(),
+                why: TakeExportFailure::Files(denied())
             }
             .to_string(),
             "joint data of takes/take3: cannot create takes/take3/take3.bvh: Permission denied"
+        );
+        assert_eq!(
+            TakeExportNotice::Failed {
+                take,
+                why: TakeExportFailure::Other("takes/take3: could not be opened".into())
+            }
+            .to_string(),
+            "joint data of takes/take3: takes/take3: could not be opened"
+        );
+    }
+
+    /// The export's files' failures come through its `anyhow` error as data; anything
+    /// else as its text, causes and all.
+    #[test]
+    fn a_files_error_stays_data() {
+        let files: anyhow::Error = denied().into();
+        assert_eq!(
+            TakeExportFailure::from(files),
+            TakeExportFailure::Files(denied())
+        );
+        let other = anyhow::anyhow!("no frames").context("takes/take3");
+        assert_eq!(
+            TakeExportFailure::from(other),
+            TakeExportFailure::Other("takes/take3: no frames".into())
         );
     }
 }

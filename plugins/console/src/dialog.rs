@@ -159,7 +159,8 @@ fn triggered_output_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         "Stop collecting data after",
         "samples",
         1000,
-        0..=u64::MAX,
+        // as the file and `trigger --stop-after-samples` take it
+        settings::MIN_STOP_AFTER_SAMPLES..=u64::MAX,
     );
     changed |= optional_number(
         ui,
@@ -209,7 +210,7 @@ fn server_limits_form(ui: &mut Ui, s: &mut OutputSettings) -> bool {
         "Clients per host at most",
         "",
         stream::server::DEFAULT_CLIENTS_PER_HOST,
-        1..=usize::MAX,
+        settings::MIN_CLIENTS..=usize::MAX,
     );
     changed |= optional_number(
         ui,

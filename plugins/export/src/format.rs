@@ -1,8 +1,9 @@
 //! [`Format`]: the one list of joint-data formats, and everything that differs between
 //! them outside their writers: the name the command line takes, the file a take's folder
 //! gets, the label people read, whether the output server can send it, and opening its
-//! writer. A new format is a variant here (and its writer module); the command line
-//! (its flags and their help), the Output Settings (their boxes and their file's
+//! writer. A new format is a variant here (with its writer module, and its arm of
+//! `capture::outputs::after_trigger_export`, the triggered takes' boxes); the command
+//! line (its flags and their help), the Output Settings (their boxes and their file's
 //! keys), the capture's files, the studio's list of takes and the output server
 //! follow from this table.
 

@@ -15,11 +15,13 @@
 //! 3. **Recording.** [`ExportPlugin`] appends the latest pose to every open file of the
 //!    [`JointRecording`] once per sample period ([`SampleClock`]), after the suit's
 //!    solve, and completes the files when the app exits, telling what they came to
-//!    ([`ExportNotice`]; [`record`]).
+//!    ([`ExportNotice`]; [`record`]). A file that fails is an [`ExportFailure`]: the
+//!    file, the [`ExportStage`] it failed at, and the error.
 
 pub mod angles;
 pub mod bvh;
 pub mod c3d;
+pub mod failure;
 pub mod format;
 pub mod gpo;
 pub mod mobu;
@@ -31,6 +33,7 @@ pub mod writer;
 
 pub use bvh::{BvhSkeleton, BvhWriter};
 pub use c3d::{C3dError, C3dWriter};
+pub use failure::{ExportFailure, ExportStage};
 pub use format::{BoxedWriter, Format, OpenError, WriterOptions};
 pub use gpo::{GpoLayout, GpoWriter};
 pub use mobu::{MobuLayout, MobuWriter};

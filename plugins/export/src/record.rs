@@ -11,11 +11,12 @@
 //! One file failing (a full disk, a C3D past its frame limit) does not stop the others:
 //! it is finished at once (so what it did write stays readable) and set aside with its
 //! error, the rest are written and completed, and [`JointRecording::finish`] reports
-//! every failure.
+//! every failure ([`ExportFailure`]: the file, the stage, the error).
 //!
 //! What completing the files came to is told as [`ExportNotice`]s, for the app to show
 //! (the capture prints them).
 
+use crate::failure::{ExportFailure, ExportStage};
 use crate::writer::PoseWriter;
 use bevy_app::{App, AppExit, Last, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;
@@ -29,8 +30,8 @@ use std::time::{Duration, Instant};
 pub enum ExportNotice {
     /// A file completed with this many samples.
     Recorded { samples: u64, path: PathBuf },
-    /// A file failed (or could not be finished): which, and why.
-    Failed(String),
+    /// A file failed (or could not be finished): which, where, and why.
+    Failed(ExportFailure),
 }
 
 impl fmt::Display for ExportNotice {
@@ -39,7 +40,7 @@ impl fmt::Display for ExportNotice {
             ExportNotice::Recorded { samples, path } => {
                 write!(f, "recorded {samples} samples to {}", path.display())
             }
-            ExportNotice::Failed(why) => f.write_str(why),
+            ExportNotice::Failed(failure) => failure.fmt(f),
         }
     }
 }
@@ -56,7 +57,7 @@ pub enum ExportSystems {
 struct RecordedFile {
     writer: Option<Box<dyn PoseWriter + Send + Sync>>,
     path: PathBuf,
-    failure: Option<String>,
+    failure: Option<ExportFailure>,
 }
 
 /// The joint-data files being written, and whether recording is on.
@@ -74,8 +75,8 @@ pub struct JointRecording {
 pub struct Finished {
     /// The files written whole.
     pub complete: Vec<PathBuf>,
-    /// One line per file that failed, naming it and why.
-    pub failures: Vec<String>,
+    /// Each file that failed, and why.
+    pub failures: Vec<ExportFailure>,
 }
 
 /// One sample per period on the data clock (frame arrival times), whatever the update
@@ -154,11 +155,11 @@ impl JointRecording {
 
     /// A file that could not be opened: the others are written, and
     /// [`finish`](Self::finish) reports this one with them.
-    pub fn add_failed(&mut self, path: PathBuf, why: String) {
+    pub fn add_failed(&mut self, failure: ExportFailure) {
         self.files.push(RecordedFile {
             writer: None,
-            path,
-            failure: Some(why),
+            path: failure.path.clone(),
+            failure: Some(failure),
         });
     }
 
@@ -179,9 +180,9 @@ impl JointRecording {
         self.samples
     }
 
-    /// Why files failed so far, one line each.
-    pub fn failures(&self) -> impl Iterator<Item = &str> {
-        self.files.iter().filter_map(|f| f.failure.as_deref())
+    /// The files that failed so far, and why.
+    pub fn failures(&self) -> impl Iterator<Item = &ExportFailure> {
+        self.files.iter().filter_map(|f| f.failure.as_ref())
     }
 
     /// Appends one sample at `time_ms` to every file still being written; a file whose
@@ -195,19 +196,19 @@ impl JointRecording {
             match writer.write_pose(pose, time_ms) {
                 Ok(()) => written = true,
                 Err(e) => {
-                    let mut why = format!(
-                        "cannot write {} (after {} samples): {e}",
-                        file.path.display(),
-                        self.samples
-                    );
                     // what it did write stays readable: a BVH or C3D gets its frame count
-                    if let Some(mut writer) = file.writer.take() {
-                        match writer.finish() {
-                            Ok(()) => why += "; the samples before it are complete in the file",
-                            Err(e) => why += &format!("; nor could it be finished: {e}"),
-                        }
-                    }
-                    file.failure = Some(why);
+                    let finished = match file.writer.take() {
+                        Some(mut writer) => writer.finish().map_err(|e| e.to_string()),
+                        None => Ok(()),
+                    };
+                    file.failure = Some(ExportFailure {
+                        path: file.path.clone(),
+                        stage: ExportStage::Write {
+                            after_samples: self.samples,
+                            finished,
+                        },
+                        why: e.to_string(),
+                    });
                 }
             }
         }
@@ -234,9 +235,11 @@ impl JointRecording {
             let Some(mut writer) = writer else { continue };
             match writer.finish() {
                 Ok(()) => finished.complete.push(path),
-                Err(e) => finished
-                    .failures
-                    .push(format!("cannot finish {}: {e}", path.display())),
+                Err(e) => finished.failures.push(ExportFailure {
+                    path,
+                    stage: ExportStage::Finish,
+                    why: e.to_string(),
+                }),
             }
         }
         finished
@@ -330,10 +333,12 @@ mod tests {
             .add_plugins(ExportPlugin);
         let mut recording = JointRecording::new(100.0);
         recording.add(Box::new(Counter(Arc::default())), "a.txt".into());
-        recording.add_failed(
-            "/readonly/b.bvh".into(),
-            "cannot create /readonly/b.bvh".into(),
-        );
+        let denied = ExportFailure {
+            path: "/readonly/b.bvh".into(),
+            stage: ExportStage::Create,
+            why: "Permission denied".into(),
+        };
+        recording.add_failed(denied.clone());
         app.insert_resource(recording);
         app.update();
         let told = |app: &mut App| -> Vec<ExportNotice> {
@@ -353,12 +358,15 @@ mod tests {
                     samples: 0,
                     path: "a.txt".into()
                 },
-                ExportNotice::Failed("cannot create /readonly/b.bvh".into()),
+                ExportNotice::Failed(denied),
             ]
         );
         // the words printed before notices were
         assert_eq!(notices[0].to_string(), "recorded 0 samples to a.txt");
-        assert_eq!(notices[1].to_string(), "cannot create /readonly/b.bvh");
+        assert_eq!(
+            notices[1].to_string(),
+            "cannot create /readonly/b.bvh: Permission denied"
+        );
     }
 
     #[test]
@@ -465,10 +473,11 @@ mod tests {
             }),
             "/gone/c.c3d".into(),
         );
-        recording.add_failed(
-            "/readonly/d.txt".into(),
-            "cannot create /readonly/d.txt".into(),
-        );
+        recording.add_failed(ExportFailure {
+            path: "/readonly/d.txt".into(),
+            stage: ExportStage::Create,
+            why: "Permission denied".into(),
+        });
         recording.start();
         let pose = BodyPose::homing(&shapewrap::BodyModel::default());
         let base = Instant::now();
@@ -477,29 +486,42 @@ mod tests {
         }
         assert_eq!(count.load(Ordering::Relaxed), 20, "the others go on");
         assert_eq!(recording.samples(), 20);
-        let failures: Vec<&str> = recording.failures().collect();
+        let failures: Vec<&ExportFailure> = recording.failures().collect();
         assert_eq!(failures.len(), 2, "{failures:?}");
         // the file that failed is finished at once, so its five samples stay readable
         // (a BVH's or C3D's frame count written), not left with a header saying 0
         assert!(failing_finished.load(Ordering::Relaxed));
         let finished = recording.finish();
         assert_eq!(finished.complete, [PathBuf::from("b.txt")]);
-        let failures = finished.failures.join("\n");
-        assert_eq!(finished.failures.len(), 3, "{failures}");
-        assert!(
-            failures.contains(
-                "cannot write /full/a.bvh (after 5 samples): no space left on the test's \
-                 device; the samples before it are complete in the file"
-            ),
-            "{failures}"
+        let failure = |path: &str, stage, why: &str| ExportFailure {
+            path: path.into(),
+            stage,
+            why: why.into(),
+        };
+        assert_eq!(
+            finished.failures,
+            [
+                failure(
+                    "/full/a.bvh",
+                    ExportStage::Write {
+                        after_samples: 5,
+                        finished: Ok(())
+                    },
+                    "no space left on the test's device"
+                ),
+                failure(
+                    "/gone/c.c3d",
+                    ExportStage::Finish,
+                    "the test's device went away"
+                ),
+                failure("/readonly/d.txt", ExportStage::Create, "Permission denied"),
+            ]
         );
-        assert!(
-            failures.contains("cannot finish /gone/c.c3d: the test's device went away"),
-            "{failures}"
-        );
-        assert!(
-            failures.contains("cannot create /readonly/d.txt"),
-            "{failures}"
+        // the line people read, as before failures were data
+        assert_eq!(
+            finished.failures[0].to_string(),
+            "cannot write /full/a.bvh (after 5 samples): no space left on the test's \
+             device; the samples before it are complete in the file"
         );
     }
 }

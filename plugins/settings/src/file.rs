@@ -2,7 +2,9 @@
 //! not at all, and changing one option by name (`shapestudio settings KEY=VALUE`).
 
 use crate::model::OutputSettings;
-use crate::validate::{MIN_BYTES_PER_HOST, STOP_AFTER_SECONDS};
+use crate::validate::{
+    MIN_BYTES_PER_HOST, MIN_CLIENTS, MIN_STOP_AFTER_SAMPLES, STOP_AFTER_SECONDS,
+};
 use anyhow::{bail, Context, Result};
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
@@ -94,10 +96,10 @@ impl OutputSettings {
     pub(crate) fn every_field() -> Self {
         let mut all = Self::default();
         all.trigger.port = Some(PathBuf::new());
-        all.trigger.stop_after_samples = Some(0);
+        all.trigger.stop_after_samples = Some(MIN_STOP_AFTER_SAMPLES);
         all.trigger.stop_after_seconds = Some(*STOP_AFTER_SECONDS.start());
         all.remote_trigger_from = Some(takes::remote::AllowedSources::loopback());
-        all.max_clients_per_host = Some(1);
+        all.max_clients_per_host = Some(MIN_CLIENTS);
         all.max_bytes_per_host = Some(MIN_BYTES_PER_HOST);
         all.stream_format = Some(export::Format::Gpo);
         all.vmc = Some(SocketAddr::from((
@@ -221,5 +223,49 @@ mod tests {
             .with("vmc=\"127.0.0.1:39539\"")
             .unwrap();
         assert_eq!(vmc.vmc, Some("127.0.0.1:39539".parse().unwrap()));
+    }
+
+    /// The counts the command line refuses (`serve --max-clients 0`,
+    /// `trigger --stop-after-samples 0`) the file refuses too, naming the key.
+    #[test]
+    fn counts_below_their_least_are_refused() {
+        for (text, says) in [
+            (
+                "max_clients = 0\n",
+                "max_clients = 0 would refuse every client (at least 1)",
+            ),
+            (
+                "max_clients_per_host = 0\n",
+                "max_clients_per_host = 0 would refuse every client (at least 1)",
+            ),
+            (
+                "[trigger]\nstop_after_samples = 0\n",
+                "stop_after_samples = 0 would record nothing (at least 1)",
+            ),
+        ] {
+            let error = toml::from_str::<OutputSettings>(text).unwrap_err();
+            assert!(error.to_string().contains(says), "{text}: {error}");
+        }
+        for (assignment, says) in [
+            ("max_clients=0", "max_clients = 0"),
+            ("trigger.stop_after_samples=0", "stop_after_samples = 0"),
+        ] {
+            let error = OutputSettings::default().with(assignment).unwrap_err();
+            assert!(
+                format!("{error:#}").contains(says),
+                "{assignment}: {error:#}"
+            );
+        }
+        // the least is taken
+        let least = OutputSettings::default()
+            .with("max_clients=1")
+            .unwrap()
+            .with("trigger.stop_after_samples=1")
+            .unwrap();
+        assert_eq!(least.max_clients, MIN_CLIENTS);
+        assert_eq!(
+            least.trigger.stop_after_samples,
+            Some(MIN_STOP_AFTER_SAMPLES)
+        );
     }
 }

@@ -12,9 +12,10 @@
 //!    line's: `serve` and `trigger` start from [`OutputSettings::default`] and each flag
 //!    given sets its field.
 //! 2. **Validation.** Every number is checked as the file is read, in the ranges the
-//!    command line takes too ([`STOP_AFTER_SECONDS`], [`CLIENT_TIMEOUT_SECONDS`],
-//!    [`REQUEST_RATE`], [`VMC_RATE`], [`MIN_BYTES_PER_HOST`]); formats go by their
-//!    command-line names, and only a streamed one may be the server's.
+//!    command line takes too ([`STOP_AFTER_SECONDS`], [`MIN_STOP_AFTER_SAMPLES`],
+//!    [`CLIENT_TIMEOUT_SECONDS`], [`REQUEST_RATE`], [`VMC_RATE`], [`MIN_CLIENTS`],
+//!    [`MIN_BYTES_PER_HOST`]); formats go by their command-line names, and only a
+//!    streamed one may be the server's.
 //! 3. **The file's keys.** Each field by its name, each format box by its
 //!    [`Format::settings_key`] (`bvh = true`), laid out as they always were
 //!    (`file_keys`).
@@ -31,5 +32,6 @@ mod validate;
 pub use export::{Delimiter, Format};
 pub use model::{OutputSettings, TriggeredOutput};
 pub use validate::{
-    CLIENT_TIMEOUT_SECONDS, MIN_BYTES_PER_HOST, REQUEST_RATE, STOP_AFTER_SECONDS, VMC_RATE,
+    CLIENT_TIMEOUT_SECONDS, MIN_BYTES_PER_HOST, MIN_CLIENTS, MIN_STOP_AFTER_SAMPLES, REQUEST_RATE,
+    STOP_AFTER_SECONDS, VMC_RATE,
 };

@@ -31,6 +31,7 @@ pub struct OutputSettings {
     /// `serve --allow-forwarding`).
     pub allow_forwarding: bool,
     /// Continuous clients at most (`serve --max-clients`).
+    #[serde(deserialize_with = "validate::max_clients")]
     pub max_clients: usize,
     /// Continuous clients one target IP address may have; none: 4 bound off loopback,
     /// no cap on loopback.
@@ -88,7 +89,9 @@ pub struct TriggeredOutput {
     /// The tapes' external-trigger input triggers too (`trigger --tape-trigger`); with
     /// no trigger port it is the only trigger, checked or not.
     pub tape_trigger: bool,
-    /// "Stop collecting data after N samples".
+    /// "Stop collecting data after N samples" (at least
+    /// [`MIN_STOP_AFTER_SAMPLES`](crate::MIN_STOP_AFTER_SAMPLES)).
+    #[serde(deserialize_with = "validate::stop_after_samples")]
     pub stop_after_samples: Option<u64>,
     /// "Stop collecting data after time limit" (seconds, in
     /// [`STOP_AFTER_SECONDS`](crate::STOP_AFTER_SECONDS)).

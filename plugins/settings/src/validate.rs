@@ -1,6 +1,8 @@
-//! What the settings file may hold: the ranges of its numbers (the command line's flags
-//! take the same), checked as the file is read, so that loaded settings always make a
-//! working capture; and the formats by their command-line names.
+//! What the settings file may hold: the ranges of its numbers, checked as the file is
+//! read, so that loaded settings always make a working capture; and the formats by
+//! their command-line names. The ranges are the consts here, which the command line's
+//! parsers (and the dialog's fields) take too, so that the file and the flags refuse
+//! the same values.
 
 use export::Format;
 use serde::{Deserialize, Deserializer};
@@ -22,6 +24,14 @@ pub const VMC_RATE: RangeInclusive<f64> = 1.0..=1000.0;
 
 /// The least a byte cap per host may be, as the CLI's `--max-bytes-per-host` takes it.
 pub const MIN_BYTES_PER_HOST: u64 = 1_000;
+
+/// The least `max_clients` and `max_clients_per_host` may be, as the CLI's
+/// `--max-clients` and `--max-clients-per-host` take them: 0 would refuse every client.
+pub const MIN_CLIENTS: usize = 1;
+
+/// The least a triggered take's sample limit may be, as the CLI's
+/// `--stop-after-samples` takes it: a take of no samples records nothing.
+pub const MIN_STOP_AFTER_SAMPLES: u64 = 1;
 
 fn in_range<E: serde::de::Error>(
     key: &str,
@@ -68,11 +78,31 @@ pub(crate) fn vmc_rate<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error>
     in_range("vmc_rate", f64::deserialize(d)?, &VMC_RATE, "Hz")
 }
 
+/// `key = n` clients, refused below [`MIN_CLIENTS`].
+fn clients<E: serde::de::Error>(key: &str, n: usize) -> Result<usize, E> {
+    if n < MIN_CLIENTS {
+        return Err(E::custom(format!(
+            "{key} = {n} would refuse every client (at least {MIN_CLIENTS})"
+        )));
+    }
+    Ok(n)
+}
+
+pub(crate) fn max_clients<'de, D: Deserializer<'de>>(d: D) -> Result<usize, D::Error> {
+    clients("max_clients", usize::deserialize(d)?)
+}
+
 pub(crate) fn clients_per_host<'de, D: Deserializer<'de>>(d: D) -> Result<Option<usize>, D::Error> {
-    match Option::<usize>::deserialize(d)? {
-        Some(0) => Err(serde::de::Error::custom(
-            "max_clients_per_host = 0 would refuse every client (at least 1)",
-        )),
+    Option::<usize>::deserialize(d)?
+        .map(|n| clients("max_clients_per_host", n))
+        .transpose()
+}
+
+pub(crate) fn stop_after_samples<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
+    match Option::<u64>::deserialize(d)? {
+        Some(n) if n < MIN_STOP_AFTER_SAMPLES => Err(serde::de::Error::custom(format!(
+            "stop_after_samples = {n} would record nothing (at least {MIN_STOP_AFTER_SAMPLES})"
+        ))),
         n => Ok(n),
     }
 }

@@ -1,5 +1,8 @@
-//! The ShapeTape serial protocol (115200-baud tapes): the host sends [`POLL`], the tape
-//! answers with one frame. Multi-byte integers are big-endian.
+//! The ShapeTape serial protocols (`VENDOR.md` §4). Which one a tape speaks is its
+//! [`Protocol`], from the `baud rate` of its settings file.
+//!
+//! **115200 baud** (the "new protocol"): the host sends [`POLL`], the tape answers with
+//! one frame. Multi-byte integers are big-endian.
 //!
 //! | bytes | meaning |
 //! | --- | --- |
@@ -9,10 +12,21 @@
 //! | 16 × groups | 8 channels per LED group, u16 each |
 //! | 1 | checksum: sum mod 256 of the sensor bytes only |
 //!
-//! Bits 3 and 7 of the header are never set by a tape; the decoder treats a header with
-//! either set as garbage, which makes resynchronisation after noise much faster.
+//! Bits 3 and 7 of the header mean nothing to the vendor's serial reader, which ignores
+//! them, so a frame with either set is read like any other (a tape that sets them works
+//! with the vendor's software, so it must work here). What tells garbage from a header is
+//! still a group count of 1 to 6, then the checksum, and once the decoder has locked on to
+//! a tape its serial number and group count.
+//!
+//! **57600 baud** (the older tapes, [`old`]): no header, serial number, counter or
+//! checksum; one poll byte per LED group, 16 bytes back each.
 
-/// The byte the host sends to ask a tape for one frame.
+pub mod old;
+
+use crate::vendor::tape_settings::{BaudRate, TapeSettings};
+pub use old::OldTape;
+
+/// The byte the host sends to ask a 115200-baud tape for one frame.
 pub const POLL: u8 = 0x20;
 /// At most 6 LED groups (48 sensors, 24 regions) on one tape.
 pub const MAX_LED_GROUPS: usize = 6;
@@ -30,7 +44,60 @@ const HEADER_GROUPS_MASK: u8 = 0b0000_0111;
 const HEADER_SWITCH0: u8 = 1 << 4;
 const HEADER_TRIGGER: u8 = 1 << 5;
 const HEADER_SWITCH1: u8 = 1 << 6;
-const HEADER_RESERVED: u8 = (1 << 3) | (1 << 7);
+
+/// How a tape talks on its serial line, and what the host must know beforehand to read it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Protocol {
+    /// 115200 baud, a [`POLL`] per frame; each frame names its tape (serial number, LED
+    /// groups) and carries a checksum (§4.1).
+    #[default]
+    New115200,
+    /// 57600 baud, a poll per LED group and bare counts (§4.2): nothing in the frames says
+    /// which tape sent them, so its serial number and sensor count come from its settings.
+    Old57600(OldTape),
+}
+
+impl Protocol {
+    /// The protocol the tape settings name (`baud rate`, and for the old protocol
+    /// `number of sensors` and `serial number`).
+    pub fn for_tape(settings: &TapeSettings) -> Result<Protocol, ProtocolError> {
+        match settings.baud {
+            BaudRate::New115200 => Ok(Protocol::New115200),
+            BaudRate::Old57600 => Ok(Protocol::Old57600(OldTape::new(
+                settings.sensors,
+                settings.serial,
+            )?)),
+            BaudRate::Playback => Err(ProtocolError::Playback),
+        }
+    }
+
+    /// The `baud rate` this protocol runs at.
+    pub fn baud_rate(self) -> BaudRate {
+        match self {
+            Protocol::New115200 => BaudRate::New115200,
+            Protocol::Old57600(_) => BaudRate::Old57600,
+        }
+    }
+
+    /// The line's speed, bits per second.
+    pub fn baud(self) -> u32 {
+        self.baud_rate().setting().unsigned_abs()
+    }
+}
+
+/// Why a tape's settings do not give a protocol its port can be read with.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ProtocolError {
+    #[error(
+        "a 57600-baud tape sends whole LED groups of 8 sensors, 8 to 48, \
+         not {sensors} sensors"
+    )]
+    OldTapeSensors { sensors: usize },
+    #[error(
+        "baud rate 0: the tape's counts are played back from a raw data file, not read from a port"
+    )]
+    Playback,
+}
 
 /// The real inputs wired to the tape electronics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -149,10 +216,11 @@ fn checksum(sensor_bytes: &[u8]) -> u8 {
     sensor_bytes.iter().fold(0u8, |sum, b| sum.wrapping_add(*b))
 }
 
+/// The LED group count of a header byte, if it can start a frame. Bits 3 and 7 are not
+/// looked at, as the vendor's reader does not look at them.
 fn valid_header(byte: u8) -> Option<u8> {
     let groups = byte & HEADER_GROUPS_MASK;
-    (byte & HEADER_RESERVED == 0 && groups >= 1 && groups as usize <= MAX_LED_GROUPS)
-        .then_some(groups)
+    (groups >= 1 && groups as usize <= MAX_LED_GROUPS).then_some(groups)
 }
 
 /// What a decoder threw away, for the tape status.
@@ -160,10 +228,16 @@ fn valid_header(byte: u8) -> Option<u8> {
 pub struct DecodeStats {
     /// Frames delivered.
     pub frames: u64,
-    /// Frame candidates rejected: a bad checksum, or cut short by the next frame.
+    /// Frames of the decoder's tape rejected: a bad checksum, or cut short by the next
+    /// frame (before a first good frame says which tape it reads, a bad candidate counts
+    /// as skipped bytes only); at 57600 baud, an answer cut short or with bytes left over.
     pub dropped_frames: u64,
-    /// Bytes skipped while looking for the start of a frame.
+    /// Bytes skipped while looking for the start of a frame (at 57600 baud: the bytes of
+    /// the dropped frames, and bytes nobody asked for).
     pub skipped_bytes: u64,
+    /// Of the dropped frames, the 57600-baud ones whose answer stopped short of its 16
+    /// bytes before the response timeout.
+    pub cut_short: u64,
 }
 
 /// A streaming decoder: feed it whatever the port returned, take whole frames out.
@@ -265,7 +339,11 @@ impl FrameDecoder {
             let sensors_start = len - 1 - 2 * CHANNELS_PER_GROUP * groups as usize;
             let sensor_bytes = &window[sensors_start..len - 1];
             if checksum(sensor_bytes) != window[len - 1] {
-                self.stats.dropped_frames += 1;
+                // a damaged frame of the tape it knows; before it knows one, a bad
+                // candidate is no more a frame than any other garbage
+                if self.knows((serial, groups)) {
+                    self.stats.dropped_frames += 1;
+                }
                 self.skip();
                 continue;
             }
@@ -282,6 +360,12 @@ impl FrameDecoder {
             }
             return Some(frame);
         }
+    }
+
+    /// Whether frames of this tape are what this decoder reads: its lock, or before it
+    /// locks, the tape of its last good frame.
+    fn knows(&self, tape: (u16, u8)) -> bool {
+        self.lock.or(self.candidate) == Some(tape)
     }
 
     /// How many of the next `span` bytes start what looks like a frame of the locked tape.
@@ -414,6 +498,34 @@ mod tests {
         assert_eq!(frame.encode(), bytes);
     }
 
+    /// The SDK reads only bits 0–2, 4, 5 and 6 of the header (§4.1): a tape that sets
+    /// bit 3 or 7 sends frames like any other, and they are read like any other.
+    #[test]
+    fn header_bits_3_and_7_are_ignored_as_the_vendor_ignores_them() {
+        let plain = hand_built_short();
+        for extra in [1 << 3, 1 << 7, (1 << 3) | (1 << 7)] {
+            let mut marked = plain.clone();
+            marked[0] |= extra;
+            let mut decoder = FrameDecoder::new();
+            decoder.push(&marked);
+            decoder.push(&marked);
+            decoder.push(&marked);
+            for _ in 0..3 {
+                let frame = decoder.next_frame().expect("a frame, bits 3 and 7 ignored");
+                assert_eq!(frame.serial, 1000);
+                assert_eq!(frame.led_groups(), 1);
+                assert!(frame.inputs.switch0 && !frame.inputs.switch1);
+                assert_eq!(frame.encode(), plain, "the same frame as without them");
+            }
+            assert_eq!(decoder.stats().skipped_bytes, 0);
+            assert_eq!(decoder.locked_to(), Some((1000, 1)));
+        }
+        // what still tells garbage from a header: no LED groups, or more than six
+        for byte in [0x00u8, 0x08, 0x80, 0x88, 0x07, 0x0F, 0x8F, 0xFF] {
+            assert_eq!(valid_header(byte), None, "{byte:#04x}");
+        }
+    }
+
     #[test]
     fn bad_checksum_is_dropped_and_the_next_frame_survives() {
         let good = hand_built_short();
@@ -427,6 +539,37 @@ mod tests {
         assert_eq!(decoder.next_frame(), None);
         assert_eq!(decoder.stats().dropped_frames, 1);
         assert_eq!(decoder.stats().frames, 1);
+    }
+
+    /// A bad candidate is a dropped frame only once a good frame has said which tape
+    /// the decoder reads: before that it is garbage, as the bytes around it.
+    #[test]
+    fn only_frames_of_a_known_tape_count_as_dropped() {
+        // serial 0x0808 and counts of bytes with no LED groups: only the header can
+        // start a frame
+        let good = TapeFrame::new(0x0808, &[0xF8F0; 8]).encode();
+        let mut bad = good.clone();
+        bad[10] ^= 0x40;
+        // bytes that start no frame (no LED groups), to end every candidate inside it
+        let filler = [0xF8u8; MAX_FRAME_LEN];
+        let mut decoder = FrameDecoder::new();
+        decoder.push(&bad);
+        decoder.push(&filler);
+        assert_eq!(decoder.next_frame(), None);
+        let stats = decoder.stats();
+        assert_eq!(
+            (stats.frames, stats.dropped_frames),
+            (0, 0),
+            "no tape known yet"
+        );
+        assert_eq!(stats.skipped_bytes, (bad.len() + filler.len()) as u64);
+        // one good frame says which tape: its damaged frame is a dropped frame
+        decoder.push(&good);
+        decoder.push(&bad);
+        decoder.push(&filler);
+        while decoder.next_frame().is_some() {}
+        let stats = decoder.stats();
+        assert_eq!((stats.frames, stats.dropped_frames), (1, 1));
     }
 
     #[test]

@@ -2,30 +2,66 @@
 //! decodes and checks the frames, and sends them over a channel. A port that fails is
 //! reported, closed and opened again every [`ReaderConfig::reopen_interval`] until it
 //! comes back; the other tapes never wait for it.
+//!
+//! Each port speaks its tape's [`Protocol`] at that protocol's baud rate: at 115200 a
+//! poll per frame into a [`FrameDecoder`]; at 57600 a poll per LED group, read by
+//! [`old`](self::old), the tape's serial number taken from its [`PortConfig`]. Either way
+//! the frames go out as [`ReaderEvent::Frame`].
 
-use crate::protocol::{DecodeStats, FrameDecoder, TapeFrame, POLL};
+mod old;
+mod priority;
+
+pub use priority::{raise_thread_priority, Raised, RAISED_NICE, RAISED_RT_PRIORITY};
+
+use crate::protocol::{DecodeStats, FrameDecoder, Protocol, TapeFrame, POLL};
 use crate::skeleton::BodyPart;
 use crossbeam_channel::{Receiver, Sender, TrySendError};
+use serialport::SerialPort;
 use std::io::{self, Read, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// Which port carries which tape.
+/// Which port carries which tape, and how that tape talks.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PortConfig {
     pub part: BodyPart,
     pub path: PathBuf,
+    /// The tape's protocol, from its settings' `baud rate`; the port is opened at its
+    /// [`Protocol::baud`].
+    pub protocol: Protocol,
+}
+
+impl PortConfig {
+    /// A 115200-baud tape on this port.
+    pub fn new(part: BodyPart, path: impl Into<PathBuf>) -> PortConfig {
+        PortConfig {
+            part,
+            path: path.into(),
+            protocol: Protocol::New115200,
+        }
+    }
+
+    /// The same port, its tape speaking `protocol`.
+    pub fn with_protocol(self, protocol: Protocol) -> PortConfig {
+        PortConfig { protocol, ..self }
+    }
+
+    /// The line speed the port is opened at, bits per second.
+    pub fn baud(&self) -> u32 {
+        self.protocol.baud()
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReaderConfig {
-    /// Polls per second per tape (the SDK's default is 100).
+    /// Frames asked for per second per tape (100 by default; the vendor's SDK polls when
+    /// its application asks).
     pub poll_hz: f64,
-    pub baud: u32,
-    /// How long to wait for a poll's answer before polling again.
+    /// How long to wait for a poll's answer before polling again (at 57600 baud: for
+    /// each LED group's answer).
     pub response_timeout: Duration,
     pub reopen_interval: Duration,
     /// Frames held for the ECS before new ones are dropped (and counted).
@@ -55,73 +91,10 @@ impl ReaderConfig {
     }
 }
 
-/// The real-time priority the reader threads (and the capture thread) ask for: low
-/// (of 1 to 99), above every ordinary thread and below the system's own real-time ones.
-pub const RAISED_RT_PRIORITY: i32 = 10;
-
-/// The niceness asked for where the real-time class is not allowed.
-pub const RAISED_NICE: i32 = -10;
-
-/// How [`raise_thread_priority`] raised a thread.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Raised {
-    /// `SCHED_RR` at [`RAISED_RT_PRIORITY`].
-    RealTime,
-    /// Niceness [`RAISED_NICE`].
-    Nice,
-}
-
-/// Raises the calling thread's scheduling priority, for threads that must run on time
-/// (a tape's poll, the capture's update) while a build, a renderer or a game engine
-/// keeps the cores busy. On Linux: `SCHED_RR` at a low real-time priority, which runs
-/// the thread as soon as it wakes, ahead of every ordinary thread (measured by
-/// `benches/load.rs`: a niceness of -10 still left 50 to 90 Hz of 100 under 4 to 8
-/// busy processes, the real-time class kept 100 Hz). These threads sleep between polls
-/// and frames, and the kernel's real-time throttling keeps a share of every second for
-/// the rest even if one looped. With `SCHED_RESET_ON_FORK`, so that the threads and
-/// processes it starts do not inherit the class. Where the real-time class is not allowed
-/// (`CAP_SYS_NICE` or `RLIMIT_RTPRIO`), niceness [`RAISED_NICE`] (`RLIMIT_NICE`);
-/// where neither is, an error saying so, and the thread runs at normal priority.
-pub fn raise_thread_priority() -> Result<Raised, String> {
-    #[cfg(target_os = "linux")]
-    {
-        let param = libc::sched_param {
-            sched_priority: RAISED_RT_PRIORITY,
-        };
-        // reset on fork: threads and processes started from a raised thread (a task
-        // pool, a child) run at normal priority unless they raise themselves
-        let policy = libc::SCHED_RR | libc::SCHED_RESET_ON_FORK;
-        // SAFETY: `param` is a valid sched_param that outlives the call; pid 0 is the
-        // calling thread.
-        if unsafe { libc::sched_setscheduler(0, policy, &param) } == 0 {
-            return Ok(Raised::RealTime);
-        }
-        let real_time = io::Error::last_os_error();
-        // SAFETY: gettid takes nothing and cannot fail.
-        let tid = unsafe { libc::gettid() };
-        // SAFETY: plain integers (PRIO_PROCESS with a thread id sets that thread alone
-        // on Linux); no memory of ours is touched.
-        if unsafe { libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, RAISED_NICE) } == 0 {
-            return Ok(Raised::Nice);
-        }
-        Err(format!(
-            "normal priority: neither real-time ({real_time}) nor nice {RAISED_NICE} ({}) \
-             is permitted; CAP_SYS_NICE, or an RLIMIT_RTPRIO of {RAISED_RT_PRIORITY}, \
-             allows it",
-            io::Error::last_os_error()
-        ))
-    }
-    #[cfg(not(target_os = "linux"))]
-    {
-        Err("normal priority: raising a thread's priority is done on Linux only".into())
-    }
-}
-
 impl Default for ReaderConfig {
     fn default() -> Self {
         ReaderConfig {
             poll_hz: 100.0,
-            baud: 115_200,
             response_timeout: Duration::from_millis(50),
             reopen_interval: Duration::from_millis(250),
             queue: 4096,
@@ -269,11 +242,14 @@ impl TapeReader {
         let _ = self.priorities[self.index].set(priority);
         let mut last_error: Option<PortProblem> = None;
         while !self.stopped() {
-            let opened = serialport::new(self.port.path.to_string_lossy(), self.config.baud)
+            let opened = serialport::new(self.port.path.to_string_lossy(), self.port.baud())
                 .timeout(Duration::from_millis(5))
                 .open();
             let port = match opened {
-                Ok(port) => port,
+                Ok(mut port) => {
+                    hold_modem_lines_off(port.as_mut(), &self.port.path);
+                    port
+                }
                 Err(e) => {
                     let reason = PortProblem::CannotOpen {
                         path: self.port.path.clone(),
@@ -312,18 +288,21 @@ impl TapeReader {
     }
 
     /// Polls until the port fails (returns why) or the reader is stopped.
-    fn poll(&self, mut port: Box<dyn serialport::SerialPort>) -> io::Error {
+    fn poll(&self, port: Box<dyn SerialPort>) -> io::Error {
         let _ = port.clear(serialport::ClearBuffer::All);
+        match self.port.protocol {
+            Protocol::New115200 => self.poll_new(port),
+            Protocol::Old57600(tape) => self.poll_old(port, old::OldPoller::new(tape)),
+        }
+    }
+
+    /// 115200 baud: a [`POLL`] per frame, the answer into a [`FrameDecoder`].
+    fn poll_new(&self, mut port: Box<dyn SerialPort>) -> io::Error {
         let mut decoder = FrameDecoder::new();
-        let period = self.config.poll_period();
-        let mut next_poll = Instant::now();
+        let mut pace = Pace::new(self.config.poll_period());
         let mut buf = [0u8; 512];
         while !self.stopped() {
-            let now = Instant::now();
-            if next_poll > now {
-                std::thread::sleep(next_poll - now);
-            }
-            next_poll = (next_poll + period).max(Instant::now());
+            pace.wait();
             if let Err(e) = port.write_all(&[POLL]) {
                 return e;
             }
@@ -358,6 +337,26 @@ impl TapeReader {
         io::Error::new(io::ErrorKind::Interrupted, "stopped")
     }
 
+    /// 57600 baud: a frame at a time, a poll per LED group ([`old::OldPoller`]).
+    fn poll_old(&self, mut port: Box<dyn SerialPort>, mut poller: old::OldPoller) -> io::Error {
+        let mut pace = Pace::new(self.config.poll_period());
+        let stopped = || self.stopped();
+        while !self.stopped() {
+            pace.wait();
+            match poller.read_frame(port.as_mut(), self.config.response_timeout, &stopped) {
+                Ok(Some(frame)) => self.frame(ReceivedFrame {
+                    part: self.port.part,
+                    frame,
+                    received: Instant::now(),
+                    decode: poller.stats(),
+                }),
+                Ok(None) => {} // no whole frame: the next poll starts a new one
+                Err(e) => return e,
+            }
+        }
+        io::Error::new(io::ErrorKind::Interrupted, "stopped")
+    }
+
     fn frame(&self, frame: ReceivedFrame) {
         if let Err(TrySendError::Full(_)) = self.tx.try_send(ReaderEvent::Frame(frame)) {
             self.queue_drops.fetch_add(1, Ordering::Relaxed);
@@ -377,6 +376,45 @@ impl TapeReader {
         while !self.stopped() && Instant::now() < until {
             std::thread::sleep(Duration::from_millis(10).min(total));
         }
+    }
+}
+
+/// When the next poll is due: every `period`, never bunching up after a late one.
+struct Pace {
+    period: Duration,
+    next: Instant,
+}
+
+impl Pace {
+    fn new(period: Duration) -> Pace {
+        Pace {
+            period,
+            next: Instant::now(),
+        }
+    }
+
+    /// Sleeps until the poll is due, and sets the next one.
+    fn wait(&mut self) {
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
+        }
+        self.next = (self.next + self.period).max(Instant::now());
+    }
+}
+
+/// Holds the port's DTR and RTS lines off (low), as the vendor's SDK opens a tape's port
+/// (`serial.cpp:initialize`: DTR and RTS control disabled, §4), where the OS raises both
+/// when a port is opened. The SDK says not why; a tape has only ever been driven with
+/// them off, and what one does with a raised line (power, a reset) is not known, so we
+/// do as the vendor does. A pseudo-terminal (the simulated suit) has no modem lines and
+/// refuses; that is no reason not to read it, so a refusal is only logged.
+fn hold_modem_lines_off(port: &mut dyn SerialPort, path: &Path) {
+    if let Err(e) = port.write_data_terminal_ready(false) {
+        tracing::debug!("{}: DTR not held off: {e}", path.display());
+    }
+    if let Err(e) = port.write_request_to_send(false) {
+        tracing::debug!("{}: RTS not held off: {e}", path.display());
     }
 }
 
@@ -405,27 +443,140 @@ pub fn list_ports() -> Result<Vec<(String, String)>, serialport::Error> {
 mod tests {
     use super::*;
 
-    #[cfg(target_os = "linux")]
-    #[test]
-    fn threads_started_from_a_raised_thread_do_not_inherit_the_real_time_class() {
-        std::thread::spawn(|| {
-            if raise_thread_priority() != Ok(Raised::RealTime) {
-                // not permitted here (no CAP_SYS_NICE nor RLIMIT_RTPRIO): nothing to check
-                return;
+    /// A port that only records what is done to its modem lines, and may refuse it as a
+    /// pseudo-terminal does.
+    struct ModemLines {
+        dtr: Option<bool>,
+        rts: Option<bool>,
+        refuse: bool,
+    }
+
+    impl ModemLines {
+        fn refused(&self) -> serialport::Result<()> {
+            match self.refuse {
+                true => Err(serialport::Error::new(
+                    serialport::ErrorKind::Io(io::ErrorKind::Unsupported),
+                    "Inappropriate ioctl for device",
+                )),
+                false => Ok(()),
             }
-            // SAFETY: pid 0 is the calling thread; no memory is touched
-            let raised = unsafe { libc::sched_getscheduler(0) };
-            assert_eq!(raised, libc::SCHED_RR | libc::SCHED_RESET_ON_FORK);
-            let child = std::thread::spawn(|| {
-                // SAFETY: as above
-                unsafe { libc::sched_getscheduler(0) }
-            })
-            .join()
-            .unwrap();
-            assert_eq!(child, libc::SCHED_OTHER, "the child thread's policy");
-        })
-        .join()
-        .unwrap();
+        }
+    }
+
+    impl Read for ModemLines {
+        fn read(&mut self, _: &mut [u8]) -> io::Result<usize> {
+            unimplemented!()
+        }
+    }
+
+    impl Write for ModemLines {
+        fn write(&mut self, _: &[u8]) -> io::Result<usize> {
+            unimplemented!()
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            unimplemented!()
+        }
+    }
+
+    impl SerialPort for ModemLines {
+        fn write_request_to_send(&mut self, level: bool) -> serialport::Result<()> {
+            self.refused()?;
+            self.rts = Some(level);
+            Ok(())
+        }
+        fn write_data_terminal_ready(&mut self, level: bool) -> serialport::Result<()> {
+            self.refused()?;
+            self.dtr = Some(level);
+            Ok(())
+        }
+        fn name(&self) -> Option<String> {
+            unimplemented!()
+        }
+        fn baud_rate(&self) -> serialport::Result<u32> {
+            unimplemented!()
+        }
+        fn data_bits(&self) -> serialport::Result<serialport::DataBits> {
+            unimplemented!()
+        }
+        fn flow_control(&self) -> serialport::Result<serialport::FlowControl> {
+            unimplemented!()
+        }
+        fn parity(&self) -> serialport::Result<serialport::Parity> {
+            unimplemented!()
+        }
+        fn stop_bits(&self) -> serialport::Result<serialport::StopBits> {
+            unimplemented!()
+        }
+        fn timeout(&self) -> Duration {
+            unimplemented!()
+        }
+        fn set_baud_rate(&mut self, _: u32) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn set_data_bits(&mut self, _: serialport::DataBits) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn set_flow_control(&mut self, _: serialport::FlowControl) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn set_parity(&mut self, _: serialport::Parity) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn set_stop_bits(&mut self, _: serialport::StopBits) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn set_timeout(&mut self, _: Duration) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn read_clear_to_send(&mut self) -> serialport::Result<bool> {
+            unimplemented!()
+        }
+        fn read_data_set_ready(&mut self) -> serialport::Result<bool> {
+            unimplemented!()
+        }
+        fn read_ring_indicator(&mut self) -> serialport::Result<bool> {
+            unimplemented!()
+        }
+        fn read_carrier_detect(&mut self) -> serialport::Result<bool> {
+            unimplemented!()
+        }
+        fn bytes_to_read(&self) -> serialport::Result<u32> {
+            unimplemented!()
+        }
+        fn bytes_to_write(&self) -> serialport::Result<u32> {
+            unimplemented!()
+        }
+        fn clear(&self, _: serialport::ClearBuffer) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn try_clone(&self) -> serialport::Result<Box<dyn SerialPort>> {
+            unimplemented!()
+        }
+        fn set_break(&self) -> serialport::Result<()> {
+            unimplemented!()
+        }
+        fn clear_break(&self) -> serialport::Result<()> {
+            unimplemented!()
+        }
+    }
+
+    #[test]
+    fn dtr_and_rts_are_held_off_where_the_port_has_them() {
+        let mut port = ModemLines {
+            dtr: None,
+            rts: None,
+            refuse: false,
+        };
+        hold_modem_lines_off(&mut port, Path::new("/dev/ttyUSB0"));
+        assert_eq!((port.dtr, port.rts), (Some(false), Some(false)));
+        // a pty refuses both: nothing is set, and nothing fails
+        let mut pty = ModemLines {
+            dtr: None,
+            rts: None,
+            refuse: true,
+        };
+        hold_modem_lines_off(&mut pty, Path::new("/dev/pts/3"));
+        assert_eq!((pty.dtr, pty.rts), (None, None));
     }
 
     #[test]

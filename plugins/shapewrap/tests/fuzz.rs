@@ -113,14 +113,15 @@ fn decode(bytes: &[u8], arrival: &Arrival) -> Vec<TapeFrame> {
     let mut cursor = 0;
     for frame in &out {
         let wire = frame.encode();
-        // the extended frames' 8 filler bytes are not read, so not compared
+        // the extended frames' 8 filler bytes are not read, so not compared; nor are
+        // the header's bits 3 and 7, which mean nothing (a frame re-encodes without them)
         let filler = if frame.counter.is_some() { 8..16 } else { 0..0 };
         let same = |window: &[u8]| {
             window
                 .iter()
                 .zip(&wire)
                 .enumerate()
-                .all(|(i, (a, b))| filler.contains(&i) || a == b)
+                .all(|(i, (a, b))| filler.contains(&i) || a == b || (i == 0 && a & !0x88 == *b))
         };
         let found = (cursor..=bytes.len().saturating_sub(wire.len()))
             .find(|&p| p + wire.len() <= bytes.len() && same(&bytes[p..p + wire.len()]));

@@ -504,10 +504,7 @@ fn a_silent_tape_refuses_the_flat_capture_and_a_later_one_can_start() {
     // the right leg's port opens, but nothing answers on it (the tape switched off)
     let (_master, silent) = serialport::TTYPort::pair().unwrap();
     let mut ports = sim.port_configs();
-    ports.push(PortConfig {
-        part: BodyPart::RightLeg,
-        path: silent.name().unwrap().into(),
-    });
+    ports.push(PortConfig::new(BodyPart::RightLeg, silent.name().unwrap()));
     let mut app = App::new();
     app.add_plugins(ShapeWrapPlugin)
         .insert_resource(SuitInput(SuitReader::start(ports, ReaderConfig::default())))

@@ -1,5 +1,7 @@
 //! The simulated suit on pseudo-terminals: one pty per tape, answering each poll byte
-//! with one frame, exactly as a tape does. Each tape's port is reached through a stable
+//! with one frame, exactly as a tape does, or, for the tapes in
+//! [`SimConfig::old_protocol`], each LED group's poll byte with that group's block, as a
+//! 57600-baud tape does (§4.2). Each tape's port is reached through a stable
 //! symbolic link (`<dir>/<part>`, e.g. `/tmp/shapestudio-sim-Xq3b9Z/left-arm`, in a
 //! folder of the suit's own that only its user can enter) that any serial program can
 //! open; unplugging a tape closes its pty and removes the link, plugging it back makes a
@@ -7,11 +9,11 @@
 
 use super::motion::Motion;
 use super::performer::SimPerformer;
-use crate::protocol::{Inputs, TapeFrame, POLL};
+use super::voice::{old_tape, Reading, Said, Voice, OLD_BAUD};
+use crate::protocol::Protocol;
+use crate::reader::PortConfig;
 use crate::skeleton::BodyPart;
 use crate::subject::Subject;
-use rand::{Rng, SeedableRng};
-use rand_distr::{Distribution, Normal};
 use serialport::{SerialPort, TTYPort};
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
@@ -25,9 +27,9 @@ use std::time::{Duration, Instant};
 pub enum SimClock {
     /// Wall-clock time since the current motion started.
     Realtime,
-    /// Each tape's n-th poll answers sample n of the script at `rate_hz`, whatever the
-    /// timing: deterministic, for tests and offline work. After the script the last
-    /// sample is held.
+    /// Each tape's n-th frame (its n-th poll; a 57600-baud tape's n-th first-group poll)
+    /// is sample n of the script at `rate_hz`, whatever the timing: deterministic, for
+    /// tests and offline work. After the script the last sample is held.
     Lockstep {
         rate_hz: f32,
         script: Vec<(Motion, usize)>,
@@ -47,8 +49,13 @@ pub struct SimConfig {
     pub noise_counts: f32,
     /// Probability that a response carries a burst of garbage bytes (0: never).
     pub garbage: f64,
-    /// Answer no faster than this baud rate lets a real tape (None: as fast as possible).
+    /// Answer no faster than this baud rate lets a real tape (None: as fast as possible);
+    /// a 57600-baud tape no faster than its own line either.
     pub pace_baud: Option<u32>,
+    /// The tapes that speak the older 57600-baud protocol (§4.2: a poll per LED group,
+    /// no header, serial number or checksum) instead of the 115200-baud one. Their
+    /// readers must be told so: [`SimSuit::port_configs`] does.
+    pub old_protocol: Vec<BodyPart>,
     /// Where the port links go; `None`: a new folder of the suit's own (unique, owner-only,
     /// removed with the suit), so that no other user can plant links or files in it.
     pub link_dir: Option<PathBuf>,
@@ -65,6 +72,7 @@ impl Default for SimConfig {
             noise_counts: 0.0,
             garbage: 0.0,
             pace_baud: Some(115_200),
+            old_protocol: Vec::new(),
             link_dir: None,
         }
     }
@@ -77,6 +85,10 @@ struct Shared {
     motion: Mutex<(Motion, Instant)>,
     trigger: AtomicBool,
     polls: AtomicU64,
+    /// Per tape, by [`BodyPart::index`]: whole frames sent, and bytes heard that asked for
+    /// nothing it answers.
+    frames: [AtomicU64; BodyPart::ALL.len()],
+    unanswered: [AtomicU64; BodyPart::ALL.len()],
 }
 
 struct Device {
@@ -143,6 +155,8 @@ impl SimSuit {
             link_dir,
             trigger: AtomicBool::new(false),
             polls: AtomicU64::new(0),
+            frames: Default::default(),
+            unanswered: Default::default(),
         });
         let mut suit = SimSuit {
             shared,
@@ -181,12 +195,21 @@ impl SimSuit {
             .collect()
     }
 
-    /// Every tape's port, as the readers take them.
-    pub fn port_configs(&self) -> Vec<crate::reader::PortConfig> {
+    /// Every tape's port, as the readers take them: each with its tape's protocol.
+    pub fn port_configs(&self) -> Vec<PortConfig> {
         self.ports()
             .into_iter()
-            .map(|(part, path)| crate::reader::PortConfig { part, path })
+            .map(|(part, path)| PortConfig::new(part, path).with_protocol(self.protocol(part)))
             .collect()
+    }
+
+    /// The protocol a tape speaks: for a 57600-baud tape, with the serial number and
+    /// sensor count its settings would give.
+    pub fn protocol(&self, part: BodyPart) -> Protocol {
+        if !self.shared.config.old_protocol.contains(&part) {
+            return Protocol::New115200;
+        }
+        Protocol::Old57600(old_tape(&self.shared.performer, part))
     }
 
     /// Writes each tape's factory calibration file into `dir`.
@@ -214,9 +237,22 @@ impl SimSuit {
         self.shared.trigger.store(high, Ordering::Relaxed);
     }
 
-    /// Polls answered by all tapes so far.
+    /// Polls answered by all tapes so far (a 57600-baud tape answers a poll per LED
+    /// group).
     pub fn polls_answered(&self) -> u64 {
         self.shared.polls.load(Ordering::Relaxed)
+    }
+
+    /// Frames a tape has sent so far, garbled or not (a 57600-baud tape's: each with all
+    /// its groups asked for and answered).
+    pub fn frames_sent(&self, part: BodyPart) -> u64 {
+        self.shared.frames[part.index()].load(Ordering::Relaxed)
+    }
+
+    /// Bytes a tape has heard that asked for nothing it answers: another protocol's
+    /// polls, or a 57600-baud group's poll out of turn.
+    pub fn unanswered_bytes(&self, part: BodyPart) -> u64 {
+        self.shared.unanswered[part.index()].load(Ordering::Relaxed)
     }
 
     /// Pulls a tape's cable: its pty closes and its link disappears.
@@ -272,7 +308,7 @@ impl Drop for SimSuit {
     }
 }
 
-/// One tape: answer every poll byte with a frame until told to stop.
+/// One tape: answer every poll byte until told to stop.
 fn serve(
     part: BodyPart,
     mut master: TTYPort,
@@ -284,15 +320,34 @@ fn serve(
     // one as nearly as the host allows (at normal priority where it does not)
     let _ = crate::reader::raise_thread_priority();
     let config = &shared.config;
-    let performer = &shared.performer;
-    let serial = performer.calibration(part).serial;
-    let mut rng =
-        rand::rngs::SmallRng::seed_from_u64(config.seed ^ ((part.index() as u64 + 1) * 7919));
-    let noise = count_noise(config.noise_counts);
+    let old = config.old_protocol.contains(&part);
+    let mut voice = Voice::new(
+        shared.performer.calibration(part).serial,
+        old.then(|| old_tape(&shared.performer, part)),
+        config.seed ^ ((part.index() as u64 + 1) * 7919),
+        config.noise_counts,
+        config.garbage,
+    );
+    let pace_baud = match old {
+        true => config.pace_baud.map(|b| b.min(OLD_BAUD)),
+        false => config.pace_baud,
+    };
+    // what the tape measures at its n-th sample
+    let mut measure = |sample: u64| {
+        let (motion, t) = match &config.clock {
+            SimClock::Realtime => {
+                let (motion, since) = *shared.motion.lock().unwrap();
+                (motion, since.elapsed().as_secs_f32())
+            }
+            SimClock::Lockstep { rate_hz, script } => script_sample(script, sample, *rate_hz),
+        };
+        Reading {
+            counts: shared.performer.counts(part, motion, t),
+            trigger: shared.trigger.load(Ordering::Relaxed),
+        }
+    };
     let _ = master.set_timeout(Duration::from_millis(20));
     let mut buf = [0u8; 64];
-    let mut sample: u64 = 0;
-    let started = Instant::now();
     let mut out = Vec::with_capacity(256);
     while !stop.load(Ordering::Relaxed) {
         let n = match master.read(&mut buf) {
@@ -303,46 +358,27 @@ fn serve(
                 continue;
             }
         };
-        for _ in buf[..n].iter().filter(|b| **b == POLL) {
-            let (motion, t) = match &config.clock {
-                SimClock::Realtime => {
-                    let (motion, since) = *shared.motion.lock().unwrap();
-                    (motion, since.elapsed().as_secs_f32())
-                }
-                SimClock::Lockstep { rate_hz, script } => script_sample(script, sample, *rate_hz),
-            };
-            let mut counts = performer.counts(part, motion, t);
-            if let Some(noise) = &noise {
-                add_noise(&mut counts, noise, &mut rng);
-            }
-            let mut frame = TapeFrame::new(serial, &counts);
-            if frame.counter.is_some() {
-                frame.counter = Some(sample as u16);
-                frame.timer = Some(started.elapsed().as_millis() as u32 & 0x00FF_FFFF);
-            }
-            frame.inputs = Inputs {
-                trigger: shared.trigger.load(Ordering::Relaxed),
-                ..Inputs::default()
-            };
+        for &byte in &buf[..n] {
             out.clear();
-            frame.encode_into(&mut out);
-            if config.garbage > 0.0 && rng.random_bool(config.garbage.min(1.0)) {
-                let at = rng.random_range(0..=out.len());
-                let burst: Vec<u8> = (0..rng.random_range(1..=24))
-                    .map(|_| rng.random())
-                    .collect();
-                out.splice(at..at, burst);
+            match voice.answer(byte, &mut out, &mut measure) {
+                Said::Nothing => {
+                    shared.unanswered[part.index()].fetch_add(1, Ordering::Relaxed);
+                    continue;
+                }
+                Said::Part => {}
+                Said::Frame => {
+                    shared.frames[part.index()].fetch_add(1, Ordering::Relaxed);
+                }
             }
-            if let Some(baud) = config.pace_baud.filter(|b| *b > 0) {
+            if let Some(baud) = pace_baud.filter(|b| *b > 0) {
                 // ten bits a byte on the wire: 8 data, start and stop
                 std::thread::sleep(Duration::from_secs_f64(
                     out.len() as f64 * 10.0 / baud as f64,
                 ));
             }
             if master.write_all(&out).is_err() {
-                break;
+                return;
             }
-            sample += 1;
             shared.polls.fetch_add(1, Ordering::Relaxed);
         }
     }
@@ -363,20 +399,6 @@ pub fn script_sample(script: &[(Motion, usize)], n: u64, rate_hz: f32) -> (Motio
     }
 }
 
-/// Zero-mean Gaussian noise of this standard deviation (counts); `None` for none (0, or
-/// not a usable deviation).
-fn count_noise(std_dev: f32) -> Option<Normal<f32>> {
-    Normal::new(0.0, std_dev).ok().filter(|_| std_dev > 0.0)
-}
-
-/// Every count plus a sample of `noise`, rounded and kept within a u16.
-fn add_noise(counts: &mut [u16], noise: &Normal<f32>, rng: &mut impl Rng) {
-    for c in counts {
-        let noisy = *c as f32 + noise.sample(rng);
-        *c = noisy.round().clamp(0.0, 65535.0) as u16;
-    }
-}
-
 /// A new folder in the temp folder for this process alone: a random name after `prefix`,
 /// made by `mkdir` (which fails on anything already there, a planted link included), mode
 /// 0700 so that no other user can plant files or links in it; removed, with what is in
@@ -392,25 +414,6 @@ pub fn private_temp_dir(prefix: &str) -> io::Result<tempfile::TempDir> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn count_noise_has_the_asked_deviation_and_no_bias() {
-        assert!(count_noise(0.0).is_none() && count_noise(f32::NAN).is_none());
-        let noise = count_noise(3.0).unwrap();
-        let mut rng = rand::rngs::SmallRng::seed_from_u64(7);
-        let mut counts = vec![30_000u16; 100_000];
-        add_noise(&mut counts, &noise, &mut rng);
-        let n = counts.len() as f64;
-        let mean = counts.iter().map(|c| *c as f64).sum::<f64>() / n;
-        let var = counts
-            .iter()
-            .map(|c| (*c as f64 - mean).powi(2))
-            .sum::<f64>()
-            / n;
-        // rounding to whole counts adds 1/12 to the variance
-        assert!((mean - 30_000.0).abs() < 0.05, "mean {mean}");
-        assert!((var - (9.0 + 1.0 / 12.0)).abs() < 0.15, "variance {var}");
-    }
 
     #[test]
     fn scripts_play_in_order_and_hold_the_end() {

@@ -5,6 +5,7 @@ pub mod device;
 pub mod motion;
 pub mod performer;
 pub mod trigger;
+mod voice;
 
 pub use device::{script_sample, SimClock, SimConfig, SimError, SimSuit};
 pub use motion::Motion;
