@@ -188,11 +188,8 @@ fn serve_refuses_no_clients_and_the_windows_options_as_usage_errors() {
             &["serve", "--max-clients", "0"][..],
             "invalid value '0' for '--max-clients <MAX_CLIENTS>'",
         ),
-        // it runs headless: the window's options are not its own
-        (
-            &["serve", "--headless"],
-            "unexpected argument '--headless' found",
-        ),
+        // it runs headless (`--headless` is still taken): the window's options are
+        // not its own
         (
             &["serve", "--avatar", "a.glb"],
             "unexpected argument '--avatar' found",

@@ -6,7 +6,7 @@ use common::{free_port, shapestudio, spawn_until};
 /// Starts `serve` with `extra`, waits until it serves, and returns it.
 fn serve(port: u16, extra: &[&str]) -> std::process::Child {
     let bind = format!("127.0.0.1:{port}");
-    let mut args = vec!["serve", "--seconds", "20", "--bind", &bind];
+    let mut args = vec!["serve", "--headless", "--seconds", "20", "--bind", &bind];
     args.extend(extra);
     // serving once the suit is homed
     let (child, lines) = spawn_until(&args, "homing captured");
@@ -100,6 +100,7 @@ fn serve_caps_clients_per_host_and_says_so_on_the_status_line() {
     let (mut server, lines) = spawn_until(
         &[
             "serve",
+            "--headless",
             "--seconds",
             "20",
             "--bind",

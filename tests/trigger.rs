@@ -42,7 +42,7 @@ fn triggers_make_numbered_takes_with_their_joint_data() {
             "--base",
         ])
         .arg(&base)
-        .args(["--seconds", "30"])
+        .args(["--headless", "--seconds", "30"])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -124,7 +124,7 @@ impl Session {
             .args(args)
             .arg("--base")
             .arg(dir.join("shot"))
-            .args(["--seconds", "60"])
+            .args(["--headless", "--seconds", "60"])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
@@ -304,7 +304,7 @@ fn no_take_number_left_is_a_clear_error() {
     let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))
         .args(["trigger", "--tape-trigger", "--base"])
         .arg(dir.join("take"))
-        .args(["--seconds", "5"])
+        .args(["--headless", "--seconds", "5"])
         .output()
         .unwrap();
     assert!(!out.status.success());
@@ -334,8 +334,8 @@ fn a_trigger_that_could_record_nothing_is_a_usage_error() {
         ),
         // the window's options are not the trigger's (it runs headless)
         (
-            &["trigger", "--tape-trigger", "--headless"],
-            "unexpected argument '--headless' found",
+            &["trigger", "--tape-trigger", "--window-size", "800x600"],
+            "unexpected argument '--window-size' found",
         ),
     ] {
         let out = Command::new(env!("CARGO_BIN_EXE_shapestudio"))

@@ -29,13 +29,16 @@ pub(super) fn with_default(help: &str, default: impl Display) -> String {
 
 #[derive(Args)]
 pub struct ServeArgs {
+    /// Always headless; accepted, and hidden, for the scripts written when it was asked.
+    #[arg(long, hide = true)]
+    headless: bool,
     #[arg(long, help = with_default(
         "The address and port the server binds (loopback unless told otherwise).",
         OutputSettings::default().server_address,
     ))]
     bind: Option<SocketAddr>,
     #[arg(long, value_parser = stream_format, help = with_default(
-        "The lines sent: gpo (Global Position and Orientation) or mobu (MotionBuilder).",
+        &format!("The lines sent: {}.", Format::streamed_names_and_labels()),
         OutputSettings::default().streamed_format().name(),
     ))]
     format: Option<Format>,
@@ -291,7 +294,6 @@ mod tests {
     #[test]
     fn serve_takes_the_capture_and_no_window() {
         for window in [
-            "--headless",
             "--mirror",
             "--avatar=a.glb",
             "--window-size=640x480",
@@ -304,6 +306,8 @@ mod tests {
             );
         }
         assert!(Serve::try_parse_from(["serve", "--seconds", "3", "--gpo", "a.txt"]).is_ok());
+        // always headless, and still taking the flag scripts give it
+        assert!(Serve::try_parse_from(["serve", "--headless"]).is_ok());
     }
 
     #[test]

@@ -22,6 +22,9 @@ use std::path::PathBuf;
         .multiple(true)
 ))]
 pub struct TriggerArgs {
+    /// Always headless; accepted, and hidden, for the scripts written when it was asked.
+    #[arg(long, hide = true)]
+    headless: bool,
     /// The serial port whose breaks (receive line low ≥ 10 bit times) are triggers.
     #[arg(long, value_name = "PATH")]
     trigger_port: Option<PathBuf>,
@@ -46,8 +49,8 @@ pub struct TriggerArgs {
         OutputSettings::default().trigger.base.display(),
     ))]
     base: Option<PathBuf>,
-    /// After each take closes, write its joint data in this format into its folder
-    /// (gpo, bvh, c3d, mobu, pbt); repeat for more. --toes and --comma apply.
+    /// After each take closes, write its joint data in this format into its folder;
+    /// repeat for more. --toes and --comma apply.
     #[arg(long = "export", value_name = "FORMAT", value_parser = FORMAT)]
     export: Vec<Format>,
     #[command(flatten)]
@@ -269,7 +272,8 @@ mod tests {
             "{said}"
         );
         // the window's options are not the trigger's
-        let (kind, _) = refused(&["--tape-trigger", "--headless"]).unwrap();
+        let (kind, _) = refused(&["--tape-trigger", "--mirror"]).unwrap();
         assert_eq!(kind, ErrorKind::UnknownArgument);
+        assert!(refused(&["--tape-trigger", "--headless"]).is_none(), "still taken");
     }
 }

@@ -5,6 +5,7 @@ use super::link::{CaptureStatus, StudioCommand, StudioLink};
 use super::scene::{CharacterEditor, OrbitCamera, UserCharacter, View};
 use crate::offline::{export_stoppable, RunningExport};
 use crate::outputs::take_export;
+use export::Format;
 use avatar::retarget::Retarget;
 use avatar::Avatar;
 use bevy::prelude::*;
@@ -55,9 +56,6 @@ impl TakesFolder {
 /// The takes folder is looked at again this often.
 const RESCAN: Duration = Duration::from_secs(2);
 
-/// Joint-data files are told by these endings.
-const JOINT_DATA: [&str; 3] = [".bvh", ".c3d", ".txt"];
-
 /// Every take in `dir` (a folder with a `take.toml`), by name.
 pub fn scan_takes(dir: &Path) -> Vec<TakeEntry> {
     let Ok(entries) = std::fs::read_dir(dir) else {
@@ -73,7 +71,8 @@ pub fn scan_takes(dir: &Path) -> Vec<TakeEntry> {
                 .flatten()
                 .flatten()
                 .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|name| JOINT_DATA.iter().any(|end| name.ends_with(end)))
+                // joint-data files are told by their formats' endings
+                .filter(|name| Format::ALL.iter().any(|f| name.ends_with(f.suffix())))
                 .collect();
             exported.sort();
             TakeEntry { folder, exported }
