@@ -245,7 +245,7 @@ fn characters(options: &StudioOptions, model: &BodyModel, dir: &Path) -> Result<
     let bytes = Character::mannequin().glb(model);
     std::fs::write(&mannequin, &bytes)
         .with_context(|| format!("cannot write {}", mannequin.display()))?;
-    let rig = Rig::from_gltf(&bytes).map_err(anyhow::Error::msg)?;
+    let rig = Rig::from_gltf(&bytes)?;
     let map = BoneMap::mannequin();
     let mut list = vec![CharacterToShow {
         file: mannequin,
@@ -258,10 +258,9 @@ fn characters(options: &StudioOptions, model: &BodyModel, dir: &Path) -> Result<
         let bytes =
             std::fs::read(&file).with_context(|| format!("cannot read {}", file.display()))?;
         let rig = Rig::from_gltf(&bytes)
-            .map_err(anyhow::Error::msg)
             .with_context(|| format!("{} is not a glTF character we can use", file.display()))?;
         let map = match &options.bone_map {
-            Some(path) => BoneMap::load(path).map_err(anyhow::Error::msg)?,
+            Some(path) => BoneMap::load(path)?,
             None => BoneMap::guess(&rig),
         };
         list[0].x = -0.7;

@@ -15,6 +15,9 @@ use shapewrap::skeleton::{humanoid_name, JOINT_COUNT};
 use shapewrap::{BodyModel, BodyPose, Joint};
 use std::path::Path;
 
+mod error;
+pub use error::{BoneMapError, GltfNode, RigError};
+
 /// The Mixamo bone a joint drives (without the `mixamorig:` prefix), if any.
 pub fn mixamo_name(joint: Joint) -> Option<&'static str> {
     use Joint::*;
@@ -155,24 +158,32 @@ impl BoneMap {
             .expect("three presets")
     }
 
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let map: BoneMap = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Self, BoneMapError> {
+        let text = std::fs::read_to_string(path).map_err(|error| BoneMapError::Read {
+            path: path.into(),
+            error,
+        })?;
+        let map: BoneMap = toml::from_str(&text).map_err(|error| BoneMapError::Parse {
+            path: path.into(),
+            error,
+        })?;
         for bone in &map.bones {
             if !Joint::ALL.iter().any(|j| j.name() == bone.joint) {
-                return Err(format!(
-                    "{}: `{}` is not a joint",
-                    path.display(),
-                    bone.joint
-                ));
+                return Err(BoneMapError::UnknownJoint {
+                    path: path.into(),
+                    joint: bone.joint.clone(),
+                });
             }
         }
         Ok(map)
     }
 
-    pub fn save(&self, path: &Path) -> Result<(), String> {
-        let text = toml::to_string(self).map_err(|e| e.to_string())?;
-        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn save(&self, path: &Path) -> Result<(), BoneMapError> {
+        let text = toml::to_string(self).map_err(BoneMapError::Serialize)?;
+        std::fs::write(path, text).map_err(|error| BoneMapError::Write {
+            path: path.into(),
+            error,
+        })
     }
 
     fn joint_of(&self, bone: &str) -> Option<Joint> {
@@ -200,9 +211,9 @@ pub struct Rig {
 
 impl Rig {
     /// The first skin of a `.glb` or `.gltf` file's bytes.
-    pub fn from_gltf(bytes: &[u8]) -> Result<Self, String> {
-        let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| e.to_string())?;
-        let skin = gltf.skins().next().ok_or("the file has no skin")?;
+    pub fn from_gltf(bytes: &[u8]) -> Result<Self, RigError> {
+        let gltf = gltf::Gltf::from_slice(bytes).map_err(RigError::Gltf)?;
+        let skin = gltf.skins().next().ok_or(RigError::NoSkin)?;
         let joints: Vec<gltf::Node> = skin.joints().collect();
         let nodes: Vec<gltf::Node> = gltf.nodes().collect();
         // checked once here, so that the walks up the tree below always end
@@ -232,7 +243,7 @@ impl Rig {
         let root = parents
             .iter()
             .position(Option::is_none)
-            .ok_or("the skin has no root")?;
+            .ok_or(RigError::NoRoot)?;
         let mut above = Mat4::IDENTITY;
         let mut at = parent_node[joints[root].index()];
         while let Some(node) = at {
@@ -303,28 +314,26 @@ impl Rig {
 /// Each node's parent node. The glTF spec makes the nodes disjoint trees, but the `gltf`
 /// crate does not check it, and a cycle would make every walk up the tree endless: a node
 /// with two parents, or nodes whose children lead back to themselves, are refused.
-fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
-    let label = |index: usize| match nodes.get(index).and_then(|n| n.name()) {
-        Some(name) => format!("node {index} (`{name}`)"),
-        None => format!("node {index}"),
+fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, RigError> {
+    let label = |index: usize| GltfNode {
+        index,
+        name: nodes.get(index).and_then(|n| n.name()).map(str::to_string),
     };
     let mut parents: Vec<Option<usize>> = vec![None; nodes.len()];
     for node in nodes {
         for child in node.children() {
-            let slot = parents.get_mut(child.index()).ok_or_else(|| {
-                format!(
-                    "{} has a child {} that is not a node",
-                    label(node.index()),
-                    child.index()
-                )
-            })?;
+            let slot = parents
+                .get_mut(child.index())
+                .ok_or_else(|| RigError::ChildNotANode {
+                    parent: label(node.index()),
+                    child: child.index(),
+                })?;
             if let Some(first) = *slot {
-                return Err(format!(
-                    "{} has two parents, {} and {}: glTF nodes must form trees",
-                    label(child.index()),
-                    label(first),
-                    label(node.index())
-                ));
+                return Err(RigError::TwoParents {
+                    node: label(child.index()),
+                    first: label(first),
+                    second: label(node.index()),
+                });
             }
             *slot = Some(node.index());
         }
@@ -344,12 +353,7 @@ fn node_parents(nodes: &[gltf::Node]) -> Result<Vec<Option<usize>>, String> {
         while let Some(node) = at {
             match seen[node] {
                 Seen::Done => break,
-                Seen::OnThisWalk => {
-                    return Err(format!(
-                        "the glTF nodes' children form a cycle through {}: nodes must form trees",
-                        label(node)
-                    ))
-                }
+                Seen::OnThisWalk => return Err(RigError::Cycle { node: label(node) }),
                 Seen::Not => {
                     seen[node] = Seen::OnThisWalk;
                     walk.push(node);

@@ -10,7 +10,7 @@
 #[path = "../../shapewrap/tests/fuzz/support.rs"]
 mod support;
 
-use avatar::retarget::{BoneMap, MappedBone, Retarget, Rig};
+use avatar::retarget::{BoneMap, MappedBone, Retarget, Rig, RigError};
 use proptest::collection::vec;
 use proptest::prelude::*;
 use serde_json::{json, Value};
@@ -268,7 +268,7 @@ impl Gltf {
 
 /// Loads a rig; checks what a loaded rig promises: one parent at most per bone and no
 /// cycle, every bone after its parent in `parents_first`, and it retargets.
-fn check_rig(bytes: &[u8]) -> Result<(), String> {
+fn check_rig(bytes: &[u8]) -> Result<(), RigError> {
     let rig = bounded(bytes, bound(bytes.len(), 64, 256 << 10), || {
         Rig::from_gltf(bytes)
     })?;

@@ -4,7 +4,7 @@
 //! within 1 mm.
 
 use avatar::mannequin::Character;
-use avatar::retarget::{BoneMap, Retarget, Rig};
+use avatar::retarget::{BoneMap, BoneMapError, GltfNode, Retarget, Rig, RigError};
 use avatar::space::gltf_point;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, Joint, Subject};
@@ -81,10 +81,71 @@ fn a_bone_map_survives_a_file_and_bad_ones_are_refused() {
     assert_eq!(BoneMap::load(&path).unwrap(), map);
     std::fs::write(&path, "[[bones]]\njoint = \"Tail\"\nbone = \"x\"\n").unwrap();
     let error = BoneMap::load(&path).unwrap_err();
-    assert!(error.contains("`Tail` is not a joint"), "{error}");
+    assert!(
+        matches!(&error, BoneMapError::UnknownJoint { path: p, joint } if *p == path && joint == "Tail"),
+        "{error:?}"
+    );
     std::fs::write(&path, "not toml [").unwrap();
-    assert!(BoneMap::load(&path).unwrap_err().contains("character.toml"));
+    let error = BoneMap::load(&path).unwrap_err();
+    assert!(
+        matches!(&error, BoneMapError::Parse { path: p, .. } if *p == path),
+        "{error:?}"
+    );
+    let missing = dir.join("missing.toml");
+    let error = BoneMap::load(&missing).unwrap_err();
+    assert!(
+        matches!(&error, BoneMapError::Read { path: p, error } if *p == missing && error.kind() == std::io::ErrorKind::NotFound),
+        "{error:?}"
+    );
+    let error = map
+        .save(&dir.join("no-such-dir").join("x.toml"))
+        .unwrap_err();
+    assert!(matches!(error, BoneMapError::Write { .. }), "{error:?}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The messages the studio shows, word for word (the other tests match variants).
+#[test]
+fn refusals_read_as_the_studio_shows_them() {
+    let unknown = BoneMapError::UnknownJoint {
+        path: "maps/character.toml".into(),
+        joint: "Tail".into(),
+    };
+    assert_eq!(
+        unknown.to_string(),
+        "maps/character.toml: `Tail` is not a joint"
+    );
+    let read = BoneMapError::Read {
+        path: "maps/character.toml".into(),
+        error: std::io::Error::other("gone"),
+    };
+    assert_eq!(read.to_string(), "maps/character.toml: gone");
+    let node = |index, name: Option<&str>| GltfNode {
+        index,
+        name: name.map(str::to_string),
+    };
+    let two = RigError::TwoParents {
+        node: node(2, Some("Hips")),
+        first: node(0, None),
+        second: node(1, Some("Armature")),
+    };
+    assert_eq!(
+        two.to_string(),
+        "node 2 (`Hips`) has two parents, node 0 and node 1 (`Armature`): glTF nodes must \
+         form trees"
+    );
+    let cycle = rig_of(gltf_with(&[&[], &[1]], &[0, 1])).unwrap_err();
+    assert_eq!(
+        cycle.to_string(),
+        "the glTF nodes' children form a cycle through node 1 (`n1`): nodes must form trees"
+    );
+    assert_eq!(RigError::NoSkin.to_string(), "the file has no skin");
+    // the inner error is in the message, so it is no `source()` too (said once by anyhow)
+    assert!(std::error::Error::source(&read).is_none());
+    // what the studio's `?` into `anyhow::Error` needs
+    fn app_error<E: std::error::Error + Send + Sync + 'static>() {}
+    app_error::<BoneMapError>();
+    app_error::<RigError>();
 }
 
 /// A hand-made glTF (JSON) with these nodes' children and one skin over `joints`.
@@ -108,7 +169,7 @@ fn gltf_with(children: &[&[usize]], joints: &[usize]) -> Vec<u8> {
 
 /// `Rig::from_gltf` on another thread, so that a hang fails the test instead of
 /// stalling it (the deadline is only a hang detector; parsing takes microseconds).
-fn rig_of(bytes: Vec<u8>) -> Result<Rig, String> {
+fn rig_of(bytes: Vec<u8>) -> Result<Rig, RigError> {
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         let _ = tx.send(Rig::from_gltf(&bytes));
@@ -124,13 +185,16 @@ fn rig_of(bytes: Vec<u8>) -> Result<Rig, String> {
 fn a_rig_whose_nodes_form_a_cycle_is_refused() {
     // joints 1 → 2 → 3 → 1 below a root 0 (the depth loop)
     let error = rig_of(gltf_with(&[&[], &[2], &[3], &[1]], &[0, 1, 2, 3])).unwrap_err();
-    assert!(error.contains("cycle"), "{error}");
+    assert!(matches!(error, RigError::Cycle { .. }), "{error:?}");
     // the root joint 0 under armature nodes 1 ⇄ 2 (the loop above the root)
     let error = rig_of(gltf_with(&[&[], &[0, 2], &[1]], &[0])).unwrap_err();
-    assert!(error.contains("cycle"), "{error}");
+    assert!(matches!(error, RigError::Cycle { .. }), "{error:?}");
     // a node that is its own child
     let error = rig_of(gltf_with(&[&[], &[1]], &[0, 1])).unwrap_err();
-    assert!(error.contains("cycle"), "{error}");
+    assert!(
+        matches!(&error, RigError::Cycle { node } if node.index == 1 && node.name.as_deref() == Some("n1")),
+        "{error:?}"
+    );
     // the same tree without the cycle is a rig
     let rig = rig_of(gltf_with(&[&[1], &[2], &[3], &[]], &[0, 1, 2, 3])).unwrap();
     assert_eq!(rig.parents, vec![None, Some(0), Some(1), Some(2)]);
@@ -141,12 +205,27 @@ fn a_rig_whose_nodes_form_a_cycle_is_refused() {
 fn a_rig_with_a_node_of_two_parents_or_a_child_out_of_range_is_refused() {
     // node 2 is a child of both 0 and 1
     let error = rig_of(gltf_with(&[&[2], &[2], &[]], &[0, 1, 2])).unwrap_err();
-    assert!(error.contains("two parents"), "{error}");
+    assert!(
+        matches!(&error, RigError::TwoParents { node, first, second }
+            if (node.index, first.index, second.index) == (2, 0, 1)),
+        "{error:?}"
+    );
     // node 0 listing node 2 twice is also two parents for it
     let error = rig_of(gltf_with(&[&[2, 2], &[], &[]], &[0, 2])).unwrap_err();
-    assert!(error.contains("two parents"), "{error}");
+    assert!(
+        matches!(&error, RigError::TwoParents { node, first, second }
+            if (node.index, first.index, second.index) == (2, 0, 0)),
+        "{error:?}"
+    );
+    // indices out of range the `gltf` crate's validation refuses, naming where they are
+    let invalid_at = |error: &RigError, at: &str| match error {
+        RigError::Gltf(gltf::Error::Validation(errors)) => {
+            errors.iter().any(|(path, _)| path.as_str() == at)
+        }
+        _ => false,
+    };
     let error = rig_of(gltf_with(&[&[1], &[7]], &[0, 1])).unwrap_err();
-    assert!(error.contains("nodes[1].children[0]"), "{error}");
+    assert!(invalid_at(&error, "nodes[1].children[0]"), "{error:?}");
     let error = rig_of(gltf_with(&[&[1], &[]], &[0, 5])).unwrap_err();
-    assert!(error.contains("skins[0].joints[1]"), "{error}");
+    assert!(invalid_at(&error, "skins[0].joints[1]"), "{error:?}");
 }
