@@ -412,16 +412,19 @@ fn a_take_whose_tape_calibration_is_too_short_is_refused_naming_the_file() {
     let take_path = common::text(&take);
     let (ok, stdout, stderr) = run(&["live", "--headless", "--seconds", "4", "--take", &take_path]);
     assert!(ok && take.exists(), "{stdout}{stderr}");
-    // one tape's file cut to half the regions its layout reads: valid on its own
-    let file = std::fs::read_dir(&take)
+    // one tape's files cut to half the regions its layout reads: valid on their own
+    let mst = std::fs::read_dir(&take)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".toml") && p.to_string_lossy().contains("tape-"))
-        .expect("a tape's calibration in the take");
-    let mut calibration = shapewrap::TapeCalibration::load(&file).unwrap();
-    calibration.regions.truncate(8);
-    calibration.flat_offsets.truncate(16);
-    std::fs::write(&file, calibration.to_toml()).unwrap();
+        .find(|p| p.extension().is_some_and(|e| e == "mst"))
+        .expect("a tape's settings in the take");
+    let calibration = shapewrap::TapeCalibration::load(&mst).unwrap();
+    let file = calibration.path().to_path_buf();
+    let text = std::fs::read_to_string(&mst).unwrap();
+    let text = text
+        .replace("num regions 16", "num regions 8")
+        .replace("number of sensors 32", "number of sensors 16");
+    std::fs::write(&mst, text).unwrap();
     let gpo = common::text(&dir.join("out.txt"));
     for args in [
         vec!["export", take_path.as_str(), "--gpo", gpo.as_str()],
@@ -488,12 +491,14 @@ fn a_take_whose_tape_calibration_has_a_huge_coefficient_is_refused_naming_the_fi
     let file = std::fs::read_dir(&take)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".toml") && p.to_string_lossy().contains("tape-"))
+        .find(|p| p.extension().is_some_and(|e| e == "cal"))
         .expect("a tape's calibration in the take");
     // a hand edit: finite, so it passed the old check, and every limb of it came out zero
-    let mut calibration = shapewrap::TapeCalibration::load(&file).unwrap();
-    calibration.regions[2].bend_up_twist_pos[0] = 1e38;
-    std::fs::write(&file, calibration.to_toml()).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let line = text.lines().find(|l| l.starts_with("bend top pp")).unwrap();
+    let mut values: Vec<&str> = line.split(' ').collect();
+    values[5] = "1e38"; // region 2, after `bend top pp`
+    std::fs::write(&file, text.replace(line, &values.join(" "))).unwrap();
     let gpo = common::text(&dir.join("out.txt"));
     for args in [
         vec!["check", take_path.as_str()],
@@ -504,7 +509,7 @@ fn a_take_whose_tape_calibration_has_a_huge_coefficient_is_refused_naming_the_fi
         assert!(!out.status.success(), "{args:?}: {said}");
         assert!(
             said.contains(&file.display().to_string())
-                && said.contains("region 2 (counting from 0): bend_up_twist_pos[0] is 1e38"),
+                && said.contains("region 2 (counting from 0): bend top pp is 1e38"),
             "{args:?}: {said}"
         );
         assert!(!said.contains("panicked"), "{args:?}: {said}");
@@ -574,4 +579,36 @@ fn the_capture_apps_systems_run_on_the_thread_that_updates_it() {
     assert_eq!(threads.len(), 50 * 9);
     let elsewhere: Vec<_> = threads.iter().filter(|(_, t)| *t != here).collect();
     assert!(elsewhere.is_empty(), "on other threads: {elsewhere:?}");
+}
+
+#[test]
+fn convert_calibration_turns_former_files_into_a_suit_folder_once() {
+    use shapewrap::calibration::former::{FormerCalibration, RegionCalibration};
+    let dir = common::scratch("convert-calibration");
+    let former = FormerCalibration {
+        serial: 5001,
+        bend_only: false,
+        flat_offsets: vec![32_768.0; 32],
+        regions: vec![RegionCalibration::uniform([1e-4, -1e-4, 1e-4, 1e-4]); 16],
+    };
+    former.save(&dir).unwrap();
+    let folder = common::text(&dir);
+    // the live path meeting the former files names the command
+    let suit = shapewrap::vendor::suit::Suit::read(&dir).unwrap_err();
+    assert!(
+        suit.to_string().contains("shapestudio convert-calibration"),
+        "{suit}"
+    );
+    let (ok, stdout, stderr) = run(&["convert-calibration", &folder]);
+    assert!(ok, "{stdout}{stderr}");
+    assert!(
+        stdout.contains("tape 5001:") && stdout.contains("hibend_up/down 1.0"),
+        "{stdout}"
+    );
+    let calibration = shapewrap::TapeCalibration::load_for(&dir, 5001).unwrap();
+    assert_eq!(calibration.region_count(), 16);
+    // never over what is there
+    let (ok, stdout, stderr) = run(&["convert-calibration", &folder]);
+    assert!(!ok && stderr.contains("exists already"), "{stdout}{stderr}");
+    let _ = std::fs::remove_dir_all(dir);
 }

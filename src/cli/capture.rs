@@ -24,7 +24,7 @@ pub struct CaptureArgs {
     /// left-hand, right-hand); repeat for each tape. None: the simulated suit.
     #[arg(long = "port", value_name = "PART=PATH", value_parser = values::port)]
     pub ports: Vec<PortConfig>,
-    /// Where the tapes' calibration files (tape-<serial>.toml) are.
+    /// The suit folder: the tapes' settings (.mst) and the calibration files they name.
     #[arg(long, value_name = "DIR")]
     pub calibration_dir: Option<PathBuf>,
     /// The performer's subject file (TOML); default: a 1.75 m adult.

@@ -6,6 +6,7 @@
 
 mod capture;
 mod check;
+mod convert_calibration;
 mod export;
 mod files;
 mod listen;
@@ -57,10 +58,13 @@ enum Command {
     /// Capture live with serial-port triggered raw recording (and joint data after each take).
     Trigger(trigger::TriggerArgs),
     /// List this machine's serial ports.
-    Ports,
+    Ports(ports::PortsArgs),
     /// One tape on the bench: raw counts (a file, standard input or the tape) through its
     /// vendor files into each region's bend and twist, or its shape.
     Tape(tape::TapeArgs),
+    /// Turn the former `tape-<serial>.toml` calibration files of a folder into the
+    /// vendor's `.mst` and calibration files, once.
+    ConvertCalibration(convert_calibration::ConvertCalibrationArgs),
 }
 
 impl Cli {
@@ -77,8 +81,9 @@ impl Cli {
             Some(Command::Listen(args)) => listen::run(args),
             Some(Command::Settings(args)) => settings::run(args),
             Some(Command::Trigger(args)) => trigger::run(args),
-            Some(Command::Ports) => ports::run(),
+            Some(Command::Ports(args)) => ports::run(args),
             Some(Command::Tape(args)) => tape::run(args),
+            Some(Command::ConvertCalibration(args)) => convert_calibration::run(args),
         }
     }
 }

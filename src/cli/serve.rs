@@ -293,11 +293,7 @@ mod tests {
 
     #[test]
     fn serve_takes_the_capture_and_no_window() {
-        for window in [
-            "--mirror",
-            "--avatar=a.glb",
-            "--window-size=640x480",
-        ] {
+        for window in ["--mirror", "--avatar=a.glb", "--window-size=640x480"] {
             let refused = Serve::try_parse_from(["serve", window]).err().unwrap();
             assert_eq!(
                 refused.kind(),

@@ -274,6 +274,9 @@ mod tests {
         // the window's options are not the trigger's
         let (kind, _) = refused(&["--tape-trigger", "--mirror"]).unwrap();
         assert_eq!(kind, ErrorKind::UnknownArgument);
-        assert!(refused(&["--tape-trigger", "--headless"]).is_none(), "still taken");
+        assert!(
+            refused(&["--tape-trigger", "--headless"]).is_none(),
+            "still taken"
+        );
     }
 }

@@ -88,7 +88,7 @@ impl Source {
             Source::Ports { ports, home_after } => {
                 let Some(calibration_dir) = calibration_dir else {
                     bail!(
-                        "real tapes need --calibration-dir: the folder of their tape-<serial>.toml files"
+                        "real tapes need --calibration-dir: the suit folder of their .mst and calibration files"
                     );
                 };
                 Ok(SessionTapes {

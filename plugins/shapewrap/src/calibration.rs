@@ -1,36 +1,34 @@
-//! From raw counts to bend and twist per region.
+//! From raw counts to bend and twist per region, with each tape's vendor files: its
+//! tape settings (`.mst`) and the calibration file they name, read from the suit folder
+//! ([`crate::vendor::suit`]) and run through the vendor's maths
+//! ([`crate::vendor::maths`], in `f64`), into the [`RegionAngles`] (`f32`) the body
+//! model takes.
 //!
-//! Region `r` reads channels `2r` (top fibre) and `2r + 1` (bottom fibre). After the flat
-//! offsets are subtracted, `bend = a·top + b·bottom` and `twist = c·top + d·bottom`
-//! (radians over the whole region), with one `(a, b, c, d)` set per sign quadrant of
-//! (bend, twist). The quadrant is chosen by a first estimate with the
-//! bend-up/twist-positive set, then the sums are taken again with the chosen set: a tape
-//! whose sets differ by gain only (the fibres answer bending up and down with different
-//! strength) is thereby decoded exactly.
+//! A flat capture saves the new flat counts into the tape's calibration file (its
+//! `flat` line alone, every other line kept), the file as it was kept beside it as
+//! `<file>.previous`, from which it can be put back. A take keeps a copy of both files.
 //!
-//! One TOML file per tape, named `tape-<serial>.toml`:
-//!
-//! ```toml
-//! serial = 5001
-//! bend_only = false
-//! flat_offsets = [32768.0, 32712.5, ...]   # two per region
-//! [[regions]]
-//! bend_up_twist_pos = [a, b, c, d]
-//! bend_up_twist_neg = [a, b, c, d]
-//! bend_down_twist_pos = [a, b, c, d]
-//! bend_down_twist_neg = [a, b, c, d]
-//! ```
+//! The project's former format, `tape-<serial>.toml`, is read only to convert it
+//! ([`former`]).
+
+pub mod former;
 
 use crate::skeleton::BodyPart;
-use serde::{Deserialize, Serialize};
+use crate::vendor::calibration_file::CalibrationFile;
+use crate::vendor::coefficients::TapeKind;
+use crate::vendor::container::{Document, VendorFileError};
+use crate::vendor::maths::{CalibrationMismatch, VendorTape};
+use crate::vendor::suit::{
+    calibration_file_name, settings_file_name, Suit, SuitError, SuitTape, CONVERT_COMMAND,
+};
+use crate::vendor::tape_settings::SettingsFile;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// The largest coefficient a calibration file may hold, either sign: 1 radian per count.
-/// A tape's coefficients are about 1e-4 radian per count (the simulated suit's factory
-/// calibrations are 0.8e-4 to 1.4e-4: a region bends a radian or so
-/// over some 10,000 counts), so this is 10,000 times theirs, and still far below what
-/// makes the sums overflow (`1e38` would: every angle infinite, every limb lost).
-pub const MAX_COEFFICIENT: f32 = 1.0;
+/// A tape's coefficients are about 1e-4 radian per count, so this is 10,000 times
+/// theirs, and still far below what makes the sums overflow.
+pub const MAX_COEFFICIENT: f64 = 1.0;
 
 /// Bend and twist of one region, radians over the region.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -39,109 +37,42 @@ pub struct RegionAngles {
     pub twist: f32,
 }
 
-/// `bend = a·top + b·bottom`, `twist = c·top + d·bottom`.
-pub type Coefficients = [f32; 4];
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RegionCalibration {
-    pub bend_up_twist_pos: Coefficients,
-    pub bend_up_twist_neg: Coefficients,
-    pub bend_down_twist_pos: Coefficients,
-    pub bend_down_twist_neg: Coefficients,
-}
-
-impl RegionCalibration {
-    /// The same coefficients in every quadrant.
-    pub fn uniform(coefficients: Coefficients) -> Self {
-        RegionCalibration {
-            bend_up_twist_pos: coefficients,
-            bend_up_twist_neg: coefficients,
-            bend_down_twist_pos: coefficients,
-            bend_down_twist_neg: coefficients,
-        }
-    }
-
-    fn quadrant(&self, bend_up: bool, twist_pos: bool) -> &Coefficients {
-        match (bend_up, twist_pos) {
-            (true, true) => &self.bend_up_twist_pos,
-            (true, false) => &self.bend_up_twist_neg,
-            (false, true) => &self.bend_down_twist_pos,
-            (false, false) => &self.bend_down_twist_neg,
-        }
-    }
-
-    /// Bend and twist from offset-corrected counts.
-    #[inline]
-    pub fn angles(&self, top: f32, bottom: f32) -> RegionAngles {
-        let first = apply(&self.bend_up_twist_pos, top, bottom);
-        // chosen by selects, not branches: the quadrant changes from region to region,
-        // and a mispredicted branch costs more than the whole sum
-        let twist_neg = first.twist < 0.0;
-        let up = select(twist_neg, &self.bend_up_twist_neg, &self.bend_up_twist_pos);
-        let down = select(
-            twist_neg,
-            &self.bend_down_twist_neg,
-            &self.bend_down_twist_pos,
-        );
-        apply(select(first.bend < 0.0, down, up), top, bottom)
-    }
-
-    /// The offset-corrected counts that give these angles (what a tape would read).
-    pub fn counts_for(&self, angles: RegionAngles) -> Option<(f32, f32)> {
-        let [a, b, c, d] = *self.quadrant(angles.bend >= 0.0, angles.twist >= 0.0);
-        let det = a * d - b * c;
-        if det.abs() < f32::EPSILON * (a.abs() + b.abs()) * (c.abs() + d.abs()) {
-            return None;
-        }
-        let top = (d * angles.bend - b * angles.twist) / det;
-        let bottom = (a * angles.twist - c * angles.bend) / det;
-        Some((top, bottom))
-    }
-}
-
-#[inline(always)]
-fn select<'a>(condition: bool, yes: &'a Coefficients, no: &'a Coefficients) -> &'a Coefficients {
-    if condition {
-        yes
-    } else {
-        no
-    }
-}
-
-#[inline]
-fn apply(c: &Coefficients, top: f32, bottom: f32) -> RegionAngles {
-    RegionAngles {
-        bend: c[0] * top + c[1] * bottom,
-        twist: c[2] * top + c[3] * bottom,
-    }
-}
-
-/// Everything needed to turn one tape's counts into angles.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TapeCalibration {
-    pub serial: u16,
-    /// A bend-only tape reports no twist, whatever its coefficients say.
-    #[serde(default)]
-    pub bend_only: bool,
-    /// Counts with the tape lying flat and straight, one per sensor.
-    pub flat_offsets: Vec<f32>,
-    pub regions: Vec<RegionCalibration>,
-}
-
 #[derive(Debug, thiserror::Error)]
 pub enum CalibrationError {
-    #[error("cannot read calibration file {path}: {source}")]
-    Read {
+    /// A vendor file cannot be read or written.
+    #[error(transparent)]
+    File(Arc<VendorFileError>),
+    /// The suit folder as a whole cannot be used.
+    #[error(transparent)]
+    Suit(#[from] SuitError),
+    #[error("{}: {mismatch}", path.display())]
+    Mismatch {
         path: PathBuf,
-        source: std::io::Error,
+        mismatch: CalibrationMismatch,
     },
-    #[error("cannot write calibration file {path}: {source}")]
-    Write {
+    /// A coefficient far beyond any tape's (a hand edit, a damaged file): its sums would
+    /// overflow and every limb of the tape be lost.
+    #[error(
+        "{}: region {region} (counting from 0): {field} is {value:e} (a coefficient is at \
+         most {MAX_COEFFICIENT:?} radian per count either way; a tape's are about 1e-4)",
+        path.display()
+    )]
+    Coefficient {
         path: PathBuf,
-        source: std::io::Error,
+        region: usize,
+        field: String,
+        value: f64,
     },
-    #[error("calibration file {path} is not valid: {reason}")]
-    Invalid { path: PathBuf, reason: String },
+    #[error("the suit folder {} has no tape settings (.mst) for tape {serial}", folder.display())]
+    NoSettings { folder: PathBuf, serial: u16 },
+    #[error("no previous calibration {}", path.display())]
+    NoPrevious { path: PathBuf },
+    #[error(
+        "{} is a calibration file of an earlier shapestudio; convert it once with `{CONVERT_COMMAND} {}`",
+        path.display(),
+        path.parent().unwrap_or(Path::new(".")).display()
+    )]
+    Former { path: PathBuf },
     #[error("tape {serial} sends {sensors} sensors but its calibration covers {calibrated}")]
     SensorCount {
         serial: u16,
@@ -161,237 +92,341 @@ pub enum CalibrationError {
     },
 }
 
+impl From<VendorFileError> for CalibrationError {
+    fn from(error: VendorFileError) -> Self {
+        CalibrationError::File(Arc::new(error))
+    }
+}
+
+/// One tape's vendor files, read and checked, and the maths they give.
+#[derive(Clone, Debug)]
+pub struct TapeCalibration {
+    pub serial: u16,
+    /// The tape settings (`.mst`), with their text.
+    pub settings: SettingsFile,
+    /// The calibration file they name, with its text.
+    pub file: CalibrationFile,
+    maths: VendorTape,
+}
+
+impl PartialEq for TapeCalibration {
+    fn eq(&self, other: &Self) -> bool {
+        self.serial == other.serial && self.maths == other.maths
+    }
+}
+
 impl TapeCalibration {
-    pub fn region_count(&self) -> usize {
-        self.regions.len()
-    }
-
-    /// Writes the angles of every region for these raw counts into `out`.
-    pub fn angles_into(
-        &self,
-        counts: &[u16],
-        out: &mut Vec<RegionAngles>,
-    ) -> Result<(), CalibrationError> {
-        if counts.len() < 2 * self.regions.len() {
-            return Err(CalibrationError::SensorCount {
-                serial: self.serial,
-                sensors: counts.len(),
-                calibrated: 2 * self.regions.len(),
-            });
-        }
-        let twist_gain = if self.bend_only { 0.0 } else { 1.0 };
-        out.resize(self.regions.len(), RegionAngles::default());
-        let pairs = counts
-            .chunks_exact(2)
-            .zip(self.flat_offsets.chunks_exact(2));
-        for ((angles, region), (count, flat)) in out.iter_mut().zip(&self.regions).zip(pairs) {
-            let top = count[0] as f32 - flat[0];
-            let bottom = count[1] as f32 - flat[1];
-            let found = region.angles(top, bottom);
-            *angles = RegionAngles {
-                bend: found.bend,
-                twist: found.twist * twist_gain,
-            };
-        }
-        Ok(())
-    }
-
-    pub fn angles(&self, counts: &[u16]) -> Result<Vec<RegionAngles>, CalibrationError> {
-        let mut out = Vec::with_capacity(self.regions.len());
-        self.angles_into(counts, &mut out)?;
-        Ok(out)
-    }
-
-    /// The raw counts a tape with this calibration reads at these angles, rounded to
-    /// whole counts and clamped to the u16 range. `sensors` pads to the tape's LED groups.
-    pub fn counts_for(&self, angles: &[RegionAngles], sensors: usize) -> Vec<u16> {
-        let mut counts: Vec<u16> = self
-            .flat_offsets
-            .iter()
-            .map(|o| o.round().clamp(0.0, 65535.0) as u16)
-            .collect();
-        counts.resize(sensors.max(counts.len()), 0);
-        for (r, (region, a)) in self.regions.iter().zip(angles).enumerate() {
-            let (top, bottom) = region.counts_for(*a).unwrap_or((0.0, 0.0));
-            counts[2 * r] = to_count(self.flat_offsets[2 * r] + top);
-            counts[2 * r + 1] = to_count(self.flat_offsets[2 * r + 1] + bottom);
-        }
-        counts
-    }
-
-    pub fn from_toml(text: &str, path: &Path) -> Result<Self, CalibrationError> {
-        let calibration: TapeCalibration =
-            toml::from_str(text).map_err(|e| CalibrationError::Invalid {
-                path: path.to_owned(),
-                reason: e.message().to_owned(),
-            })?;
-        calibration.validate(path)?;
-        Ok(calibration)
-    }
-
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a calibration always serialises")
-    }
-
-    fn validate(&self, path: &Path) -> Result<(), CalibrationError> {
-        let invalid = |reason: String| CalibrationError::Invalid {
-            path: path.to_owned(),
-            reason,
-        };
-        if self.regions.is_empty() || self.regions.len() > crate::protocol::MAX_SENSORS / 2 {
-            return Err(invalid(format!(
-                "{} regions (a tape has 1 to 24)",
-                self.regions.len()
-            )));
-        }
-        if self.flat_offsets.len() != 2 * self.regions.len() {
-            return Err(invalid(format!(
-                "{} flat offsets for {} regions (two per region)",
-                self.flat_offsets.len(),
-                self.regions.len()
-            )));
-        }
-        if let Some(i) = self
-            .flat_offsets
-            .iter()
-            .position(|o| !(0.0..=65535.0).contains(o))
-        {
-            return Err(invalid(format!(
-                "flat_offsets[{i}] is {:?} (counts are 0 to 65535)",
-                self.flat_offsets[i]
-            )));
-        }
-        for (r, region) in self.regions.iter().enumerate() {
-            let sets = [
-                ("bend_up_twist_pos", &region.bend_up_twist_pos),
-                ("bend_up_twist_neg", &region.bend_up_twist_neg),
-                ("bend_down_twist_pos", &region.bend_down_twist_pos),
-                ("bend_down_twist_neg", &region.bend_down_twist_neg),
-            ];
-            for (field, set) in sets {
-                if let Some((k, c)) = set
-                    .iter()
-                    .enumerate()
-                    .find(|(_, c)| c.is_nan() || c.abs() > MAX_COEFFICIENT)
-                {
-                    return Err(invalid(format!(
-                        "region {r} (counting from 0): {field}[{k}] is {c:?} (a coefficient \
-                         is at most {MAX_COEFFICIENT:?} radian per count either way; a tape's \
-                         are about 1e-4)"
-                    )));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// The file name this tape's calibration lives under.
-    pub fn file_name(serial: u16) -> String {
-        format!("tape-{serial}.toml")
-    }
-
-    pub fn load(path: &Path) -> Result<Self, CalibrationError> {
-        let text = std::fs::read_to_string(path).map_err(|source| CalibrationError::Read {
-            path: path.to_owned(),
-            source,
-        })?;
-        Self::from_toml(&text, path)
-    }
-
-    /// An error unless this calibration covers every region the `part` tape's layout
-    /// reads (`needed`, see [`crate::body::layout::regions_needed`]): the solve indexes
-    /// those regions, so a shorter calibration must be refused where it meets the layout.
-    pub fn check_fits(
-        &self,
-        part: BodyPart,
-        needed: usize,
-        path: &Path,
-    ) -> Result<(), CalibrationError> {
-        if self.regions.len() >= needed {
-            return Ok(());
-        }
-        Err(CalibrationError::Layout {
-            path: path.to_owned(),
-            part,
-            serial: self.serial,
-            regions: self.regions.len(),
-            needed,
+    /// A tape's settings and calibration file, checked against each other.
+    pub fn new(settings: SettingsFile, file: CalibrationFile) -> Result<Self, CalibrationError> {
+        check_coefficients(&file)?;
+        let maths = VendorTape::new(&file.calibration, &settings.settings.geometry()).map_err(
+            |mismatch| CalibrationError::Mismatch {
+                path: file.path.clone(),
+                mismatch,
+            },
+        )?;
+        Ok(TapeCalibration {
+            serial: settings.settings.serial,
+            settings,
+            file,
+            maths,
         })
     }
 
-    /// Loads `tape-<serial>.toml` from `dir` for the `part` tape: as [`Self::load_for`],
-    /// and refused unless it covers the regions that tape's standard layout reads.
+    /// From a `.mst`'s text and its calibration file's (in memory: the simulator's).
+    pub fn from_texts(
+        settings_path: &Path,
+        settings_text: &[u8],
+        calibration_text: &[u8],
+    ) -> Result<Self, CalibrationError> {
+        let settings = SettingsFile::from_document(settings_path, Document::parse(settings_text))?;
+        let file = CalibrationFile::from_document(
+            &settings.settings.calibration_file.clone(),
+            Document::parse(calibration_text),
+            crate::vendor::calibration_file::CATEGORY,
+            &settings.settings,
+        )?;
+        TapeCalibration::new(settings, file)
+    }
+
+    /// A tape of a suit folder already read.
+    pub fn from_suit_tape(tape: &SuitTape) -> Result<Self, CalibrationError> {
+        let file = tape.calibration.clone().map_err(CalibrationError::File)?;
+        TapeCalibration::new(tape.settings.clone(), file)
+    }
+
+    /// Reads a `.mst` and the calibration file it names.
+    pub fn load(mst: &Path) -> Result<Self, CalibrationError> {
+        let settings = SettingsFile::read(mst)?;
+        let file = CalibrationFile::load_for(&settings.settings)?;
+        TapeCalibration::new(settings, file)
+    }
+
+    /// Tape `serial`'s files in the suit folder `dir`.
+    pub fn load_for(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
+        let suit = Suit::read(dir)?;
+        match suit.tape(serial) {
+            Some(tape) => TapeCalibration::from_suit_tape(tape),
+            None => Err(CalibrationError::NoSettings {
+                folder: dir.to_path_buf(),
+                serial,
+            }),
+        }
+    }
+
+    /// As [`Self::load_for`], refused unless it covers the regions the `part` tape's
+    /// standard layout reads.
     pub fn load_for_part(
         dir: &Path,
         part: BodyPart,
         serial: u16,
     ) -> Result<Self, CalibrationError> {
         let calibration = Self::load_for(dir, serial)?;
-        calibration.check_fits(
-            part,
-            crate::body::layout::regions_needed(part),
-            &dir.join(Self::file_name(serial)),
-        )?;
+        calibration.check_fits(part, crate::body::layout::regions_needed(part))?;
         Ok(calibration)
     }
 
-    /// Loads `tape-<serial>.toml` from `dir`.
-    pub fn load_for(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
-        Self::load_of_tape(&dir.join(Self::file_name(serial)), serial)
+    pub fn region_count(&self) -> usize {
+        self.maths.region_count()
     }
 
-    /// Loads `path`, which must be tape `serial`'s calibration.
-    fn load_of_tape(path: &Path, serial: u16) -> Result<Self, CalibrationError> {
-        let calibration = Self::load(path)?;
-        if calibration.serial != serial {
-            return Err(CalibrationError::Invalid {
-                path: path.to_owned(),
-                reason: format!("it is for tape {}, not {serial}", calibration.serial),
+    pub fn sensors(&self) -> usize {
+        self.maths.sensors()
+    }
+
+    /// The flat counts the frames are taken from.
+    pub fn flat(&self) -> &[i32] {
+        self.maths.flat()
+    }
+
+    pub fn maths(&self) -> &VendorTape {
+        &self.maths
+    }
+
+    /// The calibration file's path.
+    pub fn path(&self) -> &Path {
+        &self.file.path
+    }
+
+    /// An error unless this calibration covers every region the `part` tape's layout
+    /// reads (`needed`, see [`crate::body::layout::regions_needed`]): the solve indexes
+    /// those regions, so a shorter calibration must be refused where it meets the layout.
+    pub fn check_fits(&self, part: BodyPart, needed: usize) -> Result<(), CalibrationError> {
+        if self.region_count() >= needed {
+            return Ok(());
+        }
+        Err(CalibrationError::Layout {
+            path: self.file.path.clone(),
+            part,
+            serial: self.serial,
+            regions: self.region_count(),
+            needed,
+        })
+    }
+
+    /// Writes the angles of every region for these raw counts into `out` (no
+    /// allocation once it has the capacity).
+    pub fn angles_into(
+        &self,
+        counts: &[u16],
+        out: &mut Vec<RegionAngles>,
+    ) -> Result<(), CalibrationError> {
+        let flat = self.maths.flat();
+        if counts.len() != flat.len() {
+            return Err(CalibrationError::SensorCount {
+                serial: self.serial,
+                sensors: counts.len(),
+                calibrated: flat.len(),
             });
         }
-        Ok(calibration)
-    }
-
-    /// Where the calibration a flat capture (or a restore) replaced is kept:
-    /// `tape-<serial>.toml.previous`.
-    pub fn previous_file_name(serial: u16) -> String {
-        format!("{}.previous", Self::file_name(serial))
-    }
-
-    /// Keeps this calibration, the one about to be replaced, as
-    /// `dir/tape-<serial>.toml.previous`, so that the user can go back to it.
-    pub fn save_previous(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
-        self.save_as(dir.join(Self::previous_file_name(self.serial)))
-    }
-
-    /// The calibration [`Self::save_previous`] kept for tape `serial`, checked as any
-    /// calibration file is.
-    pub fn load_previous(dir: &Path, serial: u16) -> Result<Self, CalibrationError> {
-        Self::load_of_tape(&dir.join(Self::previous_file_name(serial)), serial)
-    }
-
-    /// Saves to `dir/tape-<serial>.toml`, through a temporary file forced to disk before
-    /// it is renamed (and the folder after), so that a crash or power cut never leaves
-    /// half a calibration behind.
-    pub fn save(&self, dir: &Path) -> Result<PathBuf, CalibrationError> {
-        let path = dir.join(Self::file_name(self.serial));
-        if let Err(source) = std::fs::create_dir_all(dir) {
-            return Err(CalibrationError::Write { path, source });
+        let regions = self.maths.regions();
+        out.resize(regions.len(), RegionAngles::default());
+        let pure = |count: u16, flat: i32| f64::from(count) - f64::from(flat);
+        let angles = |a: crate::vendor::maths::BendTwist| RegionAngles {
+            bend: a.bend as f32,
+            twist: a.twist as f32,
+        };
+        let solved = out.iter_mut().zip(regions);
+        match self.maths.kind() {
+            kind @ (TapeKind::Paired | TapeKind::BendOnlyPaired) => {
+                let pairs = counts.chunks_exact(2).zip(flat.chunks_exact(2));
+                for ((out, region), (count, flat)) in solved.zip(pairs) {
+                    let top = pure(count[0], flat[0]);
+                    let bottom = pure(count[1], flat[1]);
+                    *out = angles(if kind == TapeKind::Paired {
+                        region.paired(top, bottom)
+                    } else {
+                        region.bend_only(top, bottom)
+                    });
+                }
+            }
+            TapeKind::OneSensorPerRegion => {
+                for ((out, region), (count, flat)) in solved.zip(counts.iter().zip(flat)) {
+                    *out = angles(region.single(pure(*count, *flat)));
+                }
+            }
         }
-        self.save_as(path)
+        Ok(())
     }
 
-    /// Writes this calibration to `path`, durably (see [`Self::save`]).
-    fn save_as(&self, path: PathBuf) -> Result<PathBuf, CalibrationError> {
-        match crate::durable::replace_file(&path, self.to_toml().as_bytes()) {
-            Ok(()) => Ok(path),
-            Err(source) => Err(CalibrationError::Write { path, source }),
+    pub fn angles(&self, counts: &[u16]) -> Result<Vec<RegionAngles>, CalibrationError> {
+        let mut out = Vec::with_capacity(self.region_count());
+        self.angles_into(counts, &mut out)?;
+        Ok(out)
+    }
+
+    /// New flat counts, in use at once (not saved: [`Self::save_flat`]). False, and
+    /// nothing changed, unless there is one per sensor.
+    pub fn set_flat(&mut self, flat: Vec<i32>) -> bool {
+        if flat.len() != self.sensors() {
+            return false;
         }
+        let mut calibration = self.file.calibration.clone();
+        calibration.flat = flat;
+        match VendorTape::new(&calibration, &self.settings.settings.geometry()) {
+            Ok(maths) => {
+                self.maths = maths;
+                self.file.calibration = calibration;
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Saves the flat counts in use into the calibration file's `flat` line (of its own
+    /// category, `[calibration]` or the tape's `[NNNN]` block), every other line kept;
+    /// returns the file's path.
+    pub fn save_flat(&mut self) -> Result<PathBuf, CalibrationError> {
+        let flat = self.file.calibration.flat.clone();
+        self.file.save_flat(&flat)?;
+        Ok(self.file.path.clone())
+    }
+
+    /// Where the calibration file a flat capture (or a restore) replaced is kept:
+    /// `<calibration file>.previous`.
+    pub fn previous_path(&self) -> PathBuf {
+        let mut name = self.file.path.as_os_str().to_owned();
+        name.push(".previous");
+        PathBuf::from(name)
+    }
+
+    /// Keeps the calibration file as it is now (this calibration's text) as
+    /// [`Self::previous_path`], so that the user can go back to it.
+    pub fn save_previous(&self) -> Result<PathBuf, CalibrationError> {
+        let path = self.previous_path();
+        self.file.document.write_to(&path)?;
+        Ok(path)
+    }
+
+    /// The calibration [`Self::save_previous`] kept, for these settings.
+    pub fn load_previous(&self) -> Result<Self, CalibrationError> {
+        let path = self.previous_path();
+        let document = match Document::read(&path) {
+            Err(VendorFileError::NotFound { .. }) => {
+                return Err(CalibrationError::NoPrevious { path })
+            }
+            read => read?,
+        };
+        let mut file = CalibrationFile::from_document(
+            &path,
+            document,
+            &self.file.category,
+            &self.settings.settings,
+        )?;
+        file.path = self.file.path.clone();
+        TapeCalibration::new(self.settings.clone(), file)
+    }
+
+    /// Puts `previous` (from [`Self::load_previous`]) back into the calibration file,
+    /// keeping this one as the previous in turn; returns the file's path.
+    pub fn restore(&self, previous: &TapeCalibration) -> Result<PathBuf, CalibrationError> {
+        let kept = std::fs::read(self.previous_path()).map_err(|source| VendorFileError::Read {
+            path: self.previous_path(),
+            source,
+        })?;
+        self.save_previous()?;
+        crate::durable::replace_file(&self.file.path, &kept).map_err(|source| {
+            VendorFileError::Write {
+                path: self.file.path.clone(),
+                source,
+            }
+        })?;
+        debug_assert_eq!(previous.file.path, self.file.path);
+        Ok(self.file.path.clone())
+    }
+
+    /// Writes both files into `dir` (a take's folder) as `tape-<serial>.mst` and
+    /// `tape-<serial>.cal`, the `.mst` naming the latter; returns their paths.
+    pub fn write_into(&self, dir: &Path) -> Result<(PathBuf, PathBuf), CalibrationError> {
+        let settings = dir.join(settings_file_name(self.serial));
+        let calibration = dir.join(calibration_file_name(self.serial));
+        let text = naming(
+            self.settings.document.as_bytes(),
+            &calibration_file_name(self.serial),
+        );
+        let write = |path: &Path, bytes: &[u8]| {
+            crate::durable::replace_file(path, bytes).map_err(|source| VendorFileError::Write {
+                path: path.to_path_buf(),
+                source,
+            })
+        };
+        write(&calibration, self.file.document.as_bytes())?;
+        write(&settings, &text)?;
+        Ok((settings, calibration))
     }
 }
 
-fn to_count(value: f32) -> u16 {
-    value.round().clamp(0.0, 65535.0) as u16
+fn check_coefficients(file: &CalibrationFile) -> Result<(), CalibrationError> {
+    use crate::vendor::coefficients::Quadrant;
+    for (region, c) in file.calibration.regions.iter().enumerate() {
+        let sets = [
+            ("bend top", &c.bend_top),
+            ("bend bottom", &c.bend_bottom),
+            ("twist top", &c.twist_top),
+            ("twist bottom", &c.twist_bottom),
+        ];
+        for (name, set) in sets {
+            for q in Quadrant::ALL {
+                let value = set[q.index()];
+                if value.abs() > MAX_COEFFICIENT {
+                    return Err(CalibrationError::Coefficient {
+                        path: file.path.clone(),
+                        region,
+                        field: format!("{name} {}", q.suffix()),
+                        value,
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A `.mst`'s text with its `calibration file` line naming `name`, every other line and
+/// the line endings kept.
+fn naming(settings: &[u8], name: &str) -> Vec<u8> {
+    const FIELD: &[u8] = b"calibration file";
+    let mut out = Vec::with_capacity(settings.len() + name.len());
+    let mut done = false;
+    for line in settings.split_inclusive(|b| *b == b'\n') {
+        if !done && line.starts_with(FIELD) {
+            done = true;
+            out.extend_from_slice(FIELD);
+            out.push(b' ');
+            out.extend_from_slice(name.as_bytes());
+            let ending: &[u8] = if line.ends_with(b"\r\n") {
+                b"\r\n"
+            } else if line.ends_with(b"\n") {
+                b"\n"
+            } else {
+                b""
+            };
+            out.extend_from_slice(ending);
+        } else {
+            out.extend_from_slice(line);
+        }
+    }
+    out
 }
 
 /// Averages frames taken with the tape lying flat and straight into flat offsets, and
@@ -455,156 +490,88 @@ impl FlatCapture {
         })
     }
 
-    /// Stores the captured offsets into a calibration (the sensors it covers).
+    /// Stores the captured offsets, rounded to whole counts as the vendor's `flat` line
+    /// holds them, into a calibration (the sensors it covers).
     pub fn apply_to(&self, calibration: &mut TapeCalibration) -> bool {
         let Some(offsets) = self.offsets() else {
             return false;
         };
-        let n = calibration.flat_offsets.len();
+        let n = calibration.sensors();
         if offsets.len() < n {
             return false;
         }
-        calibration.flat_offsets.copy_from_slice(&offsets[..n]);
-        true
+        let flat = offsets[..n]
+            .iter()
+            .map(|o| o.round().clamp(0.0, 65535.0) as i32)
+            .collect();
+        calibration.set_flat(flat)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::SimTape;
 
-    fn tape() -> TapeCalibration {
-        let region = RegionCalibration {
-            bend_up_twist_pos: [1.0e-4, -1.0e-4, 1.1e-4, 1.1e-4],
-            bend_up_twist_neg: [1.0e-4, -1.0e-4, 0.9e-4, 0.9e-4],
-            bend_down_twist_pos: [1.2e-4, -1.2e-4, 1.1e-4, 1.1e-4],
-            bend_down_twist_neg: [1.2e-4, -1.2e-4, 0.9e-4, 0.9e-4],
-        };
-        TapeCalibration {
-            serial: 5001,
-            bend_only: false,
-            flat_offsets: vec![32000.0, 33000.0, 31000.0, 34000.0],
-            regions: vec![region.clone(), region],
-        }
-    }
-
-    #[test]
-    fn coefficients_and_flat_offsets_out_of_range_are_refused_naming_the_field() {
-        let path = Path::new("/cal/tape-5001.toml");
-        let good = tape();
-        assert!(TapeCalibration::from_toml(&good.to_toml(), path).is_ok());
-        // the largest allowed, either sign, passes
-        let mut edge = tape();
-        edge.regions[1].bend_down_twist_neg = [MAX_COEFFICIENT, -MAX_COEFFICIENT, 0.0, 0.0];
-        assert!(TapeCalibration::from_toml(&edge.to_toml(), path).is_ok());
-        type Spoil = fn(&mut TapeCalibration);
-        let cases: [(Spoil, &str); 6] = [
-            (
-                |c| c.regions[0].bend_up_twist_pos[0] = 1e38,
-                "region 0 (counting from 0): bend_up_twist_pos[0] is 1e38",
-            ),
-            (
-                |c| c.regions[1].bend_up_twist_neg[3] = -2.0,
-                "region 1 (counting from 0): bend_up_twist_neg[3] is -2.0",
-            ),
-            (
-                |c| c.regions[1].bend_down_twist_pos[2] = 1.5,
-                "region 1 (counting from 0): bend_down_twist_pos[2] is 1.5",
-            ),
-            (
-                |c| c.regions[0].bend_down_twist_neg[1] = f32::NAN,
-                "region 0 (counting from 0): bend_down_twist_neg[1] is NaN",
-            ),
-            (
-                |c| c.flat_offsets[3] = 1e30,
-                "flat_offsets[3] is 1e30 (counts are 0 to 65535)",
-            ),
-            (
-                |c| c.flat_offsets[0] = -1.0,
-                "flat_offsets[0] is -1.0 (counts are 0 to 65535)",
-            ),
-        ];
-        for (spoil, expected) in cases {
-            let mut cal = tape();
-            spoil(&mut cal);
-            // the file as a hand edit leaves it (TOML writes NaN as `nan`)
-            let err = TapeCalibration::from_toml(&cal.to_toml(), path).unwrap_err();
-            // the reason is the text that names the field and its value
-            assert!(
-                matches!(&err, CalibrationError::Invalid { path: named, reason }
-                    if named == path && reason.starts_with(expected)),
-                "{err}"
-            );
-        }
-    }
-
-    #[test]
-    fn quadrant_sets_round_trip_in_every_quadrant() {
-        let cal = tape();
-        for (bend, twist) in [
-            (0.5, 0.7),
-            (0.5, -0.7),
-            (-0.5, 0.7),
-            (-1.2, -2.0),
-            (0.0, 0.0),
-        ] {
-            let angles = [
-                RegionAngles { bend, twist },
-                RegionAngles { bend: -bend, twist },
-            ];
-            let counts = cal.counts_for(&angles, 8);
-            assert_eq!(counts.len(), 8);
-            let back = cal.angles(&counts).unwrap();
-            for (a, b) in angles.iter().zip(&back) {
-                // one count is 1e-4 rad: rounding costs at most that
-                assert!((a.bend - b.bend).abs() < 1.3e-4, "{a:?} {b:?}");
-                assert!((a.twist - b.twist).abs() < 1.3e-4, "{a:?} {b:?}");
-            }
-        }
+    fn tape_in(dir: &Path) -> TapeCalibration {
+        let lengths = [40.0; 16];
+        let (mst, _) = SimTape::new(BodyPart::Head, 5001, &lengths, 3)
+            .write_into(dir)
+            .unwrap();
+        TapeCalibration::load(&mst).unwrap()
     }
 
     #[test]
     fn flat_counts_read_as_straight() {
-        let cal = tape();
-        let counts = [32000, 33000, 31000, 34000];
+        let dir = tempfile::tempdir().unwrap();
+        let cal = tape_in(dir.path());
+        let counts: Vec<u16> = cal.flat().iter().map(|f| *f as u16).collect();
         for a in cal.angles(&counts).unwrap() {
             assert_eq!(a, RegionAngles::default());
         }
+        let short = cal.angles(&counts[..16]).unwrap_err();
+        assert!(matches!(
+            short,
+            CalibrationError::SensorCount {
+                serial: 5001,
+                sensors: 16,
+                calibrated: 32
+            }
+        ));
     }
 
     #[test]
-    fn bend_only_tapes_report_no_twist() {
-        let mut cal = tape();
-        cal.bend_only = true;
-        let counts = cal.counts_for(
-            &[
-                RegionAngles {
-                    bend: 0.3,
-                    twist: 0.0,
-                },
-                RegionAngles {
-                    bend: -0.3,
-                    twist: 0.0,
-                },
-            ],
-            4,
-        );
-        let mut counts = counts;
-        counts[0] += 500; // a twist the tape cannot sense
-        counts[1] += 500;
-        let angles = cal.angles(&counts).unwrap();
-        assert!(angles.iter().all(|a| a.twist == 0.0));
-        assert!((angles[1].bend + 0.3).abs() < 2e-4);
-    }
-
-    #[test]
-    fn flat_capture_averages_frames() {
-        let mut cal = tape();
+    fn flat_capture_averages_frames_and_saves_into_the_calibration_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut cal = tape_in(dir.path());
+        let before = std::fs::read_to_string(cal.path()).unwrap();
         let mut capture = FlatCapture::default();
-        capture.add(&[100, 200, 300, 400, 9, 9, 9, 9]);
-        capture.add(&[102, 202, 302, 402, 9, 9, 9, 9]);
+        let a: Vec<u16> = (0..32).map(|i| 30_000 + i).collect();
+        let b: Vec<u16> = (0..32).map(|i| 30_002 + i).collect();
+        capture.add(&a);
+        capture.add(&b);
         assert!(capture.apply_to(&mut cal));
-        assert_eq!(cal.flat_offsets, vec![101.0, 201.0, 301.0, 401.0]);
+        assert_eq!(cal.flat()[..2], [30_001, 30_002]);
+        let previous = cal.save_previous().unwrap();
+        assert!(previous
+            .to_string_lossy()
+            .ends_with("tape-5001.cal.previous"));
+        let path = cal.save_flat().unwrap();
+        let after = std::fs::read_to_string(&path).unwrap();
+        // the flat line alone changed
+        let changed: Vec<(&str, &str)> = before
+            .lines()
+            .zip(after.lines())
+            .filter(|(x, y)| x != y)
+            .collect();
+        assert_eq!(changed.len(), 1, "{changed:?}");
+        assert!(changed[0].1.starts_with("flat 30001 30002"));
+        assert_eq!(TapeCalibration::load_for(dir.path(), 5001).unwrap(), cal);
+        // and back
+        let old = cal.load_previous().unwrap();
+        cal.restore(&old).unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), before);
+        assert_eq!(TapeCalibration::load_for(dir.path(), 5001).unwrap(), old);
     }
 
     #[test]
@@ -619,113 +586,71 @@ mod tests {
     }
 
     #[test]
-    fn the_previous_calibration_is_kept_beside_the_file() {
-        let dir = tempfile::tempdir().unwrap();
-        let cal = tape();
-        let path = cal.save_previous(dir.path()).unwrap();
-        assert!(path.ends_with("tape-5001.toml.previous"));
-        assert_eq!(
-            TapeCalibration::load_previous(dir.path(), 5001).unwrap(),
-            cal
-        );
-        assert!(TapeCalibration::load_previous(dir.path(), 5002).is_err());
-    }
-
-    #[test]
-    fn save_and_load_round_trip() {
-        let dir = std::env::temp_dir().join(format!("shapewrap-cal-{}", std::process::id()));
-        let cal = tape();
-        let path = cal.save(&dir).unwrap();
-        assert!(path.ends_with("tape-5001.toml"));
-        assert_eq!(TapeCalibration::load_for(&dir, 5001).unwrap(), cal);
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
     fn a_calibration_shorter_than_the_layout_is_refused_naming_file_and_tape() {
         let dir = tempfile::tempdir().unwrap();
-        let cal = tape(); // two regions: an arm tape's layout reads 16
-        cal.save(dir.path()).unwrap();
-        let err = TapeCalibration::load_for_part(dir.path(), BodyPart::LeftArm, 5001).unwrap_err();
-        let file = dir.path().join("tape-5001.toml");
+        let cal = tape_in(dir.path());
+        let err = cal.check_fits(BodyPart::LeftArm, 20).unwrap_err();
         assert!(
-            matches!(&err, CalibrationError::Layout {
-                path,
-                part: BodyPart::LeftArm,
-                serial: 5001,
-                regions: 2,
-                needed: 16,
-            } if *path == file),
+            matches!(
+                &err,
+                CalibrationError::Layout {
+                    part: BodyPart::LeftArm,
+                    serial: 5001,
+                    regions: 16,
+                    needed: 20,
+                    ..
+                }
+            ),
             "{err}"
-        );
-        assert_eq!(
-            err.to_string(),
-            format!(
-                "calibration file {} does not fit the left-arm tape (serial 5001): it has 2 \
-                 regions, the left-arm tape's layout reads 16",
-                file.display()
-            )
         );
     }
 
     #[test]
-    fn bad_files_get_clear_errors() {
-        let path = Path::new("tape-5001.toml");
-        // what the reasons say is for people: each names what is wrong
-        let invalid = |err: CalibrationError| match err {
-            CalibrationError::Invalid {
-                path: named,
-                reason,
-            } if named == path => reason,
-            other => panic!("{other}"),
-        };
-        let err =
-            TapeCalibration::from_toml("serial = 5001\nflat_offsets = [1.0]\n", path).unwrap_err();
-        let reason = invalid(err);
-        assert!(reason.contains("regions"), "{reason}");
-
-        let mut text = tape().to_toml();
-        text = text.replacen("32000.0", "70000.0", 1);
-        let err = TapeCalibration::from_toml(&text, path).unwrap_err();
+    fn a_take_copy_names_its_own_calibration_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let cal = tape_in(dir.path());
+        let take = tempfile::tempdir().unwrap();
+        cal.write_into(take.path()).unwrap();
+        assert_eq!(TapeCalibration::load_for(take.path(), 5001).unwrap(), cal);
+        let text = b"[settings]\r\ncalibration file cal\\5001.cal\r\nserial number 1\r\n";
         assert_eq!(
-            err.to_string(),
-            "calibration file tape-5001.toml is not valid: flat_offsets[0] is 70000.0 (counts \
-             are 0 to 65535)"
+            naming(text, "tape-1.cal"),
+            b"[settings]\r\ncalibration file tape-1.cal\r\nserial number 1\r\n"
         );
+    }
 
-        let mut cal = tape();
-        cal.flat_offsets.pop();
-        let err = TapeCalibration::from_toml(&cal.to_toml(), path).unwrap_err();
-        assert_eq!(
-            invalid(err),
-            "3 flat offsets for 2 regions (two per region)"
+    #[test]
+    fn a_huge_coefficient_is_refused_naming_the_file_and_the_field() {
+        let dir = tempfile::tempdir().unwrap();
+        let cal = tape_in(dir.path());
+        let text = std::fs::read_to_string(cal.path()).unwrap();
+        let line = text.lines().find(|l| l.starts_with("bend top pp")).unwrap();
+        let mut values: Vec<&str> = line.split(' ').collect();
+        values[5] = "1e38"; // region 2
+        std::fs::write(cal.path(), text.replace(line, &values.join(" "))).unwrap();
+        let err = TapeCalibration::load_for(dir.path(), 5001).unwrap_err();
+        assert!(
+            matches!(&err, CalibrationError::Coefficient { region: 2, field, .. } if field == "bend top pp"),
+            "{err}"
         );
-
-        let missing = Path::new("/nonexistent/tape-1.toml");
-        let err = TapeCalibration::load(missing).unwrap_err();
-        let CalibrationError::Read {
-            path: named,
-            source,
-        } = &err
-        else {
-            panic!("{err}");
-        };
-        assert_eq!(named, missing);
-        assert_eq!(
-            err.to_string(),
-            format!("cannot read calibration file /nonexistent/tape-1.toml: {source}")
+        assert!(
+            err.to_string()
+                .contains("region 2 (counting from 0): bend top pp is 1e38"),
+            "{err}"
         );
+    }
 
-        let err = TapeCalibration::from_toml("this is = not [toml", path).unwrap_err();
-        invalid(err);
-
-        let err = CalibrationError::Write {
-            path: "/cal/tape-1.toml".into(),
-            source: std::io::Error::new(std::io::ErrorKind::PermissionDenied, "denied"),
-        };
-        assert_eq!(
-            err.to_string(),
-            "cannot write calibration file /cal/tape-1.toml: denied"
+    #[test]
+    fn a_folder_of_former_files_is_refused_naming_the_converter() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("tape-5001.toml"), "").unwrap();
+        let err = TapeCalibration::load_for(dir.path(), 5001).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                CalibrationError::Suit(SuitError::OnlyProjectCalibrations { .. })
+            ),
+            "{err}"
         );
     }
 }

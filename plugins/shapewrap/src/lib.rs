@@ -7,7 +7,9 @@
 //! 1. **Counts**: [`reader`] polls each tape's port on its own thread and decodes its
 //!    frames ([`protocol`]): raw sensor counts, two per region.
 //! 2. **Calibration**: [`calibration`] turns each tape's counts into every region's bend
-//!    and twist ([`RegionAngles`]), from its calibration file and its flat offsets.
+//!    and twist ([`RegionAngles`]) through the vendor's maths, from its vendor files (the
+//!    `.mst` and the calibration file it names, found in the suit folder by its serial,
+//!    [`vendor::suit`]).
 //! 3. **Bend and twist to tape shapes**: [`kinematics`] chains the regions' frames into
 //!    each tape's shape.
 //! 4. **Skeleton**: [`body`] fits the tape shapes to the bones of the [`skeleton`] with

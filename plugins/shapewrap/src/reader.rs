@@ -7,9 +7,13 @@
 //! poll per frame into a [`FrameDecoder`]; at 57600 a poll per LED group, read by
 //! [`old`](self::old), the tape's serial number taken from its [`PortConfig`]. Either way
 //! the frames go out as [`ReaderEvent::Frame`].
+//!
+//! Which port carries which tape is found by [`probe`]: each port polled once, its
+//! tape's serial number matched to the suit's `.mst` files.
 
 mod old;
 mod priority;
+pub mod probe;
 
 pub use priority::{raise_thread_priority, Raised, RAISED_NICE, RAISED_RT_PRIORITY};
 
@@ -242,14 +246,9 @@ impl TapeReader {
         let _ = self.priorities[self.index].set(priority);
         let mut last_error: Option<PortProblem> = None;
         while !self.stopped() {
-            let opened = serialport::new(self.port.path.to_string_lossy(), self.port.baud())
-                .timeout(Duration::from_millis(5))
-                .open();
+            let opened = open_port(&self.port.path, self.port.baud(), Duration::from_millis(5));
             let port = match opened {
-                Ok(mut port) => {
-                    hold_modem_lines_off(port.as_mut(), &self.port.path);
-                    port
-                }
+                Ok(port) => port,
                 Err(e) => {
                     let reason = PortProblem::CannotOpen {
                         path: self.port.path.clone(),
@@ -401,6 +400,16 @@ impl Pace {
         }
         self.next = (self.next + self.period).max(Instant::now());
     }
+}
+
+/// Opens a tape's port at `baud`, reads waiting at most `timeout`, as the vendor's SDK
+/// opens one: DTR and RTS held off. The reader and the probe ([`probe`]) both open here.
+fn open_port(path: &Path, baud: u32, timeout: Duration) -> serialport::Result<Box<dyn SerialPort>> {
+    let mut port = serialport::new(path.to_string_lossy(), baud)
+        .timeout(timeout)
+        .open()?;
+    hold_modem_lines_off(port.as_mut(), path);
+    Ok(port)
 }
 
 /// Holds the port's DTR and RTS lines off (low), as the vendor's SDK opens a tape's port

@@ -1,6 +1,7 @@
 //! The whole chain without hardware: a simulated suit on pseudo-terminals, real serial
-//! reads, decoding, calibration, kinematics and the body model, against the simulator's
-//! true skeleton.
+//! reads, decoding, the vendor's calibration files and maths (the simulator makes its
+//! counts through their inverse), kinematics and the body model, against the
+//! simulator's true skeleton.
 
 use shapewrap::body::TapeAngles;
 use shapewrap::calibration::{FlatCapture, RegionAngles, TapeCalibration};
@@ -38,7 +39,8 @@ fn every_joint_follows_the_simulated_performer() {
     })
     .expect("simulated suit");
 
-    // the factory calibration files, as a user would have them, with stale flat offsets
+    // the factory files (a suit folder of .mst and calibration files), as a user would
+    // have them
     let cal_dir = temp_dir("closed-loop-cal");
     sim.write_calibrations(&cal_dir).unwrap();
 
@@ -84,14 +86,14 @@ fn every_joint_follows_the_simulated_performer() {
     let mut calibrations: BTreeMap<BodyPart, TapeCalibration> = BTreeMap::new();
     for (part, list) in &frames {
         let mut cal = TapeCalibration::load_for(&cal_dir, list[0].serial).unwrap();
-        let truth = cal.flat_offsets.clone();
-        cal.flat_offsets.iter_mut().for_each(|o| *o = 0.0);
+        let truth = cal.flat().to_vec();
+        assert!(cal.set_flat(vec![0; truth.len()]));
         let mut capture = FlatCapture::default();
         for frame in &list[..FLAT] {
             capture.add(frame.counts());
         }
         assert!(capture.apply_to(&mut cal));
-        assert_eq!(cal.flat_offsets, truth, "{part}: flat capture");
+        assert_eq!(cal.flat(), truth, "{part}: flat capture");
         calibrations.insert(*part, cal);
     }
     let decode = |n: usize| -> Vec<Vec<RegionAngles>> {

@@ -11,9 +11,10 @@ mod support;
 
 use proptest::collection::vec;
 use proptest::prelude::*;
-use shapewrap::calibration::RegionCalibration;
+// the former calibration format: read only to be converted, but outside input still
+use shapewrap::calibration::former::{FormerCalibration as TapeCalibration, RegionCalibration};
 use shapewrap::protocol::{FrameDecoder, TapeFrame, MAX_FRAME_LEN};
-use shapewrap::{Subject, TapeCalibration};
+use shapewrap::Subject;
 use std::path::Path;
 use support::{bound, bounded, fuzz, long_cases, mutate, mutate_text, mutations};
 

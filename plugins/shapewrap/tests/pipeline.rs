@@ -6,13 +6,29 @@ use bevy_ecs::prelude::*;
 use shapewrap::calibration::CalibrationError;
 use shapewrap::plugin::{CalibrationChange, FlatCancel, FlatSaved, TapeRefusal};
 use shapewrap::reader::{PortProblem, ReaderConfig, SuitReader};
-use shapewrap::sim::{Motion, SimConfig, SimSuit};
+use shapewrap::sim::{Motion, SimConfig, SimSuit, SIM_SERIALS};
 use shapewrap::{
     BodyPart, BodyPose, CalibrationDir, ShapeWrapPlugin, SuitCommand, SuitInput, SuitNotice,
     TapeCalibration, TapeProblem, TapeStatuses,
 };
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// Each tape's files written into `dir`, their flat counts 123 off the truth (stale, so
+/// that a capture visibly changes them); the calibrations as saved.
+fn write_stale(sim: &SimSuit, parts: &[BodyPart], dir: &Path) -> Vec<TapeCalibration> {
+    parts
+        .iter()
+        .map(|part| {
+            sim.performer().tape(*part).write_into(dir).unwrap();
+            let mut cal = TapeCalibration::load_for(dir, SIM_SERIALS[part.index()]).unwrap();
+            let flat = cal.flat().iter().map(|f| f + 123).collect();
+            assert!(cal.set_flat(flat));
+            cal.save_flat().unwrap();
+            cal
+        })
+        .collect()
+}
 
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
@@ -189,13 +205,8 @@ fn flat_and_homing_capture_through_commands() {
         ..SimConfig::default()
     })
     .unwrap();
-    sim.write_calibrations(&cal_dir).unwrap();
     // the files' offsets are stale: a capture must put the true ones back
-    for part in BodyPart::ALL {
-        let mut cal = sim.performer().calibration(part).clone();
-        cal.flat_offsets.iter_mut().for_each(|o| *o += 123.0);
-        cal.save(&cal_dir).unwrap();
-    }
+    write_stale(&sim, &BodyPart::ALL, &cal_dir);
     let mut app = app_on(&sim, cal_dir.clone());
     run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
         statuses(app).0.iter().all(|s| s.connected && s.frames > 5)
@@ -210,7 +221,7 @@ fn flat_and_homing_capture_through_commands() {
     for part in BodyPart::ALL {
         let truth = sim.performer().calibration(part);
         let saved = TapeCalibration::load_for(&cal_dir, truth.serial).unwrap();
-        assert_eq!(saved.flat_offsets, truth.flat_offsets, "{part}");
+        assert_eq!(saved.flat(), truth.flat(), "{part}");
     }
 
     sim.set_motion(Motion::Homing);
@@ -219,13 +230,32 @@ fn flat_and_homing_capture_through_commands() {
     run_until(&mut app, Duration::from_secs(5), "homing pose", |_| {
         t.elapsed() > Duration::from_millis(200)
     });
+    // and every tape's frames of the new pose in, however busy the machine is (frames
+    // queued from the flat pose read as flat; the mounts bend every tape but the gloves')
+    run_until(&mut app, Duration::from_secs(10), "homing frames", |app| {
+        let readings = app.world().resource::<shapewrap::TapeReadings>();
+        let calibrations = app.world().resource::<shapewrap::Calibrations>();
+        BodyPart::ALL.iter().filter(|p| !p.is_hand()).all(|p| {
+            let latest = readings.latest[p.index()].map(|r| r.frame.counts().to_vec());
+            let flat = calibrations.0[p.index()]
+                .as_ref()
+                .map(|c| c.flat().iter().map(|f| *f as u16).collect::<Vec<u16>>());
+            latest.is_some() && latest != flat
+        })
+    });
     app.world_mut().write_message(SuitCommand::CaptureHoming);
     run_until(&mut app, Duration::from_secs(5), "homing", |app| {
         app.world().resource::<shapewrap::BodyModel>().is_homed()
     });
     let model = app.world().resource::<shapewrap::BodyModel>();
-    for (found, truth) in model.mounts().iter().zip(sim.performer().mounts()) {
-        assert!(found.angle_between(*truth) < 2e-3);
+    for (j, (found, truth)) in model
+        .mounts()
+        .iter()
+        .zip(sim.performer().mounts())
+        .enumerate()
+    {
+        let off = found.angle_between(*truth);
+        assert!(off < 2e-3, "joint {j}: mount {off} rad off");
     }
     let _ = std::fs::remove_dir_all(cal_dir);
 }
@@ -277,11 +307,15 @@ fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
     })
     .unwrap();
     sim.write_calibrations(&cal_dir).unwrap();
-    // a file that is valid on its own, with half the regions an arm tape's layout reads
-    let mut short = sim.performer().calibration(BodyPart::LeftArm).clone();
-    short.regions.truncate(8);
-    short.flat_offsets.truncate(16);
-    let file = short.save(&cal_dir).unwrap();
+    // files that are valid on their own, with half the regions an arm tape's layout reads
+    let short = sim.performer().tape(BodyPart::LeftArm);
+    let mst = cal_dir.join(short.settings_name());
+    let text = short
+        .settings_text
+        .replace("num regions 16", "num regions 8")
+        .replace("number of sensors 32", "number of sensors 16");
+    std::fs::write(&mst, text).unwrap();
+    let file = cal_dir.join(short.calibration_name());
     let mut app = app_on(&sim, cal_dir.clone());
     run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
         statuses(app).0.iter().all(|s| s.connected && s.frames > 20)
@@ -337,7 +371,7 @@ fn calibration_files(dir: &std::path::Path) -> Vec<(PathBuf, Vec<u8>)> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .filter(|p| p.extension().is_some_and(|e| e == "cal"))
         .map(|p| {
             let bytes = std::fs::read(&p).unwrap();
             (p, bytes)
@@ -356,13 +390,7 @@ fn flat_offsets_are_refused_while_the_performer_moves_and_restorable_once_taken(
     })
     .unwrap();
     // stale offsets on file, so that a capture visibly changes them
-    let mut stale = Vec::new();
-    for part in BodyPart::ALL {
-        let mut cal = sim.performer().calibration(part).clone();
-        cal.flat_offsets.iter_mut().for_each(|o| *o += 123.0);
-        cal.save(&cal_dir).unwrap();
-        stale.push(cal);
-    }
+    let stale = write_stale(&sim, &BodyPart::ALL, &cal_dir);
     let before = calibration_files(&cal_dir);
     assert_eq!(before.len(), 8);
     let mut app = app_on(&sim, cal_dir.clone());
@@ -426,8 +454,8 @@ fn flat_offsets_are_refused_while_the_performer_moves_and_restorable_once_taken(
     for (part, old) in BodyPart::ALL.iter().zip(&stale) {
         let truth = sim.performer().calibration(*part);
         let saved = TapeCalibration::load_for(&cal_dir, truth.serial).unwrap();
-        assert_eq!(saved.flat_offsets, truth.flat_offsets, "{part}");
-        let kept = TapeCalibration::load_previous(&cal_dir, truth.serial).unwrap();
+        assert_eq!(saved.flat(), truth.flat(), "{part}");
+        let kept = saved.load_previous().unwrap();
         assert_eq!(&kept, old, "{part}");
     }
 
@@ -572,12 +600,7 @@ fn opening_a_take_cancels_a_flat_capture_under_way() {
     .unwrap();
     sim.write_calibrations(&cal_dir).unwrap();
     // the take's own calibration files, their offsets unlike the live ones
-    std::fs::create_dir_all(&take_dir).unwrap();
-    for part in sim.parts() {
-        let mut cal = sim.performer().calibration(*part).clone();
-        cal.flat_offsets.iter_mut().for_each(|o| *o += 123.0);
-        cal.save(&take_dir).unwrap();
-    }
+    write_stale(&sim, sim.parts(), &take_dir);
     let take_files = calibration_files(&take_dir);
     let live_files = calibration_files(&cal_dir);
     let mut app = app_on(&sim, cal_dir.clone());

@@ -152,7 +152,7 @@ impl RawRecorder {
                 let homed = homing.0.as_ref().and_then(|all| all[i].as_ref());
                 Expected::Tape {
                     serial: calibration.serial,
-                    sensors: homed.map_or(calibration.flat_offsets.len(), Vec::len),
+                    sensors: homed.map_or(calibration.sensors(), Vec::len),
                     exact: homed.is_some(),
                 }
             }
@@ -258,11 +258,11 @@ impl RawRecorder {
             if self.expected[i] != Expected::Uncalibrated {
                 continue;
             }
-            match calibration.save(&self.dir) {
+            match calibration.write_into(&self.dir) {
                 Ok(_) => {
                     self.expected[i] = Expected::Tape {
                         serial: calibration.serial,
-                        sensors: calibration.flat_offsets.len(),
+                        sensors: calibration.sensors(),
                         exact: false,
                     };
                     self.told[i] = false;
@@ -366,7 +366,7 @@ impl RawRecorder {
             if let Ok(calibration) = TapeCalibration::load_for_part(&self.dir, part, serial) {
                 self.expected[part.index()] = Expected::Tape {
                     serial,
-                    sensors: calibration.flat_offsets.len(),
+                    sensors: calibration.sensors(),
                     exact: false,
                 };
             }

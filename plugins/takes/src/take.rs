@@ -1,6 +1,9 @@
-//! A take: a folder the user names, holding one `<part>.rsd` per tape, the calibration
-//! of each tape (`tape-<serial>.toml`) and `take.toml` with what else the solve needs:
-//! the subject, the poll rate, the interpolation interval and the homing counts.
+//! A take: a folder the user names, holding one `<part>.rsd` per tape, each tape's
+//! vendor files as they were when it was recorded (`tape-<serial>.mst` and the
+//! calibration file it names, `tape-<serial>.cal`: the take folder is a suit folder) and
+//! `take.toml` with what else the solve needs: the subject, the poll rate, the
+//! interpolation interval and the homing counts. A take of an earlier shapestudio, with
+//! `tape-<serial>.toml` calibrations, is refused naming the command that converts them.
 
 use crate::rsd::{RsdError, RsdHeader, RsdReader};
 use serde::{Deserialize, Serialize};
@@ -181,7 +184,7 @@ pub fn create_take(
     durable::create_file(&meta_path, text.as_bytes()).map_err(io(&meta_path))?;
     for calibration in calibrations {
         // each forced to disk with the folder's entry for it
-        calibration.save(dir)?;
+        calibration.write_into(dir)?;
     }
     durable::sync_dir(parent).map_err(io(parent))
 }

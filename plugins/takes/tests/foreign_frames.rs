@@ -210,7 +210,7 @@ fn a_tape_calibrated_after_the_start_is_recorded_from_then() {
         |app, dir| {
             let calibrations_dir = dir.join("calibrations");
             std::fs::create_dir_all(&calibrations_dir).unwrap();
-            calibration.save(&calibrations_dir).unwrap();
+            calibration.write_into(&calibrations_dir).unwrap();
             app.insert_resource(shapewrap::CalibrationDir(Some(calibrations_dir)));
         },
         &[(own, 32), (own + 1, 32)],

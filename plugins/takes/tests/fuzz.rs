@@ -14,8 +14,8 @@ mod support;
 use proptest::collection::vec;
 use proptest::prelude::*;
 use shapewrap::body::regions_needed;
-use shapewrap::calibration::RegionCalibration;
-use shapewrap::{BodyPart, Subject, TapeCalibration};
+use shapewrap::vendor::suit::{calibration_file_name, settings_file_name};
+use shapewrap::{BodyPart, Subject};
 use std::path::Path;
 use support::{
     bound, bounded, fuzz, long_cases, mutate, mutate_text, mutations, scratch, Mutation,
@@ -474,13 +474,42 @@ fn take_folder() -> impl Strategy<Value = TakeFolder> {
         )
 }
 
-fn calibration_for(serial: u16, regions: usize) -> TapeCalibration {
-    TapeCalibration {
-        serial,
-        bend_only: false,
-        flat_offsets: vec![32_768.0; 2 * regions],
-        regions: vec![RegionCalibration::uniform([1e-4, 0.0, 0.0, 1e-4]); regions],
+/// A tape's vendor files for `regions` paired regions (`2·regions` sensors, played back
+/// so that any count is a tape's): the `.mst` and calibration file texts.
+fn tape_files(serial: u16, regions: usize) -> (String, String) {
+    let each = |value: &str| format!(" {value}").repeat(regions);
+    let settings = format!(
+        "[settings]\ncalibration file {}\nserial number {serial}\ninterp interval 5\n\
+         num regions {regions}\nbend only 0\nlength (mm) {}\nnumber of sensors {}\n\
+         baud rate 0\nregion length{}\n",
+        calibration_file_name(serial),
+        40 * regions,
+        2 * regions,
+        each("40.000000"),
+    );
+    let mut calibration = format!("[calibration]\nflat{}\n", " 32768".repeat(2 * regions));
+    for (field, value) in [
+        ("bend top", "0.000100"),
+        ("bend bottom", "0.000000"),
+        ("twist top", "0.000000"),
+        ("twist bottom", "0.000100"),
+    ] {
+        for quadrant in ["nn", "np", "pn", "pp"] {
+            calibration += &format!("{field} {quadrant}{}\n", each(value));
+        }
     }
+    for field in [
+        "y bend up top",
+        "y bend down top",
+        "y bend up bottom",
+        "y bend down bottom",
+    ] {
+        calibration += &format!("{field}{}\n", each("0"));
+    }
+    for field in ["hibend_up", "hibend_down"] {
+        calibration += &format!("{field}{}\n", each("1.000000"));
+    }
+    (settings, calibration)
 }
 
 fn write_take(dir: &Path, take: &TakeFolder) -> usize {
@@ -495,10 +524,11 @@ fn write_take(dir: &Path, take: &TakeFolder) -> usize {
     let mut written = text.len();
     std::fs::write(dir.join(META_FILE), text).unwrap();
     for (part, serial, sensors, regions) in &take.tapes {
-        let calibration = calibration_for(*serial, *regions);
-        let text = mutate_text(&calibration.to_toml(), &take.calibration_mutations);
-        written += text.len();
-        std::fs::write(dir.join(TapeCalibration::file_name(*serial)), text).unwrap();
+        let (settings, calibration) = tape_files(*serial, *regions);
+        let text = mutate_text(&calibration, &take.calibration_mutations);
+        written += text.len() + settings.len();
+        std::fs::write(dir.join(settings_file_name(*serial)), settings).unwrap();
+        std::fs::write(dir.join(calibration_file_name(*serial)), text).unwrap();
         let file = RsdFile {
             header: Header {
                 version: 1,

@@ -437,3 +437,35 @@ fn two_recorders_racing_for_one_take_name_never_overwrite_each_other() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// A take of an earlier shapestudio keeps its calibrations as `tape-<serial>.toml`: it is
+/// refused naming them and the command that converts them, not played without them.
+#[test]
+fn a_take_with_former_calibration_files_names_the_converter() {
+    let dir = scratch("former-calibrations");
+    zero_filled_take(&dir, 1);
+    let serial = SimPerformer::new(Subject::default(), 4)
+        .calibration(BodyPart::Head)
+        .serial;
+    for name in [format!("tape-{serial}.mst"), format!("tape-{serial}.cal")] {
+        std::fs::remove_file(dir.join(name)).unwrap();
+    }
+    std::fs::write(dir.join(format!("tape-{serial}.toml")), "serial = 1\n").unwrap();
+    let error = Take::open(&dir).err().expect("refused");
+    assert!(
+        matches!(
+            &error,
+            TakeError::Calibration(shapewrap::calibration::CalibrationError::Suit(
+                shapewrap::vendor::suit::SuitError::OnlyProjectCalibrations { .. }
+            ))
+        ),
+        "{error}"
+    );
+    assert!(
+        error
+            .to_string()
+            .contains("shapestudio convert-calibration"),
+        "{error}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,5 +1,6 @@
-//! Counts into angles: each tape's calibration file found (by its serial) and loaded,
-//! checked against its layout, and applied to its latest frame.
+//! Counts into angles: each tape's vendor files (its `.mst` and the calibration file it
+//! names) found in the suit folder by the serial number in its frames, checked against
+//! its frames and its layout, and run through the vendor's maths on its latest frame.
 
 use super::receive::TapeReadings;
 use super::status::{TapeProblem, TapeStatuses};
@@ -9,7 +10,8 @@ use crate::skeleton::BodyPart;
 use bevy_ecs::prelude::*;
 use std::path::PathBuf;
 
-/// Where calibration files are read from and saved to.
+/// The suit folder: the tapes' `.mst` files (any name) and the calibration files they
+/// name, read from and saved to (`--calibration-dir DIR`).
 #[derive(Resource, Clone, Debug, Default)]
 pub struct CalibrationDir(pub Option<PathBuf>);
 
@@ -58,19 +60,17 @@ pub(super) fn apply_calibration(
             readings.angles[i] = None;
             let status = &mut statuses.0[i];
             if status.problem.is_none() {
-                let name = PathBuf::from(TapeCalibration::file_name(serial));
-                let path = dir.0.as_ref().map_or(name.clone(), |d| d.join(&name));
-                status.problem = cal
-                    .check_fits(part, needed, &path)
-                    .err()
-                    .map(TapeProblem::from);
+                status.problem = cal.check_fits(part, needed).err().map(TapeProblem::from);
             }
             continue;
         }
         let mut angles = readings.angles[i].take().unwrap_or_default();
         match cal.angles_into(received.frame.counts(), &mut angles) {
             Ok(()) => readings.angles[i] = Some(angles),
-            Err(e) => statuses.0[i].problem = Some(e.into()),
+            Err(e) => {
+                readings.angles[i] = None;
+                statuses.0[i].problem = Some(e.into());
+            }
         }
     }
 }

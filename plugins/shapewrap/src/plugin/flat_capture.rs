@@ -9,7 +9,7 @@ use super::notice::{
 use super::receive::{ReadersMuted, TapeReadings};
 use super::status::TapeStatuses;
 use crate::body::BodyModel;
-use crate::calibration::{CalibrationError, FlatCapture, TapeCalibration, MAX_FLAT_SPREAD};
+use crate::calibration::{CalibrationError, FlatCapture, MAX_FLAT_SPREAD};
 use crate::skeleton::BodyPart;
 use bevy_ecs::prelude::*;
 use std::path::{Path, PathBuf};
@@ -182,7 +182,7 @@ pub(super) fn capture_flat(
             refusals.push(refused(TapeRefusal::NoCalibration));
             continue;
         };
-        let sensors = cal.flat_offsets.len();
+        let sensors = cal.sensors();
         if state.lost[i] {
             refusals.push(refused(TapeRefusal::Disconnected));
         } else if let Some((sensor, spread)) =
@@ -214,13 +214,11 @@ pub(super) fn capture_flat(
         let Some(cal) = calibrations.0[i].as_mut() else {
             continue;
         };
-        let previous = cal.clone();
+        // the file as it is now is kept as the previous, then the new flat line saved
+        let kept = state.dir.as_ref().map(|_| cal.save_previous());
         state.captures[i].apply_to(cal);
-        let saved = match &state.dir {
-            Some(dir) => match previous
-                .save_previous(dir)
-                .and_then(|kept| cal.save(dir).map(|file| (file, kept)))
-            {
+        let saved = match kept {
+            Some(kept) => match kept.and_then(|kept| cal.save_flat().map(|file| (file, kept))) {
                 Ok((file, previous)) => FlatSaved::To { file, previous },
                 Err(e) => FlatSaved::Failed(e.to_string()),
             },
@@ -248,10 +246,10 @@ fn restore_previous_flat(
     calibrations: &mut Calibrations,
     say: &mut impl FnMut(SuitNotice),
 ) -> bool {
-    let Some(dir) = dir else {
+    if dir.is_none() {
         say(SuitNotice::RestoreWithoutFolder);
         return false;
-    };
+    }
     let mut restored = false;
     let mut none = Vec::new();
     for part in BodyPart::ALL {
@@ -259,14 +257,12 @@ fn restore_previous_flat(
         let Some(current) = calibrations.0[i].as_ref() else {
             continue;
         };
-        let serial = current.serial;
-        let path = dir.join(TapeCalibration::previous_file_name(serial));
-        let previous = TapeCalibration::load_previous(dir, serial).and_then(|p| {
-            p.check_fits(part, model.regions_needed(part), &path)
-                .map(|_| p)
-        });
+        let path = current.previous_path();
+        let previous = current
+            .load_previous()
+            .and_then(|p| p.check_fits(part, model.regions_needed(part)).map(|_| p));
         match previous {
-            Ok(previous) => match current.save_previous(dir).and_then(|_| previous.save(dir)) {
+            Ok(previous) => match current.restore(&previous) {
                 Ok(into) => {
                     say(SuitNotice::PreviousFlatRestored {
                         part,
@@ -281,11 +277,7 @@ fn restore_previous_flat(
                     error: e.to_string(),
                 }),
             },
-            Err(CalibrationError::Read { source, .. })
-                if source.kind() == std::io::ErrorKind::NotFound =>
-            {
-                none.push(part);
-            }
+            Err(CalibrationError::NoPrevious { .. }) => none.push(part),
             Err(e) => say(SuitNotice::PreviousFlatNotRestored {
                 part,
                 error: e.to_string(),

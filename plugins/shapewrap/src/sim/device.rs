@@ -212,13 +212,14 @@ impl SimSuit {
         Protocol::Old57600(old_tape(&self.shared.performer, part))
     }
 
-    /// Writes each tape's factory calibration file into `dir`.
+    /// Writes each tape's factory files into `dir`, a suit folder: its `.mst` and the
+    /// calibration file it names (`tape-<serial>.mst`, `tape-<serial>.cal`).
     pub fn write_calibrations(
         &self,
         dir: &Path,
-    ) -> Result<(), crate::calibration::CalibrationError> {
+    ) -> Result<(), crate::vendor::container::VendorFileError> {
         for part in self.parts() {
-            self.performer().calibration(*part).save(dir)?;
+            self.performer().tape(*part).write_into(dir)?;
         }
         Ok(())
     }

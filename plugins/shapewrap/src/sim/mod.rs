@@ -2,12 +2,14 @@
 //! polls on pseudo-terminals exactly like real tapes.
 
 pub mod device;
+pub mod factory;
 pub mod motion;
 pub mod performer;
 pub mod trigger;
 mod voice;
 
 pub use device::{script_sample, SimClock, SimConfig, SimError, SimSuit};
+pub use factory::SimTape;
 pub use motion::Motion;
 pub use performer::{SimPerformer, SIM_SERIALS};
 pub use trigger::SimTriggerLine;

@@ -1,6 +1,7 @@
 //! The simulated performer and suit: the true skeleton of a motion, turned into the
 //! bend and twist each region must read, and then into the raw counts of the true
-//! (factory) calibration.
+//! (factory) calibration: each tape's vendor files ([`super::factory`]), whose maths is
+//! inverted.
 //!
 //! A region has two degrees of freedom, so each segment (at least three regions) makes
 //! its bone's relative rotation as twist–bend–twist (`Rx(α) · Rz(β) · Rx(γ)`): its first
@@ -9,14 +10,16 @@
 //! closed loop is what the counts' quantisation and noise put there. Glove segments have
 //! one region each and hinge only.
 
+use super::factory::SimTape;
 use super::motion::{world_rotations, Motion};
 use crate::body::{forward_kinematics, BodyModel, BodyPose, REGIONS_PER_TAPE};
-use crate::calibration::{RegionAngles, RegionCalibration, TapeCalibration};
+use crate::calibration::{RegionAngles, TapeCalibration};
 use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use crate::subject::Subject;
 use glam::{DMat3, Quat};
 use rand::{Rng, SeedableRng};
 use std::f64::consts::PI;
+use std::path::Path;
 
 /// Serial numbers of the simulated tapes, by [`BodyPart::index`]. The gloves have
 /// serials below 4096, so both frame variants of the protocol are exercised.
@@ -29,6 +32,8 @@ pub struct SimPerformer {
     /// How each tape really sits on each bone (`C`): a few degrees off, per performer.
     mounts: [Quat; JOINT_COUNT],
     calibrations: Vec<TapeCalibration>,
+    /// Each tape's factory files in the vendor's format, by [`BodyPart::index`].
+    tapes: Vec<SimTape>,
 }
 
 impl SimPerformer {
@@ -51,14 +56,34 @@ impl SimPerformer {
                 }
             }
         }
-        let calibrations = BodyPart::ALL
+        let tapes: Vec<SimTape> = BodyPart::ALL
             .iter()
-            .map(|p| factory_calibration(SIM_SERIALS[p.index()], &mut rng))
+            .map(|p| {
+                let lengths: Vec<f64> = model
+                    .layout(*p)
+                    .region_lengths()
+                    .iter()
+                    .map(|l| f64::from(*l))
+                    .collect();
+                SimTape::new(*p, SIM_SERIALS[p.index()], &lengths, seed)
+            })
+            .collect();
+        let calibrations = tapes
+            .iter()
+            .map(|tape| {
+                TapeCalibration::from_texts(
+                    Path::new(&tape.settings_name()),
+                    tape.settings_text.as_bytes(),
+                    tape.calibration_text.as_bytes(),
+                )
+                .expect("a simulated tape's files read back")
+            })
             .collect();
         SimPerformer {
             model,
             mounts,
             calibrations,
+            tapes,
         }
     }
 
@@ -66,9 +91,15 @@ impl SimPerformer {
         self.model.subject()
     }
 
-    /// The true calibration of a tape (what a factory calibration file holds).
+    /// The true calibration of a tape (what its factory files hold), read as the live
+    /// pipeline reads it.
     pub fn calibration(&self, part: BodyPart) -> &TapeCalibration {
         &self.calibrations[part.index()]
+    }
+
+    /// A tape's factory files in the vendor's format, and the maths they give.
+    pub fn tape(&self, part: BodyPart) -> &SimTape {
+        &self.tapes[part.index()]
     }
 
     /// The true mounting rotations, for checking homing.
@@ -145,8 +176,7 @@ impl SimPerformer {
     /// The raw counts a tape sends in this pose (before noise).
     pub fn counts(&self, part: BodyPart, motion: Motion, t: f32) -> Vec<u16> {
         let angles = self.region_angles(part, motion, t);
-        self.calibration(part)
-            .counts_for(&angles, 2 * REGIONS_PER_TAPE)
+        self.tape(part).counts_for(&angles)
     }
 
     /// Every tape's raw counts in this pose, by [`BodyPart::index`].
@@ -155,39 +185,8 @@ impl SimPerformer {
         BodyPart::ALL
             .iter()
             .zip(&angles)
-            .map(|(p, a)| self.calibration(*p).counts_for(a, 2 * REGIONS_PER_TAPE))
+            .map(|(p, a)| self.tape(*p).counts_for(a))
             .collect()
-    }
-}
-
-/// A plausible factory calibration: flat offsets near mid-scale, about 1e-4 rad per
-/// count, the fibres differential in bend and common in twist, and bending down and
-/// negative twist a little stronger than up and positive.
-fn factory_calibration(serial: u16, rng: &mut rand::rngs::SmallRng) -> TapeCalibration {
-    let flat_offsets = (0..2 * REGIONS_PER_TAPE)
-        .map(|_| rng.random_range(30_000..35_500) as f32)
-        .collect();
-    let regions = (0..REGIONS_PER_TAPE)
-        .map(|_| {
-            let bend = rng.random_range(0.9e-4..1.1e-4f32);
-            let twist = rng.random_range(0.9e-4..1.1e-4f32);
-            let skew = rng.random_range(0.9..1.1f32);
-            let down = rng.random_range(1.0..1.15f32);
-            let neg = rng.random_range(1.0..1.15f32);
-            let set = |b: f32, t: f32| [b * skew, -b / skew, t / skew, t * skew];
-            RegionCalibration {
-                bend_up_twist_pos: set(bend, twist),
-                bend_up_twist_neg: set(bend, twist * neg),
-                bend_down_twist_pos: set(bend * down, twist),
-                bend_down_twist_neg: set(bend * down, twist * neg),
-            }
-        })
-        .collect();
-    TapeCalibration {
-        serial,
-        bend_only: false,
-        flat_offsets,
-        regions,
     }
 }
 
@@ -290,7 +289,8 @@ mod tests {
         }
     }
 
-    /// Through the counts: quantisation alone, no serial line.
+    /// Through the counts (made by the inverse of the vendor's maths, read back through
+    /// it): quantisation alone, no serial line.
     #[test]
     fn quantised_counts_stay_within_a_millimetre() {
         let performer = SimPerformer::new(Subject::default(), 2);
