@@ -1,10 +1,11 @@
 //! [`CaptureArgs`]: what the capture is asked for on the command line (the suit's
-//! tapes or the simulated suit, the subject, rates, takes, the remote trigger and the
+//! tapes, given by port or found by probing, or the simulated suit, the subject, rates, takes, the remote trigger and the
 //! joint-data files), window aside: all of `serve`'s and `trigger`'s capture, and
 //! `live`'s beside its window.
 
 use crate::cli::files::FileArgs;
 use crate::cli::subject::load_subject;
+use crate::cli::suit;
 use crate::cli::values::{self, Ranged, MOTION, RATE, SECONDS};
 use anyhow::{bail, Result};
 use clap::Args;
@@ -27,6 +28,15 @@ pub struct CaptureArgs {
     /// The suit folder: the tapes' settings (.mst) and the calibration files they name.
     #[arg(long, value_name = "DIR")]
     pub calibration_dir: Option<PathBuf>,
+    /// The suit folder, its tapes found on their ports: each serial port is polled and
+    /// matched to its .mst by the serial number in its frames (a --port first, not
+    /// polled). It is the calibration folder too.
+    #[arg(long, value_name = "DIR", conflicts_with = "calibration_dir")]
+    pub suit: Option<PathBuf>,
+    /// With --suit: also probe this port (repeatable), one the system does not list,
+    /// such as the pseudo-terminals of `shapestudio simulate`.
+    #[arg(long = "probe", value_name = "PATH", requires = "suit")]
+    pub probe: Vec<PathBuf>,
     /// The performer's subject file (TOML); default: a 1.75 m adult.
     #[arg(long, value_name = "FILE")]
     pub subject: Option<PathBuf>,
@@ -76,20 +86,24 @@ impl CaptureArgs {
                 bail!("{} is given two ports", port.part);
             }
         }
-        let source = if self.ports.is_empty() {
+        let ports = match &self.suit {
+            Some(dir) => suit::capture_ports(dir, &self.probe, &self.ports)?,
+            None => self.ports.clone(),
+        };
+        let source = if ports.is_empty() {
             Source::Simulated {
                 motion: self.motion,
             }
         } else {
             Source::Ports {
-                ports: self.ports.clone(),
+                ports,
                 home_after: Duration::from_secs_f64(self.home_after),
             }
         };
         Ok(LiveOptions {
             source,
             subject: load_subject(self.subject.as_deref())?,
-            calibration_dir: self.calibration_dir.clone(),
+            calibration_dir: self.suit.clone().or_else(|| self.calibration_dir.clone()),
             poll_hz: self.rate,
             interval: self.interval,
             run_for: self.seconds.map(Duration::from_secs_f64),

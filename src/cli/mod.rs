@@ -17,6 +17,7 @@ mod serve;
 mod settings;
 mod simulate;
 mod subject;
+mod suit;
 mod tape;
 mod trigger;
 mod values;

@@ -2,14 +2,11 @@
 //! opened and polled, with the tape that answers on it; with `--suit DIR`, each tape
 //! matched to its `.mst` by serial number, and the suit's tapes that answer nowhere.
 
+use crate::cli::suit::{self, file_name, listing_failed, SuitOnPorts};
 use anyhow::{bail, Result};
 use clap::Args;
-use shapewrap::reader::probe::{
-    find_tape_ports, ports_to_probe, probe_ports, read_mst_folder, Answer, Matched, ProbeConfig,
-    Probed,
-};
-use shapewrap::vendor::tape_settings::TapeSettings;
-use std::path::{Path, PathBuf};
+use shapewrap::reader::probe::{ports_to_probe, probe_ports, Answer, Matched, ProbeConfig, Probed};
+use std::path::PathBuf;
 
 const LAYOUT: &str = "\
 Each port probed prints one line:
@@ -50,18 +47,7 @@ pub fn run(args: PortsArgs) -> Result<()> {
         print_ports(&probed, &Matched::default());
         return Ok(());
     };
-    let folder = read_mst_folder(dir)?;
-    if folder.tapes.is_empty() && folder.unreadable.is_empty() {
-        bail!("{} holds no .mst files", dir.display());
-    }
-    for file in &folder.tapes {
-        for warning in &file.warnings {
-            eprintln!("warning: {warning}");
-        }
-    }
-    let tapes: Vec<TapeSettings> = folder.tapes.iter().map(|f| f.settings.clone()).collect();
-    let found = find_tape_ports(&tapes, &args.probe, &[], &config);
-    listing_failed(found.listing_error.as_deref(), &args.probe)?;
+    let SuitOnPorts { folder, found } = suit::find(dir, &args.probe, &[])?;
     print_ports(&found.probed, &found.matched);
     for error in &folder.unreadable {
         println!("{error}");
@@ -76,18 +62,6 @@ pub fn run(args: PortsArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// Says why the system's ports are not listed; an error if nothing is left to probe.
-fn listing_failed(error: Option<&str>, probe: &[PathBuf]) -> Result<()> {
-    match error {
-        Some(error) if probe.is_empty() => bail!("listing serial ports: {error}"),
-        Some(error) => {
-            eprintln!("cannot list serial ports ({error}): probing only those given");
-            Ok(())
-        }
-        None => Ok(()),
-    }
 }
 
 fn print_ports(probed: &[Probed], matched: &Matched) {
@@ -133,11 +107,4 @@ fn describe(port: &Probed, matched: &Matched) -> String {
         Answer::CannotOpen { error } => format!("cannot open: {error}"),
         Answer::Failed { error } => format!("failed: {error}"),
     }
-}
-
-fn file_name(path: &Path) -> String {
-    path.file_name()
-        .unwrap_or(path.as_os_str())
-        .to_string_lossy()
-        .into_owned()
 }

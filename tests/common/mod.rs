@@ -1,6 +1,8 @@
 //! What the command-line tests share: running `shapestudio` as a user does.
 #![allow(dead_code)]
 
+pub mod sim;
+
 use std::io::{BufRead, BufReader, Lines};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdout, Command, Stdio};

@@ -1,0 +1,93 @@
+//! A suit folder's tapes found on this machine's ports (issue 14, point 5), shared by
+//! `shapestudio ports --suit` and the capture's `--suit`: the folder's `.mst` files read
+//! (their warnings printed), the ports probed and each tape matched to its port by
+//! serial number, `--port PART=PATH` overrides first.
+
+use anyhow::{bail, Result};
+use shapewrap::reader::probe::{
+    find_tape_ports, read_mst_folder, FoundPorts, MstFolder, ProbeConfig,
+};
+use shapewrap::reader::PortConfig;
+use shapewrap::vendor::tape_settings::TapeSettings;
+use std::path::{Path, PathBuf};
+
+/// The suit folder's `.mst` files, and what answered on the ports.
+pub struct SuitOnPorts {
+    pub folder: MstFolder,
+    pub found: FoundPorts,
+}
+
+/// Reads the suit folder `dir` and finds its tapes on the system's ports and `probe`;
+/// `overrides` (`--port PART=PATH`) are placed first and their ports not probed. A
+/// folder without `.mst` files, or no port to probe, is an error.
+pub fn find(dir: &Path, probe: &[PathBuf], overrides: &[PortConfig]) -> Result<SuitOnPorts> {
+    let folder = read_mst_folder(dir)?;
+    if folder.tapes.is_empty() && folder.unreadable.is_empty() {
+        bail!("{} holds no .mst files", dir.display());
+    }
+    for file in &folder.tapes {
+        for warning in &file.warnings {
+            eprintln!("warning: {warning}");
+        }
+    }
+    let tapes: Vec<TapeSettings> = folder.tapes.iter().map(|f| f.settings.clone()).collect();
+    let found = find_tape_ports(&tapes, probe, overrides, &ProbeConfig::default());
+    listing_failed(found.listing_error.as_deref(), probe)?;
+    Ok(SuitOnPorts { folder, found })
+}
+
+/// Says why the system's ports are not listed; an error if nothing is left to probe.
+pub fn listing_failed(error: Option<&str>, probe: &[PathBuf]) -> Result<()> {
+    match error {
+        Some(error) if probe.is_empty() => bail!("listing serial ports: {error}"),
+        Some(error) => {
+            eprintln!("cannot list serial ports ({error}): probing only those given");
+            Ok(())
+        }
+        None => Ok(()),
+    }
+}
+
+/// A path's file name, for a line that names a file of the suit folder.
+pub fn file_name(path: &Path) -> String {
+    path.file_name()
+        .unwrap_or(path.as_os_str())
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The capture's ports with `--suit DIR`: each tape found printed as a line, and each
+/// problem as a warning; a tape of the suit on no port is left out and the others run.
+/// No tape at all is an error.
+pub fn capture_ports(
+    dir: &Path,
+    probe: &[PathBuf],
+    overrides: &[PortConfig],
+) -> Result<Vec<PortConfig>> {
+    let SuitOnPorts { folder, found } = find(dir, probe, overrides)?;
+    for error in &folder.unreadable {
+        eprintln!("warning: {error}");
+    }
+    for problem in &found.matched.problems {
+        eprintln!("warning: {problem}");
+    }
+    let placed = &found.matched.placed;
+    if placed.is_empty() {
+        bail!(
+            "no tape of the suit in {} answers on a port (give ports with --port PART=PATH)",
+            dir.display()
+        );
+    }
+    for tape in placed {
+        let from = match (tape.serial, &tape.mst) {
+            (Some(serial), Some(mst)) => format!("tape {serial} (from {})", file_name(mst)),
+            _ => "given with --port".to_string(),
+        };
+        println!(
+            "{:>10}  {}  {from}",
+            tape.port.part,
+            tape.port.path.display()
+        );
+    }
+    Ok(found.matched.port_configs())
+}
