@@ -13,7 +13,8 @@
 //!    ([`studio::scene`]: floor, camera, the mannequin and the user's character driven
 //!    by `avatar::AvatarPlugin`, pick spheres), copying the latest view each frame.
 //! 3. **The console.** [`studio::ui`] docks the console's egui panels round the 3-D
-//!    view and turns what they return into commands to the capture.
+//!    view and turns what they return into commands to the capture; an opened suit
+//!    folder ([`studio::suit_folder`]) restarts the capture on that suit's tapes.
 //! 4. **Screenshots.** [`studio::screenshots`] runs scripted captures for the README and
 //!    the rendering test.
 

@@ -738,3 +738,119 @@ fn the_studio_window_shows_the_avatar_moving_and_picks_a_clicked_joint() {
     let other = differing(&walk[1], &squat[0]);
     assert!(other > 500, "a squat is not a walk: {other} pixels");
 }
+
+/// The Suit panel's Open suit folder: the capture, on the simulated suit, restarted on a
+/// suit folder's tapes found on their ports (the simulator's ptys, probed as "also
+/// probe" asks), and the panel shows each tape on its port; a folder whose tapes answer
+/// on no port keeps the running capture and says why.
+#[test]
+fn an_opened_suit_folder_restarts_the_capture_on_its_tapes() {
+    use common::sim::simulate;
+    use console::panels::{suit_folder_panel, SuitFolderForm, SuitFolderView};
+    use shapestudio::studio::suit_folder::open_suit_folder;
+    use shapestudio::studio::Capture;
+    use shapewrap::sim::SIM_SERIALS;
+    use shapewrap::BodyPart;
+
+    let dir = scratch("studio-suit-folder");
+    let mut capture = Capture::start(LiveOptions {
+        source: Source::Simulated {
+            motion: Motion::Walk,
+        },
+        subject: Subject::default(),
+        calibration_dir: None,
+        poll_hz: 100.0,
+        interval: 5,
+        run_for: None,
+        // the first capture's joint data, which a restart must leave as it was
+        record: JointFiles {
+            files: [(Format::Gpo, dir.join("first.txt"))].into(),
+            ..JointFiles::default()
+        },
+        take: None,
+        remote_trigger: None,
+        remote_trigger_from: None,
+        takes_dir: dir.join("takes"),
+        outputs: shapestudio::outputs::Outputs::None,
+    })
+    .unwrap();
+    let parts_shown = |capture: &Capture| capture.link().view.lock().unwrap().status.parts.clone();
+    let wait_for = |capture: &Capture, what: &str, done: &dyn Fn(&Capture) -> bool| {
+        let started = Instant::now();
+        while !done(capture) {
+            assert!(started.elapsed() < Duration::from_secs(30), "never: {what}");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    };
+    wait_for(&capture, "the simulated suit shown", &|c| {
+        parts_shown(c).len() == 8
+    });
+
+    let parts = [BodyPart::LeftArm, BodyPart::Back];
+    let sim = simulate(&parts, &dir.join("ports"));
+    let suit = sim.calibration.clone();
+
+    // the tapes answer on no port probed: the simulated suit goes on
+    let view = open_suit_folder(&mut capture, &suit, std::slice::from_ref(&sim.silent));
+    assert!(view.failed.is_some(), "{view:?}");
+    assert!(view.tapes.is_empty(), "{view:?}");
+    assert_eq!(view.in_use, None);
+    assert!(!capture.link().stopped.load(Ordering::Relaxed));
+    assert_eq!(parts_shown(&capture).len(), 8);
+
+    // found on the ptys: the capture runs on them, from the suit folder
+    let mut probe: Vec<PathBuf> = sim.tapes.iter().map(|(_, p)| p.clone()).collect();
+    probe.push(sim.silent.clone());
+    let view = open_suit_folder(&mut capture, &suit, &probe);
+    assert_eq!(view.failed, None, "{view:?}");
+    assert_eq!(view.in_use.as_deref(), Some(suit.as_path()));
+    let mut found: Vec<_> = view
+        .tapes
+        .iter()
+        .map(|t| (t.part, t.port.clone(), t.serial))
+        .collect();
+    found.sort();
+    let mut expected: Vec<_> = sim
+        .tapes
+        .iter()
+        .map(|(part, pty)| (*part, pty.clone(), Some(SIM_SERIALS[part.index()])))
+        .collect();
+    expected.sort();
+    assert_eq!(found, expected);
+    assert_eq!(
+        capture.options().calibration_dir.as_deref(),
+        Some(suit.as_path())
+    );
+    // the first capture completed its file as it stopped; the new one writes none
+    assert!(capture.options().record.files.is_empty());
+    let first = std::fs::read(dir.join("first.txt")).expect("the first capture's GPO");
+    wait_for(&capture, "the suit's tapes connected", &|c| {
+        let view = c.link().view.lock().unwrap().status.clone();
+        let mut shown = view.parts.clone();
+        shown.sort();
+        shown == parts && parts.iter().all(|p| view.statuses.get(*p).connected)
+    });
+    assert!(!capture.link().stopped.load(Ordering::Relaxed));
+    assert_eq!(std::fs::read(dir.join("first.txt")).unwrap(), first);
+
+    // the panel shows the folder in use and each tape on its port
+    let mut harness = Harness::new_ui_state(
+        |ui, (form, view): &mut (SuitFolderForm, SuitFolderView)| {
+            suit_folder_panel(ui, form, view);
+        },
+        (SuitFolderForm::default(), view),
+    );
+    harness.run();
+    harness.get_by_label(&format!("suit folder in use: {}", suit.display()));
+    for (part, pty) in &sim.tapes {
+        harness.get_by_label(&format!(
+            "{}  {}  tape {}",
+            part.name(),
+            pty.display(),
+            SIM_SERIALS[part.index()]
+        ));
+    }
+    capture.stop().unwrap();
+    drop(sim);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -9,6 +9,7 @@ mod check;
 mod convert_calibration;
 mod export;
 mod files;
+mod import_raw;
 mod listen;
 mod live;
 mod play;
@@ -66,6 +67,8 @@ enum Command {
     /// Turn the former `tape-<serial>.toml` calibration files of a folder into the
     /// vendor's `.mst` and calibration files, once.
     ConvertCalibration(convert_calibration::ConvertCalibrationArgs),
+    /// Make a take of old recordings: the vendor's raw-data text files, one a tape.
+    ImportRaw(import_raw::ImportRawArgs),
 }
 
 impl Cli {
@@ -85,6 +88,7 @@ impl Cli {
             Some(Command::Ports(args)) => ports::run(args),
             Some(Command::Tape(args)) => tape::run(args),
             Some(Command::ConvertCalibration(args)) => convert_calibration::run(args),
+            Some(Command::ImportRaw(args)) => import_raw::run(args),
         }
     }
 }

@@ -4,34 +4,23 @@
 //! serial number, `--port PART=PATH` overrides first.
 
 use anyhow::{bail, Result};
-use shapewrap::reader::probe::{
-    find_tape_ports, read_mst_folder, FoundPorts, MstFolder, ProbeConfig,
-};
 use shapewrap::reader::PortConfig;
-use shapewrap::vendor::tape_settings::TapeSettings;
 use std::path::{Path, PathBuf};
 
-/// The suit folder's `.mst` files, and what answered on the ports.
-pub struct SuitOnPorts {
-    pub folder: MstFolder,
-    pub found: FoundPorts,
-}
+// the studio's Open suit folder finds them the same way
+pub use shapestudio::studio::suit_folder::SuitOnPorts;
 
 /// Reads the suit folder `dir` and finds its tapes on the system's ports and `probe`;
 /// `overrides` (`--port PART=PATH`) are placed first and their ports not probed. A
 /// folder without `.mst` files, or no port to probe, is an error.
 pub fn find(dir: &Path, probe: &[PathBuf], overrides: &[PortConfig]) -> Result<SuitOnPorts> {
-    let folder = read_mst_folder(dir)?;
-    if folder.tapes.is_empty() && folder.unreadable.is_empty() {
-        bail!("{} holds no .mst files", dir.display());
-    }
+    let SuitOnPorts { folder, found } =
+        shapestudio::studio::suit_folder::suit_on_ports(dir, probe, overrides)?;
     for file in &folder.tapes {
         for warning in &file.warnings {
             eprintln!("warning: {warning}");
         }
     }
-    let tapes: Vec<TapeSettings> = folder.tapes.iter().map(|f| f.settings.clone()).collect();
-    let found = find_tape_ports(&tapes, probe, overrides, &ProbeConfig::default());
     listing_failed(found.listing_error.as_deref(), probe)?;
     Ok(SuitOnPorts { folder, found })
 }

@@ -32,10 +32,11 @@ use shapewrap::reader::{PortConfig, ReaderConfig, ReaderEvent, SuitReader};
 use shapewrap::vendor::calibration_file::CalibrationFile;
 use shapewrap::vendor::container::VendorFileError;
 use shapewrap::vendor::maths::{BendTwist, VendorTape};
+use shapewrap::vendor::raw_data::{line_text, parse_line, LineError, RawLine};
 use shapewrap::vendor::shape::{TapeShape, TapeShaper};
 use shapewrap::vendor::tape_settings::{BaudRate, SettingsFile, TapeSettings};
 use shapewrap::BodyPart;
-use std::fmt::{self, Write as _};
+use std::fmt::Write as _;
 use std::io::{self, BufRead, Write};
 use std::path::{Path, PathBuf};
 
@@ -229,19 +230,14 @@ fn read_counts(mut input: impl BufRead, source: &str, printer: &mut Printer) -> 
         if read == 0 {
             return Ok(());
         }
-        let frame = std::str::from_utf8(&bytes)
-            .map_err(|_| LineProblem::NotText)
-            .and_then(|text| {
-                // a byte-order mark from a Windows editor is not a number
-                let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-                parse_line(text, sensors, &mut counts)
-            })
+        let frame = line_text(&bytes)
+            .and_then(|text| parse_line(text, sensors, &mut counts))
             .map_err(|problem| LineError {
                 source: source.to_owned(),
                 line: number,
                 problem,
             })?;
-        if frame {
+        if frame != RawLine::Blank {
             printer.frame(&counts)?;
         }
     }
@@ -348,221 +344,9 @@ fn live(settings: &TapeSettings, port: Option<&Path>, printer: &mut Printer) -> 
     Ok(())
 }
 
-/// A line of the counts that is not a frame, and where it is.
-#[derive(Debug)]
-struct LineError {
-    source: String,
-    line: usize,
-    problem: LineProblem,
-}
-
-impl fmt::Display for LineError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} line {}: {}", self.source, self.line, self.problem)
-    }
-}
-
-impl std::error::Error for LineError {}
-
-/// What is wrong with a line of counts.
-#[derive(Debug, PartialEq)]
-enum LineProblem {
-    NotText,
-    FieldCount {
-        found: usize,
-        sensors: usize,
-    },
-    Field {
-        at: usize,
-        what: Field,
-        text: String,
-        why: Why,
-    },
-}
-
-/// Which number of a line.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Field {
-    Frame,
-    Time,
-    /// The count of this sensor (channel), from 0.
-    Count(usize),
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Why {
-    NotANumber,
-    NotFinite,
-    NotWhole,
-    Negative,
-    TooLarge,
-}
-
-impl fmt::Display for LineProblem {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            LineProblem::NotText => write!(f, "not text (not UTF-8)"),
-            LineProblem::FieldCount { found, sensors } => write!(
-                f,
-                "{found} numbers; a frame of this tape is its {sensors} counts, or its frame \
-                 number, time and {sensors} counts ({} numbers)",
-                sensors + 2
-            ),
-            LineProblem::Field {
-                at,
-                what,
-                text,
-                why,
-            } => {
-                let what = match what {
-                    Field::Frame => "the frame number".to_owned(),
-                    Field::Time => "the time".to_owned(),
-                    Field::Count(sensor) => format!("the count of sensor {sensor}"),
-                };
-                let why = match why {
-                    Why::NotANumber => "not a number",
-                    Why::NotFinite => "not a finite number",
-                    Why::NotWhole => "not a whole number",
-                    Why::Negative => "negative",
-                    Why::TooLarge => "over 65535, the most a sensor counts",
-                };
-                write!(f, "number {} ({what}), {text:?}, is {why}", at + 1)
-            }
-        }
-    }
-}
-
-/// Reads one line into `counts`: `Ok(false)` for a blank line.
-fn parse_line(line: &str, sensors: usize, counts: &mut Vec<u16>) -> Result<bool, LineProblem> {
-    let separator = |c: char| matches!(c, ' ' | ',' | '\t' | '\r' | '\n');
-    let fields: Vec<&str> = line.split(separator).filter(|f| !f.is_empty()).collect();
-    if fields.is_empty() {
-        return Ok(false);
-    }
-    let raw_layout = match fields.len() {
-        n if n == sensors => false,
-        n if n == sensors + 2 => true,
-        found => return Err(LineProblem::FieldCount { found, sensors }),
-    };
-    let problem = |at, what, why| LineProblem::Field {
-        at,
-        what,
-        text: fields[at].to_owned(),
-        why,
-    };
-    let first_count = if raw_layout {
-        whole(fields[0]).map_err(|why| problem(0, Field::Frame, why))?;
-        match fields[1].parse::<f64>() {
-            Ok(time) if time.is_finite() => {}
-            Ok(_) => return Err(problem(1, Field::Time, Why::NotFinite)),
-            Err(_) => return Err(problem(1, Field::Time, Why::NotANumber)),
-        }
-        2
-    } else {
-        0
-    };
-    counts.clear();
-    for (sensor, text) in fields[first_count..].iter().enumerate() {
-        let count =
-            whole(text).map_err(|why| problem(first_count + sensor, Field::Count(sensor), why))?;
-        let count = u16::try_from(count)
-            .map_err(|_| problem(first_count + sensor, Field::Count(sensor), Why::TooLarge))?;
-        counts.push(count);
-    }
-    Ok(true)
-}
-
-/// A whole number of 0 or more, also when written as a decimal (`12.0`, `1e3`); any
-/// size (the caller says what is too large; beyond `u64`, `u64::MAX`).
-fn whole(text: &str) -> Result<u64, Why> {
-    if let Ok(value) = text.parse::<u64>() {
-        return Ok(value);
-    }
-    match text.parse::<f64>() {
-        Err(_) => Err(Why::NotANumber),
-        Ok(value) if value.is_nan() => Err(Why::NotFinite),
-        Ok(value) if value < 0.0 => Err(Why::Negative),
-        Ok(value) if value.is_infinite() => Err(Why::NotFinite),
-        Ok(value) if value.fract() != 0.0 => Err(Why::NotWhole),
-        // whole and finite: `as` saturates what is beyond u64
-        Ok(value) => Ok(value as u64),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn parse(line: &str, sensors: usize) -> Result<Option<Vec<u16>>, LineProblem> {
-        let mut counts = Vec::new();
-        parse_line(line, sensors, &mut counts).map(|frame| frame.then_some(counts))
-    }
-
-    fn why(line: &str, sensors: usize) -> (usize, Field, Why) {
-        match parse(line, sensors) {
-            Err(LineProblem::Field { at, what, why, .. }) => (at, what, why),
-            other => panic!("{line:?}: {other:?}"),
-        }
-    }
-
-    #[test]
-    fn counts_are_separated_by_spaces_commas_or_tabs_and_may_lead_with_frame_and_time() {
-        let want = Some(vec![1, 2, 65535, 0]);
-        for line in [
-            "1 2 65535 0",
-            "1,2,65535,0\r\n",
-            "\t1\t2 ,65535, 0 \n",
-            "7 0.010000 1 2 65535 0 ",
-            "7,1e-3,1,2,65535,0",
-        ] {
-            assert_eq!(parse(line, 4), Ok(want.clone()), "{line:?}");
-        }
-        for blank in ["", "\r\n", "  \t ,\n"] {
-            assert_eq!(parse(blank, 4), Ok(None));
-        }
-    }
-
-    #[test]
-    fn a_line_that_is_not_a_frame_says_which_number_and_why() {
-        assert_eq!(
-            parse("1 2 3", 4),
-            Err(LineProblem::FieldCount {
-                found: 3,
-                sensors: 4
-            })
-        );
-        assert_eq!(
-            parse("1 2 3 4 5", 4),
-            Err(LineProblem::FieldCount {
-                found: 5,
-                sensors: 4
-            })
-        );
-        assert_eq!(why("1 x 3 4", 4), (1, Field::Count(1), Why::NotANumber));
-        assert_eq!(why("1 2 -3 4", 4), (2, Field::Count(2), Why::Negative));
-        assert_eq!(why("1 2 3 -0.5", 4), (3, Field::Count(3), Why::Negative));
-        assert_eq!(why("1.5 2 3 4", 4), (0, Field::Count(0), Why::NotWhole));
-        assert_eq!(parse("1.0 2e0 3 4", 4), Ok(Some(vec![1, 2, 3, 4])));
-        assert_eq!(why("1 2 3 1e5", 4), (3, Field::Count(3), Why::TooLarge));
-        assert_eq!(why("1 2 65536 4", 4), (2, Field::Count(2), Why::TooLarge));
-        assert_eq!(
-            why("1 2 3 99999999999999999999999", 4),
-            (3, Field::Count(3), Why::TooLarge)
-        );
-        assert_eq!(why("1 2 3 inf", 4), (3, Field::Count(3), Why::NotFinite));
-        assert_eq!(why("-1 0.0 1 2 3 4", 4), (0, Field::Frame, Why::Negative));
-        assert_eq!(why("1 nan 1 2 3 4", 4), (1, Field::Time, Why::NotFinite));
-        assert_eq!(why("1 t 1 2 3 4", 4), (1, Field::Time, Why::NotANumber));
-        let error = LineError {
-            source: "counts.txt".into(),
-            line: 3,
-            problem: parse("1 2 -3 4", 4).unwrap_err(),
-        };
-        assert_eq!(
-            error.to_string(),
-            "counts.txt line 3: number 3 (the count of sensor 2), \"-3\", is negative"
-        );
-    }
 
     #[test]
     fn numbers_print_with_17_significant_digits_and_no_negative_zero() {

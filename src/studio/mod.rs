@@ -5,6 +5,7 @@
 pub mod link;
 pub mod scene;
 pub mod screenshots;
+pub mod suit_folder;
 pub mod ui;
 
 use crate::app::{headless_app, LiveOptions};
@@ -72,7 +73,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
             message: None,
         });
 
-    let capture = Capture::start(options.live.clone())?;
+    let mut capture = Capture::start(options.live.clone())?;
     // checked once the capture's own options were found good, so those errors come first
     // (the window is X11's: XWayland serves it under Wayland)
     if std::env::var_os("DISPLAY").is_none() {
@@ -122,11 +123,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     .init_gizmo_group::<scene::TapeGizmos>()
     .insert_resource(shapewrap::BodyPose::homing(&model))
     .insert_resource(model)
-    .insert_resource(StudioLink {
-        view: capture.view.clone(),
-        commands: capture.commands.clone(),
-        stopped: capture.stopped.clone(),
-    })
+    .insert_resource(capture.link())
     .insert_resource(characters)
     .insert_resource(View {
         mirror: options.mirror,
@@ -136,6 +133,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     .insert_resource(ui::Shown::default())
     .insert_resource(ui::Dialog(dialog))
     .insert_resource(ui::TakesFolder::new(takes_dir))
+    .insert_resource(suit_folder::SuitFolder::for_capture(&options.live))
     .add_systems(Startup, (scene::spawn_scene, scene::configure_gizmos))
     .add_systems(First, copy_capture_view)
     .add_systems(
@@ -146,10 +144,14 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
             scene::apply_mirror,
             scene::draw_gizmos,
             ui::watch_takes,
-            stop_with_the_capture,
+            suit_folder::open_asked_suit_folder,
+            stop_with_the_capture.after(suit_folder::open_asked_suit_folder),
         ),
     )
     .add_systems(EguiPrimaryContextPass, ui::panels);
+    // shared with the window, which restarts it on an opened suit folder
+    let running = suit_folder::RunningCapture(Arc::new(Mutex::new(capture)));
+    app.insert_resource(running.clone());
     if let Some(editor) = editor {
         app.insert_resource(editor);
     }
@@ -163,25 +165,32 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     }
     let exit = app.run();
     drop(scratch);
-    capture.stop()?;
+    match running.0.lock() {
+        Ok(mut capture) => capture.stop()?,
+        Err(_) => bail!("the capture thread panicked"),
+    }
     match exit {
         AppExit::Success => Ok(()),
         AppExit::Error(code) => bail!("the studio stopped with code {code}"),
     }
 }
 
-/// The capture on its thread, and the studio's end of its link.
-struct Capture {
-    thread: std::thread::JoinHandle<Result<()>>,
+/// The capture on its thread, the options it was started with, and the studio's end of
+/// its link.
+pub struct Capture {
+    /// `None` once stopped.
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
     view: Arc<Mutex<CaptureView>>,
     commands: crossbeam_channel::Sender<link::StudioCommand>,
     stopped: Arc<AtomicBool>,
+    options: LiveOptions,
 }
 
 impl Capture {
     /// Builds the headless app on a thread of its own and runs it there; returns once it
     /// is built (or with the error that stopped it).
-    fn start(live: LiveOptions) -> Result<Capture> {
+    pub fn start(live: LiveOptions) -> Result<Capture> {
+        let options = live.clone();
         // until the capture's first pose: its model's homing pose
         let model = BodyModel::new(live.subject.clone(), live.interval);
         let view = Arc::new(Mutex::new(CaptureView::new(shapewrap::BodyPose::homing(
@@ -220,20 +229,64 @@ impl Capture {
             .recv()
             .context("the capture thread ended before it started")??;
         Ok(Capture {
-            thread,
+            thread: Some(thread),
             view,
             commands,
             stopped,
+            options,
         })
     }
 
-    /// Asks the capture to stop and waits while it closes its files.
-    fn stop(self) -> Result<()> {
+    /// Asks the capture to stop and waits while it closes its files (and its ports).
+    pub fn stop(&mut self) -> Result<()> {
         let _ = self.commands.send(link::StudioCommand::Quit);
-        match self.thread.join() {
-            Ok(result) => result,
-            Err(_) => bail!("the capture thread panicked"),
+        match self.thread.take().map(|thread| thread.join()) {
+            None => Ok(()),
+            Some(Ok(result)) => result,
+            Some(Err(_)) => bail!("the capture thread panicked"),
         }
+    }
+
+    /// Stops this capture and starts one on `live` in its place. A capture that does not
+    /// start is the error, and this one's options are started again (if they too fail,
+    /// the capture is stopped, and the window closes with it).
+    pub fn restart(&mut self, live: LiveOptions) -> Result<()> {
+        // stopped first: the new capture may open the same ports
+        if let Err(e) = self.stop() {
+            warn!("the capture stopped for a restart with: {e:#}");
+        }
+        match Capture::start(live) {
+            Ok(new) => {
+                *self = new;
+                Ok(())
+            }
+            Err(e) => {
+                match Capture::start(self.options.clone()) {
+                    Ok(old) => *self = old,
+                    Err(again) => warn!("the capture did not start again: {again:#}"),
+                }
+                Err(e)
+            }
+        }
+    }
+
+    /// The studio's end of the link to this capture.
+    pub fn link(&self) -> StudioLink {
+        StudioLink {
+            view: self.view.clone(),
+            commands: self.commands.clone(),
+            stopped: self.stopped.clone(),
+        }
+    }
+
+    /// The options it was started with.
+    pub fn options(&self) -> &LiveOptions {
+        &self.options
+    }
+
+    /// Its options for the next restart.
+    pub fn options_mut(&mut self) -> &mut LiveOptions {
+        &mut self.options
     }
 }
 

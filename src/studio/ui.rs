@@ -3,6 +3,7 @@
 
 use super::link::{CaptureStatus, StudioCommand, StudioLink};
 use super::scene::{CharacterEditor, OrbitCamera, UserCharacter, View};
+use super::suit_folder::SuitFolder;
 use crate::offline::{export_stoppable, RunningExport};
 use crate::outputs::take_export;
 use avatar::retarget::Retarget;
@@ -153,6 +154,7 @@ pub fn panels(
     mut view: ResMut<View>,
     mut folder: ResMut<TakesFolder>,
     mut inspector: ResMut<JointInspector>,
+    mut suit_folder: ResMut<SuitFolder>,
     mut editing: CharacterEditing,
     mut cameras: Query<&mut Camera, With<OrbitCamera>>,
 ) -> Result {
@@ -194,6 +196,11 @@ pub fn panels(
                 .show(ui, |ui| {
                     ui.heading("Suit");
                     suit_section(ui, capture, &link, &mut inspector, mirrored);
+                    ui.separator();
+                    let SuitFolder { form, view, asked } = &mut *suit_folder;
+                    if let Some(action) = panels::suit_folder_panel(ui, form, view) {
+                        *asked = Some(action);
+                    }
                 });
         });
     });

@@ -7,11 +7,15 @@
 mod bone_map;
 mod joint;
 mod suit;
+mod suit_folder;
 mod take_list;
 mod transport;
 
 pub use bone_map::{bone_map_panel, BoneMapAction};
 pub use joint::{joint_panel, JointValues, JointView};
 pub use suit::{calibration_panel, tapes_panel, CalibrationAction, CalibrationPhase};
+pub use suit_folder::{
+    suit_folder_panel, FoundTapeLine, SuitFolderAction, SuitFolderForm, SuitFolderView,
+};
 pub use take_list::{takes_panel, ExportShown, TakeEntry, TakesAction};
 pub use transport::{open_take_message, transport_panel, PlaybackView, TransportView};

@@ -848,3 +848,63 @@ fn the_output_servers_explanations_stay_readable_while_its_fields_are_greyed_out
     assert_ne!(field, normal);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_typed_suit_folder_is_opened_with_the_ports_to_probe_and_what_was_found_shown() {
+    use console::panels::{
+        suit_folder_panel, FoundTapeLine, SuitFolderAction, SuitFolderForm, SuitFolderView,
+    };
+    use shapewrap::BodyPart;
+    struct Suit {
+        form: SuitFolderForm,
+        view: SuitFolderView,
+        asked: Vec<SuitFolderAction>,
+    }
+    let mut harness = Harness::new_ui_state(
+        |ui, s: &mut Suit| {
+            s.asked.extend(suit_folder_panel(ui, &mut s.form, &s.view));
+        },
+        Suit {
+            form: SuitFolderForm::default(),
+            view: SuitFolderView::default(),
+            asked: Vec::new(),
+        },
+    );
+    harness.run();
+    for (label, text) in [
+        ("Suit folder", "/studio/suit"),
+        ("Also probe", "/dev/pts/7 /dev/pts/9"),
+    ] {
+        harness
+            .get_by_role_and_label(Role::TextInput, label)
+            .focus();
+        harness.run();
+        harness
+            .get_by_role_and_label(Role::TextInput, label)
+            .type_text(text);
+        harness.run();
+    }
+    harness.get_by_label("Open").click();
+    harness.run();
+    assert_eq!(
+        harness.state().asked,
+        [SuitFolderAction::Open {
+            folder: PathBuf::from("/studio/suit"),
+            probe: vec![PathBuf::from("/dev/pts/7"), PathBuf::from("/dev/pts/9")],
+        }]
+    );
+    harness.state_mut().view = SuitFolderView {
+        in_use: Some("/studio/suit".into()),
+        tapes: vec![FoundTapeLine {
+            part: BodyPart::Back,
+            port: "/dev/pts/7".into(),
+            serial: Some(1234),
+        }],
+        problems: vec!["a problem".into()],
+        failed: None,
+    };
+    harness.run();
+    harness.get_by_label("suit folder in use: /studio/suit");
+    harness.get_by_label("back  /dev/pts/7  tape 1234");
+    harness.get_by_label("a problem");
+}

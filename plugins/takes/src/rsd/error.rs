@@ -9,6 +9,13 @@ pub enum RsdError {
     Io { path: PathBuf, source: io::Error },
     #[error("{}: not a usable .rsd file: {reason}", path.display())]
     Header { path: PathBuf, reason: String },
+    /// No `.rsd` magic at the start: the file is not one of ours.
+    #[error("{}", foreign_text(path, *vendor_text))]
+    Foreign {
+        path: PathBuf,
+        /// It reads as the vendor's raw-data text (`frame time count…` lines).
+        vendor_text: bool,
+    },
     #[error("{}: record {index} (byte {offset}) is damaged: {reason}", path.display())]
     Record {
         path: PathBuf,
@@ -40,11 +47,28 @@ impl RsdError {
         match self {
             RsdError::Io { path, .. }
             | RsdError::Header { path, .. }
+            | RsdError::Foreign { path, .. }
             | RsdError::Record { path, .. }
             | RsdError::OutOfRange { path, .. }
             | RsdError::Full { path, .. }
             | RsdError::WrongTape { path, .. } => path,
         }
+    }
+}
+
+fn foreign_text(path: &Path, vendor_text: bool) -> String {
+    if vendor_text {
+        format!(
+            "{} is not a shapestudio raw take file: it reads as the vendor's raw-data text \
+             (frame, time, counts); make a take of it with `shapestudio import-raw`",
+            path.display()
+        )
+    } else {
+        format!(
+            "{} is not a shapestudio .rsd file (no .rsd magic at the start), nor the vendor's \
+             raw-data text",
+            path.display()
+        )
     }
 }
 

@@ -86,6 +86,45 @@ mod tests {
     }
 
     #[test]
+    fn a_file_without_our_magic_says_what_it_is_not_and_the_vendors_text_points_to_import_raw() {
+        let dir = std::env::temp_dir().join(format!("rsd-foreign-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("back.rsd");
+        // the vendor's raw-data text: frame, time, 16 counts; short of a header's 64 bytes
+        let line: String = (0..16).map(|i| format!(",{}", 2000 + i)).collect();
+        for (bytes, vendor_text) in [
+            (
+                format!("0,0.000{line}\r\n1,0.010{line}\r\n").into_bytes(),
+                true,
+            ),
+            (b"3 0.03 1 2 3 4 5 6 7 8".to_vec(), true),
+            (vec![0x50; 100], false),
+            (b"1 2 3".to_vec(), false),
+        ] {
+            std::fs::write(&path, &bytes).unwrap();
+            let error = RsdReader::open(&path).err().expect("refused");
+            assert!(
+                matches!(&error, RsdError::Foreign { vendor_text: v, .. } if *v == vendor_text),
+                "{error:?}"
+            );
+            let text = error.to_string();
+            assert!(!text.contains("no .rsd magic at the start,"), "{text}");
+            assert_eq!(
+                text.contains("shapestudio import-raw"),
+                vendor_text,
+                "{text}"
+            );
+        }
+        // a file cut short inside our magic is ours, cut short
+        std::fs::write(&path, &MAGIC[..5]).unwrap();
+        assert!(matches!(
+            RsdReader::open(&path),
+            Err(RsdError::Header { .. })
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
     fn records_read_back_exactly_and_by_number() {
         let dir = std::env::temp_dir().join(format!("rsd-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

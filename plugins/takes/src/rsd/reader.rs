@@ -2,13 +2,16 @@
 //! against the ones before it; [`Damage`], what a scan of every record found.
 
 use super::error::{io_error, RsdError};
-use super::format::{decode_record, RsdHeader, RsdRecord, HEADER_LEN};
+use super::format::{decode_record, RsdHeader, RsdRecord, HEADER_LEN, MAGIC};
+use shapewrap::vendor::raw_data::starts_as_raw_data;
 use std::fs::File;
-use std::io::{self, Read, Seek, SeekFrom};
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 /// Records read from the file at a time when reading in order.
 const READ_AHEAD: usize = 256;
+/// Bytes read to tell a file that is not a `.rsd` (a line of 48 counts fits).
+const FOREIGN_LOOK: usize = 1024;
 
 /// Reads records of a `.rsd` file by number, checking each.
 pub struct RsdReader {
@@ -26,15 +29,27 @@ impl RsdReader {
     pub fn open(path: &Path) -> Result<Self, RsdError> {
         let mut file = File::open(path).map_err(io_error(path))?;
         let len = file.metadata().map_err(io_error(path))?.len();
-        let mut bytes = [0u8; HEADER_LEN];
-        file.read_exact(&mut bytes).map_err(|e| match e.kind() {
-            io::ErrorKind::UnexpectedEof => RsdError::Header {
+        // enough of the start to tell a file of another program by its first line
+        let mut start = Vec::new();
+        (&mut file)
+            .take(FOREIGN_LOOK as u64)
+            .read_to_end(&mut start)
+            .map_err(io_error(path))?;
+        let magic_len = start.len().min(MAGIC.len());
+        if start[..magic_len] != MAGIC[..magic_len] {
+            return Err(RsdError::Foreign {
+                path: path.to_path_buf(),
+                vendor_text: starts_as_raw_data(&start),
+            });
+        }
+        let Some(bytes) = start.get(..HEADER_LEN) else {
+            return Err(RsdError::Header {
                 path: path.to_path_buf(),
                 reason: format!("{len} bytes, shorter than the {HEADER_LEN}-byte header"),
-            },
-            _ => io_error(path)(e),
-        })?;
-        let header = RsdHeader::decode(&bytes).map_err(|reason| RsdError::Header {
+            });
+        };
+        let bytes: &[u8; HEADER_LEN] = bytes.try_into().expect("HEADER_LEN bytes");
+        let header = RsdHeader::decode(bytes).map_err(|reason| RsdError::Header {
             path: path.to_path_buf(),
             reason,
         })?;

@@ -1,0 +1,210 @@
+//! The Suit panel's "Open suit folder…" (issue 14, point 5): the folder's `.mst` files
+//! read, this machine's ports (and those asked for) probed and each tape matched to its
+//! port by serial number, as `live --suit DIR` does ([`suit_on_ports`] is shared with
+//! the command line), then the capture restarted on those ports with the folder as its
+//! calibration folder. No tape found: the running capture is kept, and the panel says
+//! why.
+
+use super::link::StudioLink;
+use super::ui::Dialog;
+use super::Capture;
+use crate::app::{LiveOptions, Source};
+use crate::offline::JointFiles;
+use crate::outputs::Outputs;
+use anyhow::{bail, Result};
+use bevy::prelude::*;
+use console::panels::{FoundTapeLine, SuitFolderAction, SuitFolderForm, SuitFolderView};
+use shapewrap::reader::probe::{
+    find_tape_ports, read_mst_folder, FoundPorts, MstFolder, ProbeConfig,
+};
+use shapewrap::reader::PortConfig;
+use shapewrap::vendor::tape_settings::TapeSettings;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+/// The suit folder's `.mst` files, and what answered on the ports.
+pub struct SuitOnPorts {
+    pub folder: MstFolder,
+    pub found: FoundPorts,
+}
+
+/// Reads the suit folder `dir` and finds its tapes on the system's ports and `probe`;
+/// `overrides` (`--port PART=PATH`) are placed first and their ports not probed. A
+/// folder without `.mst` files is an error; nothing is printed (the caller says what it
+/// found).
+pub fn suit_on_ports(
+    dir: &Path,
+    probe: &[PathBuf],
+    overrides: &[PortConfig],
+) -> Result<SuitOnPorts> {
+    let folder = read_mst_folder(dir)?;
+    if folder.tapes.is_empty() && folder.unreadable.is_empty() {
+        bail!("{} holds no .mst files", dir.display());
+    }
+    let tapes: Vec<TapeSettings> = folder.tapes.iter().map(|f| f.settings.clone()).collect();
+    let found = find_tape_ports(&tapes, probe, overrides, &ProbeConfig::default());
+    Ok(SuitOnPorts { folder, found })
+}
+
+/// What an open found: the panel's lines, and the ports to capture from.
+pub struct SuitFound {
+    pub view: SuitFolderView,
+    pub ports: Vec<PortConfig>,
+}
+
+/// The suit folder `dir`'s tapes on this machine's ports and `probe`, with each problem
+/// worded as the command line's warnings are.
+pub fn find_suit(dir: &Path, probe: &[PathBuf]) -> Result<SuitFound> {
+    let SuitOnPorts { folder, found } = suit_on_ports(dir, probe, &[])?;
+    let mut problems: Vec<String> = folder
+        .tapes
+        .iter()
+        .flat_map(|f| f.warnings.iter().map(ToString::to_string))
+        .collect();
+    if let Some(error) = &found.listing_error {
+        if probe.is_empty() {
+            bail!("listing serial ports: {error}");
+        }
+        problems.push(format!(
+            "cannot list serial ports ({error}): probing only those given"
+        ));
+    }
+    problems.extend(folder.unreadable.iter().map(ToString::to_string));
+    problems.extend(found.matched.problems.iter().map(ToString::to_string));
+    let tapes = found
+        .matched
+        .placed
+        .iter()
+        .map(|tape| FoundTapeLine {
+            part: tape.port.part,
+            port: tape.port.path.clone(),
+            serial: tape.serial,
+        })
+        .collect();
+    Ok(SuitFound {
+        view: SuitFolderView {
+            in_use: None,
+            tapes,
+            problems,
+            failed: None,
+        },
+        ports: found.matched.port_configs(),
+    })
+}
+
+/// Homing is captured this long after the start on a suit folder opened over the
+/// simulated suit (`live --home-after`'s default).
+const HOME_AFTER: Duration = Duration::from_secs(5);
+
+/// Restarts `capture` on the suit folder `dir`'s tapes (found on the system's ports and
+/// `probe`), with `dir` as its calibration folder; returns what the panel shows. No tape
+/// found, or a capture that does not start on them: the capture keeps (or is given back)
+/// its options, and the view says why.
+pub fn open_suit_folder(capture: &mut Capture, dir: &Path, probe: &[PathBuf]) -> SuitFolderView {
+    let in_use = suit_in_use(capture.options());
+    let failed = |view: SuitFolderView, why: String| SuitFolderView {
+        in_use: in_use.clone(),
+        failed: Some(why),
+        ..view
+    };
+    let found = match find_suit(dir, probe) {
+        Ok(found) => found,
+        Err(e) => return failed(SuitFolderView::default(), format!("{e:#}")),
+    };
+    if found.ports.is_empty() {
+        let why = format!(
+            "no tape of the suit in {} answers on a port: the capture goes on as it was",
+            dir.display()
+        );
+        return failed(found.view, why);
+    }
+    let mut live: LiveOptions = capture.options().clone();
+    let home_after = match &live.source {
+        Source::Ports { home_after, .. } => *home_after,
+        Source::Simulated { .. } => HOME_AFTER,
+    };
+    live.source = Source::Ports {
+        ports: found.ports,
+        home_after,
+    };
+    live.calibration_dir = Some(dir.to_path_buf());
+    // a take and joint-data files asked for at the start were the first capture's,
+    // completed as it stopped: the new capture must not write over them
+    live.take = None;
+    live.record = JointFiles::default();
+    match capture.restart(live) {
+        Ok(()) => SuitFolderView {
+            in_use: Some(dir.to_path_buf()),
+            ..found.view
+        },
+        Err(e) => failed(
+            found.view,
+            format!("the capture did not start on the suit: {e:#}"),
+        ),
+    }
+}
+
+/// The suit folder a capture on `live` runs on: its calibration folder, with tapes on
+/// ports (`live --suit DIR`, or a folder opened).
+pub fn suit_in_use(live: &LiveOptions) -> Option<PathBuf> {
+    live.calibration_dir
+        .clone()
+        .filter(|_| matches!(live.source, Source::Ports { .. }))
+}
+
+/// The running capture, shared by the window's systems (an open restarts it) and
+/// [`super::run_studio`] (which stops it when the window closes).
+#[derive(Resource, Clone)]
+pub struct RunningCapture(pub Arc<Mutex<Capture>>);
+
+/// The Open suit folder form, what it last found, and an open asked for.
+#[derive(Resource, Default)]
+pub struct SuitFolder {
+    pub form: SuitFolderForm,
+    pub view: SuitFolderView,
+    pub asked: Option<SuitFolderAction>,
+}
+
+impl SuitFolder {
+    /// The form for a capture on `live`: its suit folder, if it has one, in use and typed
+    /// in.
+    pub fn for_capture(live: &LiveOptions) -> Self {
+        let in_use = suit_in_use(live);
+        SuitFolder {
+            form: SuitFolderForm {
+                folder: in_use
+                    .as_ref()
+                    .map(|dir| dir.display().to_string())
+                    .unwrap_or_default(),
+                also_probe: String::new(),
+            },
+            view: SuitFolderView {
+                in_use,
+                ..SuitFolderView::default()
+            },
+            asked: None,
+        }
+    }
+}
+
+/// Carries out an open asked for in the panel: the capture restarted, and the studio's
+/// link to it replaced in the same step (so that the old capture's end does not close
+/// the window).
+pub fn open_asked_suit_folder(
+    mut folder: ResMut<SuitFolder>,
+    running: Res<RunningCapture>,
+    dialog: Res<Dialog>,
+    mut link: ResMut<StudioLink>,
+) {
+    let Some(SuitFolderAction::Open { folder: dir, probe }) = folder.asked.take() else {
+        return;
+    };
+    let Ok(mut capture) = running.0.lock() else {
+        return;
+    };
+    // the new capture follows the Output Settings as they are now
+    capture.options_mut().outputs = Outputs::FollowSettings(dialog.0.settings.clone());
+    folder.view = open_suit_folder(&mut capture, &dir, &probe);
+    *link = capture.link();
+}
