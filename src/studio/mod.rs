@@ -29,6 +29,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
+/// The Output Settings dialog's state (the panels edit it; an opened suit folder's
+/// capture follows it).
+#[derive(Resource)]
+pub struct Dialog(pub SettingsDialog);
+
 /// What the studio opens with.
 pub struct StudioOptions {
     /// The capture: the simulated suit unless ports are given.
@@ -131,7 +136,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
         grid: true,
     })
     .insert_resource(ui::Shown::default())
-    .insert_resource(ui::Dialog(dialog))
+    .insert_resource(Dialog(dialog))
     .insert_resource(ui::TakesFolder::new(takes_dir))
     .insert_resource(suit_folder::SuitFolder::for_capture(&options.live))
     .add_systems(Startup, (scene::spawn_scene, scene::configure_gizmos))

@@ -6,8 +6,7 @@
 //! why.
 
 use super::link::StudioLink;
-use super::ui::Dialog;
-use super::Capture;
+use super::{Capture, Dialog};
 use crate::app::{LiveOptions, Source};
 use crate::offline::JointFiles;
 use crate::outputs::Outputs;

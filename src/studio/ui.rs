@@ -4,6 +4,7 @@
 use super::link::{CaptureStatus, StudioCommand, StudioLink};
 use super::scene::{CharacterEditor, OrbitCamera, UserCharacter, View};
 use super::suit_folder::SuitFolder;
+use super::Dialog;
 use crate::offline::{export_stoppable, RunningExport};
 use crate::outputs::take_export;
 use avatar::retarget::Retarget;
@@ -11,7 +12,6 @@ use avatar::Avatar;
 use bevy::prelude::*;
 use bevy_egui::{egui, EguiContexts};
 use capture::inspect::JointInspector;
-use console::dialog::SettingsDialog;
 use console::panels::BoneMapAction;
 use console::panels::{self, CalibrationAction, ExportShown, TakeEntry, TakesAction};
 use export::Format;
@@ -25,10 +25,6 @@ use takes::TakeCommand;
 /// The capture's latest state for the panels, copied in at the start of each frame.
 #[derive(Resource, Default)]
 pub struct Shown(pub CaptureStatus);
-
-/// The Output Settings dialog's state.
-#[derive(Resource)]
-pub struct Dialog(pub SettingsDialog);
 
 /// The takes folder, what is in it, and the exports running.
 #[derive(Resource)]
