@@ -8,6 +8,7 @@ use shapewrap::reader::PortConfig;
 use std::path::{Path, PathBuf};
 
 // the studio's Open suit folder finds them the same way
+use shapestudio::studio::suit_folder::listing_note;
 pub use shapestudio::studio::suit_folder::SuitOnPorts;
 
 /// Reads the suit folder `dir` and finds its tapes on the system's ports and `probe`;
@@ -27,14 +28,10 @@ pub fn find(dir: &Path, probe: &[PathBuf], overrides: &[PortConfig]) -> Result<S
 
 /// Says why the system's ports are not listed; an error if nothing is left to probe.
 pub fn listing_failed(error: Option<&str>, probe: &[PathBuf]) -> Result<()> {
-    match error {
-        Some(error) if probe.is_empty() => bail!("listing serial ports: {error}"),
-        Some(error) => {
-            eprintln!("cannot list serial ports ({error}): probing only those given");
-            Ok(())
-        }
-        None => Ok(()),
+    if let Some(note) = listing_note(error, probe)? {
+        eprintln!("{note}");
     }
+    Ok(())
 }
 
 /// A path's file name, for a line that names a file of the suit folder.

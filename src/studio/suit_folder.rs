@@ -46,6 +46,18 @@ pub fn suit_on_ports(
     Ok(SuitOnPorts { folder, found })
 }
 
+/// Why the system's serial ports could not be listed (`error`), as a note to show; an
+/// error when no port was given to `probe` instead, since then none is probed at all.
+pub fn listing_note(error: Option<&str>, probe: &[PathBuf]) -> Result<Option<String>> {
+    match error {
+        Some(error) if probe.is_empty() => bail!("listing serial ports: {error}"),
+        Some(error) => Ok(Some(format!(
+            "cannot list serial ports ({error}): probing only those given"
+        ))),
+        None => Ok(None),
+    }
+}
+
 /// What an open found: the panel's lines, and the ports to capture from.
 pub struct SuitFound {
     pub view: SuitFolderView,
@@ -61,14 +73,7 @@ pub fn find_suit(dir: &Path, probe: &[PathBuf]) -> Result<SuitFound> {
         .iter()
         .flat_map(|f| f.warnings.iter().map(ToString::to_string))
         .collect();
-    if let Some(error) = &found.listing_error {
-        if probe.is_empty() {
-            bail!("listing serial ports: {error}");
-        }
-        problems.push(format!(
-            "cannot list serial ports ({error}): probing only those given"
-        ));
-    }
+    problems.extend(listing_note(found.listing_error.as_deref(), probe)?);
     problems.extend(folder.unreadable.iter().map(ToString::to_string));
     problems.extend(found.matched.problems.iter().map(ToString::to_string));
     let tapes = found

@@ -15,7 +15,6 @@ pub mod former;
 
 use crate::skeleton::BodyPart;
 use crate::vendor::calibration_file::CalibrationFile;
-use crate::vendor::coefficients::TapeKind;
 use crate::vendor::container::{Document, VendorFileError};
 use crate::vendor::maths::{CalibrationMismatch, VendorTape};
 use crate::vendor::suit::{
@@ -231,42 +230,17 @@ impl TapeCalibration {
         counts: &[u16],
         out: &mut Vec<RegionAngles>,
     ) -> Result<(), CalibrationError> {
-        let flat = self.maths.flat();
-        if counts.len() != flat.len() {
-            return Err(CalibrationError::SensorCount {
-                serial: self.serial,
-                sensors: counts.len(),
-                calibrated: flat.len(),
-            });
-        }
-        let regions = self.maths.regions();
-        out.resize(regions.len(), RegionAngles::default());
-        let pure = |count: u16, flat: i32| f64::from(count) - f64::from(flat);
         let angles = |a: crate::vendor::maths::BendTwist| RegionAngles {
             bend: a.bend as f32,
             twist: a.twist as f32,
         };
-        let solved = out.iter_mut().zip(regions);
-        match self.maths.kind() {
-            kind @ (TapeKind::Paired | TapeKind::BendOnlyPaired) => {
-                let pairs = counts.chunks_exact(2).zip(flat.chunks_exact(2));
-                for ((out, region), (count, flat)) in solved.zip(pairs) {
-                    let top = pure(count[0], flat[0]);
-                    let bottom = pure(count[1], flat[1]);
-                    *out = angles(if kind == TapeKind::Paired {
-                        region.paired(top, bottom)
-                    } else {
-                        region.bend_only(top, bottom)
-                    });
-                }
-            }
-            TapeKind::OneSensorPerRegion => {
-                for ((out, region), (count, flat)) in solved.zip(counts.iter().zip(flat)) {
-                    *out = angles(region.single(pure(*count, *flat)));
-                }
-            }
-        }
-        Ok(())
+        self.maths
+            .bend_twist_mapped(counts, out, angles)
+            .map_err(|mismatch| CalibrationError::SensorCount {
+                serial: self.serial,
+                sensors: mismatch.got,
+                calibrated: mismatch.expected,
+            })
     }
 
     pub fn angles(&self, counts: &[u16]) -> Result<Vec<RegionAngles>, CalibrationError> {

@@ -353,17 +353,7 @@ pub fn read_mst_folder(dir: &Path) -> Result<MstFolder, VendorFileError> {
         path: dir.to_path_buf(),
         source,
     };
-    let mut paths = Vec::new();
-    for entry in std::fs::read_dir(dir).map_err(read_error)? {
-        let path = entry.map_err(read_error)?.path();
-        let is_mst = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("mst"));
-        if is_mst && path.is_file() {
-            paths.push(path);
-        }
-    }
-    paths.sort();
+    let paths = crate::vendor::suit::settings_files(dir).map_err(read_error)?;
     let mut folder = MstFolder::default();
     for path in paths {
         match SettingsFile::read(&path) {
