@@ -27,11 +27,13 @@ fn a_take_replays_into_the_same_joint_data_as_the_live_session() {
     let take = dir.join("walk-01");
     let live = |ext: &str| text(&dir.join(format!("live.{ext}")));
     let replay = |ext: &str| text(&dir.join(format!("replay.{ext}")));
+    // 4 s: the first second (`--until 1` below) must stay under half of what is left
+    // after calibration, which takes about a second of the run
     let (ok, stdout, stderr) = run(&[
         "live",
         "--headless",
         "--seconds",
-        "3",
+        "4",
         "--take",
         &text(&take),
         "--gpo",
@@ -75,7 +77,7 @@ fn a_take_replays_into_the_same_joint_data_as_the_live_session() {
     // (fewer on a loaded machine, where calibration takes longer)
     assert!(
         lines > 50,
-        "{lines} samples in 3 s at 100 Hz after calibration"
+        "{lines} samples in 4 s at 100 Hz after calibration"
     );
 
     // the take's files: one per tape, intact
