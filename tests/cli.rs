@@ -406,25 +406,43 @@ fn a_settings_time_limit_out_of_range_is_refused_naming_the_file_and_key() {
 }
 
 #[test]
-fn a_take_whose_tape_calibration_is_too_short_is_refused_naming_the_file() {
+fn a_take_whose_tape_files_give_no_layout_is_refused_naming_the_file() {
     let dir = common::scratch("short-calibration");
     let take = dir.join("take");
     let take_path = common::text(&take);
     let (ok, stdout, stderr) = run(&["live", "--headless", "--seconds", "4", "--take", &take_path]);
     assert!(ok && take.exists(), "{stdout}{stderr}");
-    // one tape's files cut to half the regions its layout reads: valid on their own
-    let mst = std::fs::read_dir(&take)
+    // one tape's link file with its last bone taken off: valid on its own, but not the
+    // vendor's bones for that tape
+    let mut links: Vec<_> = std::fs::read_dir(&take)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .find(|p| p.extension().is_some_and(|e| e == "mst"))
-        .expect("a tape's settings in the take");
-    let calibration = shapewrap::TapeCalibration::load(&mst).unwrap();
-    let file = calibration.path().to_path_buf();
-    let text = std::fs::read_to_string(&mst).unwrap();
-    let text = text
-        .replace("num regions 16", "num regions 8")
-        .replace("number of sensors 32", "number of sensors 16");
-    std::fs::write(&mst, text).unwrap();
+        .filter(|p| p.extension().is_some_and(|e| e == "lin"))
+        .collect();
+    links.sort();
+    let link = links
+        .first()
+        .expect("a tape's link file in the take")
+        .clone();
+    let bones = shapewrap::vendor::link_file::LinkFile::read(&link)
+        .unwrap()
+        .bone_count();
+    let text = std::fs::read_to_string(&link).unwrap();
+    let text: String = text
+        .split_inclusive('\n')
+        .map(|line| {
+            if !line.starts_with("tape_bonelength_mm") {
+                return line.to_owned();
+            }
+            let mut tokens: Vec<String> = line.split_whitespace().map(str::to_owned).collect();
+            let last = tokens
+                .iter()
+                .rposition(|t| t.parse::<f64>().is_ok_and(|v| v > 0.0));
+            tokens[last.unwrap()] = "0.000000".into();
+            tokens.join(" ") + "\r\n"
+        })
+        .collect();
+    std::fs::write(&link, text).unwrap();
     let gpo = common::text(&dir.join("out.txt"));
     for args in [
         vec!["export", take_path.as_str(), "--gpo", gpo.as_str()],
@@ -436,9 +454,8 @@ fn a_take_whose_tape_calibration_is_too_short_is_refused_naming_the_file() {
         let said = String::from_utf8_lossy(&out.stdout) + String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{args:?}: {said}");
         assert!(
-            said.contains(&file.display().to_string())
-                && said.contains(&format!("(serial {})", calibration.serial))
-                && said.contains("has 8 regions"),
+            said.contains(&link.display().to_string())
+                && said.contains(&format!("places {} bones", bones - 1)),
             "{args:?}: {said}"
         );
         assert!(!said.contains("panicked"), "{args:?}: {said}");
@@ -550,7 +567,7 @@ fn the_capture_apps_systems_run_on_the_thread_that_updates_it() {
         subject: Default::default(),
         calibration_dir: None,
         poll_hz: 100.0,
-        interval: 5,
+        interval: None,
         run_for: None,
         record: Default::default(),
         take: None,

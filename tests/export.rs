@@ -172,7 +172,7 @@ fn mobu_export_has_the_manuals_columns_and_turns() {
     let text = std::fs::read_to_string(&path).unwrap();
     let layout = MobuLayout::full_suit();
     let performer = SimPerformer::new(Subject::default(), 1);
-    let base = base_pose(&performer.homed_model(5));
+    let base = base_pose(&performer.homed_model());
     let to_mobu = glam::Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2);
     let mut worst = (0f32, 0f32);
     for (k, line) in text.lines().enumerate() {
@@ -274,7 +274,8 @@ fn pbt_export_has_five_columns_per_region() {
     assert!(ok, "{said}");
     let text = std::fs::read_to_string(&path).unwrap();
     assert_eq!(text.lines().count(), 30);
-    assert!(text.lines().all(|l| l.split(',').count() == 5 * 16 + 1));
+    // the simulated arm tape: 24 regions, the first its lead before the clamp
+    assert!(text.lines().all(|l| l.split(',').count() == 5 * 23 + 1));
     let _ = std::fs::remove_file(path);
 }
 
@@ -305,8 +306,9 @@ fn comma_delimited_is_for_gpo_and_pbt_and_motionbuilder_stays_spaced() {
     assert!(ok, "{said}");
     let read = |path: &std::path::Path| std::fs::read_to_string(path).unwrap();
     let gpo_columns = GpoLayout::full_suit().column_count();
-    let model = shapewrap::BodyModel::new(Subject::default(), 5);
-    let pbt_columns = export::PbtLayout::new(&model, &BodyPart::ALL).column_count();
+    // the simulated suit's tapes, as the export fitted them
+    let performer = shapewrap::sim::SimPerformer::new(Subject::default(), 1);
+    let pbt_columns = export::PbtLayout::new(performer.model(), &BodyPart::ALL).column_count();
     for line in read(&gpo).lines() {
         assert!(!line.contains(' '));
         assert_eq!(numbers(line, ',').len(), gpo_columns);

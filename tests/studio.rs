@@ -277,7 +277,7 @@ fn linked_capture(
         subject: Subject::default(),
         calibration_dir: None,
         poll_hz: 100.0,
-        interval: 5,
+        interval: None,
         run_for: None,
         record: JointFiles::default(),
         take: None,
@@ -760,7 +760,7 @@ fn an_opened_suit_folder_restarts_the_capture_on_its_tapes() {
         subject: Subject::default(),
         calibration_dir: None,
         poll_hz: 100.0,
-        interval: 5,
+        interval: None,
         run_for: None,
         // the first capture's joint data, which a restart must leave as it was
         record: JointFiles {

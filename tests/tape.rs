@@ -518,7 +518,8 @@ fn a_tape_on_a_serial_port_is_polled_and_printed_live() {
     let _sim = simulated_back(&links);
     let port = links.join("back");
     let serial = SIM_SERIALS[BodyPart::Back.index()];
-    let regions = 16;
+    // the simulated back tape: 24 sensors
+    let regions = 12;
 
     let mst = write_tape(dir.path(), "back", serial, regions);
     let lines = first_lines(&["--mst", path(&mst), "--port", path(&port)], 5).unwrap();

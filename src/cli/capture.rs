@@ -12,7 +12,6 @@ use clap::Args;
 use shapestudio::app::{self, LiveOptions, Source};
 use shapestudio::outputs::Outputs;
 use shapestudio::settings::OutputSettings;
-use shapewrap::body::DEFAULT_INTERVAL;
 use shapewrap::reader::{PortConfig, ReaderConfig};
 use shapewrap::sim::Motion;
 use std::path::PathBuf;
@@ -43,9 +42,10 @@ pub struct CaptureArgs {
     /// Polls per second per tape.
     #[arg(long, default_value_t = ReaderConfig::default().poll_hz, value_parser = RATE, allow_negative_numbers = true)]
     pub rate: f64,
-    /// Interpolation sub-steps per region.
-    #[arg(long, default_value_t = DEFAULT_INTERVAL, value_parser = values::interval())]
-    pub interval: u32,
+    /// Interpolation sub-steps per region, for every tape [default: each tape's
+    /// `interp interval`, from its `.mst`].
+    #[arg(long, value_name = "N", value_parser = values::interval())]
+    pub interval: Option<u32>,
     /// With hardware: capture homing this many seconds after start (stand in the pose).
     #[arg(long, value_name = "SECONDS", default_value_t = 5.0, value_parser = Ranged::new(0.0, 3600.0, "s"), allow_negative_numbers = true)]
     pub home_after: f64,

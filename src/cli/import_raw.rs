@@ -23,7 +23,6 @@ use crate::cli::suit::file_name;
 use crate::cli::values::RATE;
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use shapewrap::body::DEFAULT_INTERVAL;
 use shapewrap::protocol::TapeFrame;
 use shapewrap::reader::ReaderConfig;
 use shapewrap::vendor::raw_data::{
@@ -184,7 +183,7 @@ pub fn run(args: ImportRawArgs) -> Result<()> {
         name: file_name(&args.out),
         started_unix_ns,
         rate_hz: args.rate,
-        interval: DEFAULT_INTERVAL,
+        interval: None,
         subject,
         homing: placed
             .iter()

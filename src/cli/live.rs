@@ -68,7 +68,7 @@ mod tests {
                 motion: Motion::Walk
             }
         ));
-        assert_eq!((options.poll_hz, options.interval), (100.0, 5));
+        assert_eq!((options.poll_hz, options.interval), (100.0, None));
         assert_eq!(options.takes_dir, PathBuf::from("takes"));
         assert!(!alone.headless && alone.window.screenshots().unwrap().is_none());
         assert_eq!(alone.window.screenshot_at, [2.0, 4.0]);

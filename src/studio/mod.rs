@@ -54,7 +54,7 @@ pub fn run_studio(mut options: StudioOptions) -> Result<()> {
     let dialog = SettingsDialog::open(options.settings_path.clone())?;
     // the capture follows the dialog: the link sends it each change
     options.live.outputs = Outputs::FollowSettings(dialog.settings.clone());
-    let model = BodyModel::new(options.live.subject.clone(), options.live.interval);
+    let model = BodyModel::for_subject(options.live.subject.clone(), options.live.interval);
     // the mannequin's file, in a folder of the studio's own (unique, owner-only, removed
     // when dropped) where no other user can plant files or links
     let scratch = shapewrap::sim::device::private_temp_dir("shapestudio-")
@@ -197,7 +197,7 @@ impl Capture {
     pub fn start(live: LiveOptions) -> Result<Capture> {
         let options = live.clone();
         // until the capture's first pose: its model's homing pose
-        let model = BodyModel::new(live.subject.clone(), live.interval);
+        let model = BodyModel::for_subject(live.subject.clone(), live.interval);
         let view = Arc::new(Mutex::new(CaptureView::new(shapewrap::BodyPose::homing(
             &model,
         ))));

@@ -132,7 +132,7 @@ fn in_mirror_mode_a_follower_sits_where_its_joint_is_shown() {
 #[test]
 fn mirrored_tapes_keep_their_place_on_the_mirrored_body() {
     let performer = SimPerformer::new(Subject::default(), 1);
-    let model = shapewrap::BodyModel::new(Subject::default(), 5);
+    let model = performer.model().clone();
     let mut solved = BodyPose::homing(&model);
     // the tapes' shapes as the solve leaves them, from the simulator's counts
     let counts = performer.all_counts(Motion::ArmWave, 0.0);

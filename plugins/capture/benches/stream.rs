@@ -148,7 +148,7 @@ fn main() {
         subject: Default::default(),
         calibration_dir: None,
         poll_hz: 100.0,
-        interval: 5,
+        interval: None,
         // calibration takes about a second; then the measured window
         run_for: Some(Duration::from_secs(seconds + 3)),
         record: Default::default(),

@@ -35,7 +35,7 @@ pub struct LiveOptions {
     pub subject: Subject,
     pub calibration_dir: Option<PathBuf>,
     pub poll_hz: f64,
-    pub interval: u32,
+    pub interval: Option<u32>,
     pub run_for: Option<Duration>,
     /// Joint data recorded from homing on.
     pub record: JointFiles,
@@ -77,7 +77,7 @@ pub fn headless_app(options: LiveOptions) -> Result<App> {
     let mut app = App::new();
     app.add_plugins(MinimalPlugins.set(ScheduleRunnerPlugin::run_loop(Duration::from_millis(5))));
     let tapes = source.start(&mut app, &subject, calibration_dir)?;
-    let model = BodyModel::new(subject, interval);
+    let model = BodyModel::for_subject(subject, interval);
     let parts = tapes.parts();
     app.insert_resource(record.open_recording(&model, &parts, poll_hz)?);
     if let Some(address) = remote_trigger {

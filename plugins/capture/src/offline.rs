@@ -9,7 +9,6 @@ use crate::joint_files::finish;
 use anyhow::{bail, Result};
 use bevy::prelude::*;
 use indicatif::{ProgressBar, ProgressStyle};
-use shapewrap::body::DEFAULT_INTERVAL;
 use shapewrap::sim::{Motion, SimPerformer};
 use shapewrap::{BodyModel, BodyPart, BodyPose, Subject};
 use std::path::{Path, PathBuf};
@@ -52,8 +51,9 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
             })
             .collect()
     };
-    // homing from the tapes' counts, as a session starts
-    let mut model = BodyModel::new(job.subject.clone(), DEFAULT_INTERVAL);
+    // each tape's layout from its files, homing from the tapes' counts, as a session
+    // starts
+    let mut model = performer.model().clone();
     let homing = decode(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| homing[i].as_deref()));
     let mut recording = job.files.recording(&model, &job.parts, job.rate_hz)?;
@@ -175,7 +175,7 @@ fn export_take_watched(
     progress_out: Option<&ExportProgress>,
 ) -> Result<u64> {
     let take = Take::open(&job.take)?;
-    let model = BodyModel::new(take.meta.subject.clone(), take.meta.interval);
+    let model = BodyModel::for_subject(take.meta.subject.clone(), take.meta.interval);
     let rate_hz = take.meta.rate_hz;
     let parts = take.parts();
     drop(take);

@@ -58,7 +58,8 @@ struct PlayState {
 /// served; the transport still works on standard input.
 pub fn serve_take(take: PathBuf, stream: &StreamOptions) -> Result<()> {
     let opened = takes::Take::open(&take)?;
-    let model = shapewrap::BodyModel::new(opened.meta.subject.clone(), opened.meta.interval);
+    let model =
+        shapewrap::BodyModel::for_subject(opened.meta.subject.clone(), opened.meta.interval);
     let (parts, rate_hz) = (opened.parts(), opened.meta.rate_hz);
     drop(opened);
     play(take, true, |app| {

@@ -263,7 +263,7 @@ mod tests {
     fn a_partial_suit_writes_all_256_columns_with_the_base_pose_where_a_tape_is_missing() {
         use shapewrap::sim::{Motion, SimPerformer};
         let performer = SimPerformer::new(Subject::default(), 1);
-        let mut model = performer.homed_model(5);
+        let mut model = performer.homed_model();
         let base = base_pose(&model);
         let subject = Subject::default();
         // the legs and the back, solved; then the right leg comes loose

@@ -8,10 +8,18 @@ use crate::text::{Delimiter, TextFile, DEGREES, MM};
 use shapewrap::{BodyModel, BodyPart, BodyPose};
 use std::io::{self, Write};
 
-/// Which tapes, and how many regions each contributes.
+/// Which tapes, and which regions each contributes: per chain, each region the chain
+/// runs over to its end, with the index of the chain's point at that end (a chain's
+/// points end its pieces, and a bone may end inside a region).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PbtLayout {
-    tapes: Vec<(BodyPart, Vec<std::ops::Range<usize>>)>,
+    tapes: Vec<(BodyPart, Vec<Vec<RegionEnd>>)>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct RegionEnd {
+    region: usize,
+    point: usize,
 }
 
 impl PbtLayout {
@@ -20,11 +28,25 @@ impl PbtLayout {
             .iter()
             .filter(|p| parts.contains(p))
             .map(|part| {
-                let chains = model
-                    .layout(*part)
+                let layout = model.layout(*part);
+                let n = layout.interval as usize;
+                let chains = layout
                     .chains
                     .iter()
-                    .map(|c| c.first_region..c.first_region + c.region_count())
+                    .map(|chain| {
+                        let mut vertex = chain.start;
+                        let mut ends = Vec::new();
+                        for (k, piece) in chain.pieces(layout.interval).pieces.iter().enumerate() {
+                            vertex += usize::from(piece.steps);
+                            if vertex % n == 0 {
+                                ends.push(RegionEnd {
+                                    region: vertex / n - 1,
+                                    point: k + 1,
+                                });
+                            }
+                        }
+                        ends
+                    })
                     .collect();
                 (*part, chains)
             })
@@ -36,7 +58,7 @@ impl PbtLayout {
         let regions: usize = self
             .tapes
             .iter()
-            .flat_map(|(_, chains)| chains.iter().map(|c| c.len()))
+            .flat_map(|(_, chains)| chains.iter().map(Vec::len))
             .sum();
         5 * regions + 1
     }
@@ -62,9 +84,9 @@ impl<W: Write> PbtWriter<W> {
         for (part, chains) in &self.layout.tapes {
             let shape = &pose.tapes[part.index()];
             for (c, regions) in chains.iter().enumerate() {
-                for (k, r) in regions.clone().enumerate() {
-                    let end = shape.chains.get(c).and_then(|points| points.get(k + 1));
-                    let angles = shape.angles.get(r);
+                for at in regions {
+                    let end = shape.chains.get(c).and_then(|points| points.get(at.point));
+                    let angles = shape.angles.get(at.region);
                     match (end, angles) {
                         (Some(end), Some(a)) => {
                             line.push_vec3::<MM>((*end + shape.origin).to_array());
@@ -102,13 +124,14 @@ mod tests {
     #[test]
     fn regions_positions_and_angles_in_order() {
         let performer = SimPerformer::new(Subject::default(), 1);
-        let mut model = performer.homed_model(5);
+        let mut model = performer.homed_model();
         let sample = performer.all_region_angles(Motion::Walk, 0.3);
         let mut pose = BodyPose::homing(&model);
         model.solve(&std::array::from_fn(|i| Some(&sample[i][..])), &mut pose);
         let parts = [BodyPart::LeftLeg, BodyPart::LeftHand];
         let layout = PbtLayout::new(&model, &parts);
-        assert_eq!(layout.column_count(), 5 * (16 + 15) + 1);
+        // the simulated leg's first region is its lead, before the clamp: not on its chain
+        assert_eq!(layout.column_count(), 5 * (15 + 15) + 1);
         let mut writer = PbtWriter::new(Vec::new(), layout.clone(), Delimiter::Comma);
         writer.write_pose(&pose, 300.0).unwrap();
         let text = String::from_utf8(writer.into_inner()).unwrap();
@@ -118,11 +141,12 @@ mod tests {
             .map(|x| x.parse().unwrap())
             .collect();
         assert_eq!(v.len(), layout.column_count());
-        // the left leg's fifth region ends where the solved tape says, bending as read
+        // the left leg's fifth region on its chain (region 5, after the lead) ends where the
+        // solved tape says, bending as read
         let leg = &pose.tapes[BodyPart::LeftLeg.index()];
         let end = leg.chains[0][5] + leg.origin;
         assert!((Vec3::from_slice(&v[20..23]) - end).length() < 1e-3);
-        assert!((v[23] - sample[BodyPart::LeftLeg.index()][4].bend.to_degrees()).abs() < 1e-4);
+        assert!((v[23] - sample[BodyPart::LeftLeg.index()][5].bend.to_degrees()).abs() < 1e-4);
         assert_eq!(*v.last().unwrap(), 300.0);
     }
 }

@@ -60,10 +60,8 @@ mod tests {
         let subject = Subject::default();
         let mut measured = vec![None; Joint::ALL.len()];
         for part in BodyPart::ALL {
-            for chain in TapeLayout::standard(part, &subject).chains {
-                for segment in chain.segments {
-                    measured[segment.joint.index()] = Some(part);
-                }
+            for joint in TapeLayout::standard(part, &subject, 5).measured_joints() {
+                measured[joint.index()] = Some(part);
             }
         }
         for joint in Joint::ALL {

@@ -90,7 +90,7 @@ fn a_take_longer_than_65535_frames_is_written_whole() {
 fn joints_of_a_missing_or_disconnected_tape_are_invalid_points() {
     use shapewrap::BodyPart;
     let performer = SimPerformer::new(Subject::default(), 1);
-    let mut model = performer.homed_model(5);
+    let mut model = performer.homed_model();
     let angles = performer.all_region_angles(Motion::Walk, 0.3);
     // no head tape or gloves in the suit; the left arm is disconnected in frame 1
     let suit = [

@@ -12,7 +12,7 @@ use std::hint::black_box;
 
 fn full_suit(c: &mut Criterion) {
     let performer = SimPerformer::new(Subject::default(), 1);
-    let mut model = performer.homed_model(5);
+    let mut model = performer.homed_model();
     let counts: Vec<Vec<u16>> = BodyPart::ALL
         .iter()
         .map(|p| performer.counts(*p, Motion::Walk, 0.37))

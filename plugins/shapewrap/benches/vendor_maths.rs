@@ -140,7 +140,7 @@ fn full_suit(c: &mut Criterion) {
     let tapes: Vec<VendorTape> = BodyPart::ALL
         .iter()
         .map(|&part| {
-            let lengths = TapeLayout::standard(part, &subject).region_lengths();
+            let lengths = TapeLayout::standard(part, &subject, 5).region_lengths;
             let lengths = lengths.into_iter().map(f64::from).collect();
             tape(TapeKind::Paired, lengths, &mut rng)
         })

@@ -11,7 +11,7 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(10_000);
     let performer = SimPerformer::new(Subject::default(), 1);
-    let mut model = performer.homed_model(5);
+    let mut model = performer.homed_model();
     let angles = performer.all_region_angles(Motion::Walk, 0.37);
     let mut pose = BodyPose::homing(&model);
     let input: TapeAngles = std::array::from_fn(|i| Some(&angles[i][..]));

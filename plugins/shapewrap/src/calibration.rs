@@ -16,9 +16,11 @@ pub mod former;
 use crate::skeleton::BodyPart;
 use crate::vendor::calibration_file::CalibrationFile;
 use crate::vendor::container::{Document, VendorFileError};
+use crate::vendor::link_file::LinkFile;
 use crate::vendor::maths::{CalibrationMismatch, VendorTape};
 use crate::vendor::suit::{
-    calibration_file_name, settings_file_name, Suit, SuitError, SuitTape, CONVERT_COMMAND,
+    calibration_file_name, link_file_name, settings_file_name, Suit, SuitError, SuitTape,
+    CONVERT_COMMAND,
 };
 use crate::vendor::tape_settings::SettingsFile;
 use std::path::{Path, PathBuf};
@@ -105,12 +107,15 @@ pub struct TapeCalibration {
     pub settings: SettingsFile,
     /// The calibration file they name, with its text.
     pub file: CalibrationFile,
+    /// The link file they name (`linfile`), read; `None` when they name none.
+    pub link: Option<LinkFile>,
     maths: VendorTape,
 }
 
 impl PartialEq for TapeCalibration {
     fn eq(&self, other: &Self) -> bool {
-        self.serial == other.serial && self.maths == other.maths
+        let bones = |c: &Self| c.link.as_ref().map(|l| (l.lead_mm, l.tape_bone_lengths_mm));
+        self.serial == other.serial && self.maths == other.maths && bones(self) == bones(other)
     }
 }
 
@@ -128,8 +133,21 @@ impl TapeCalibration {
             serial: settings.settings.serial,
             settings,
             file,
+            link: None,
             maths,
         })
+    }
+
+    /// With the link file its settings name.
+    pub fn with_link(mut self, link: Option<LinkFile>) -> Self {
+        self.link = link;
+        self
+    }
+
+    /// The link file `settings` name, read: one they name that is not there is an
+    /// error, as every file a `.mst` names.
+    fn read_link(settings: &SettingsFile) -> Result<Option<LinkFile>, CalibrationError> {
+        Ok(LinkFile::load_for(&settings.settings).transpose()?)
     }
 
     /// From a `.mst`'s text and its calibration file's (in memory: the simulator's).
@@ -151,14 +169,16 @@ impl TapeCalibration {
     /// A tape of a suit folder already read.
     pub fn from_suit_tape(tape: &SuitTape) -> Result<Self, CalibrationError> {
         let file = tape.calibration.clone().map_err(CalibrationError::File)?;
-        TapeCalibration::new(tape.settings.clone(), file)
+        let link = Self::read_link(&tape.settings)?;
+        Ok(TapeCalibration::new(tape.settings.clone(), file)?.with_link(link))
     }
 
     /// Reads a `.mst` and the calibration file it names.
     pub fn load(mst: &Path) -> Result<Self, CalibrationError> {
         let settings = SettingsFile::read(mst)?;
         let file = CalibrationFile::load_for(&settings.settings)?;
-        TapeCalibration::new(settings, file)
+        let link = Self::read_link(&settings)?;
+        Ok(TapeCalibration::new(settings, file)?.with_link(link))
     }
 
     /// Tape `serial`'s files in the suit folder `dir`.
@@ -171,18 +191,6 @@ impl TapeCalibration {
                 serial,
             }),
         }
-    }
-
-    /// As [`Self::load_for`], refused unless it covers the regions the `part` tape's
-    /// standard layout reads.
-    pub fn load_for_part(
-        dir: &Path,
-        part: BodyPart,
-        serial: u16,
-    ) -> Result<Self, CalibrationError> {
-        let calibration = Self::load_for(dir, serial)?;
-        calibration.check_fits(part, crate::body::layout::regions_needed(part))?;
-        Ok(calibration)
     }
 
     pub fn region_count(&self) -> usize {
@@ -308,7 +316,7 @@ impl TapeCalibration {
             &self.settings.settings,
         )?;
         file.path = self.file.path.clone();
-        TapeCalibration::new(self.settings.clone(), file)
+        Ok(TapeCalibration::new(self.settings.clone(), file)?.with_link(self.link.clone()))
     }
 
     /// Puts `previous` (from [`Self::load_previous`]) back into the calibration file,
@@ -329,13 +337,15 @@ impl TapeCalibration {
         Ok(self.file.path.clone())
     }
 
-    /// Writes both files into `dir` (a take's folder) as `tape-<serial>.mst` and
-    /// `tape-<serial>.cal`, the `.mst` naming the latter; returns their paths.
+    /// Writes its files into `dir` (a take's folder) as `tape-<serial>.mst`,
+    /// `tape-<serial>.cal` and, with a link file, `tape-<serial>.lin`, the `.mst` naming
+    /// them; returns the paths of the first two.
     pub fn write_into(&self, dir: &Path) -> Result<(PathBuf, PathBuf), CalibrationError> {
         let settings = dir.join(settings_file_name(self.serial));
         let calibration = dir.join(calibration_file_name(self.serial));
-        let text = naming(
+        let mut text = naming(
             self.settings.document.as_bytes(),
+            CALIBRATION_FIELD,
             &calibration_file_name(self.serial),
         );
         let write = |path: &Path, bytes: &[u8]| {
@@ -345,6 +355,11 @@ impl TapeCalibration {
             })
         };
         write(&calibration, self.file.document.as_bytes())?;
+        if let Some(link) = &self.link {
+            let name = link_file_name(self.serial);
+            write(&dir.join(&name), link.document.as_bytes())?;
+            text = naming(&text, LINK_FIELD, &name);
+        }
         write(&settings, &text)?;
         Ok((settings, calibration))
     }
@@ -376,16 +391,18 @@ fn check_coefficients(file: &CalibrationFile) -> Result<(), CalibrationError> {
     Ok(())
 }
 
-/// A `.mst`'s text with its `calibration file` line naming `name`, every other line and
-/// the line endings kept.
-fn naming(settings: &[u8], name: &str) -> Vec<u8> {
-    const FIELD: &[u8] = b"calibration file";
+const CALIBRATION_FIELD: &[u8] = b"calibration file";
+const LINK_FIELD: &[u8] = b"linfile";
+
+/// A `.mst`'s text with its `field` line (`calibration file`, `linfile`) naming `name`,
+/// every other line and the line endings kept.
+fn naming(settings: &[u8], field: &[u8], name: &str) -> Vec<u8> {
     let mut out = Vec::with_capacity(settings.len() + name.len());
     let mut done = false;
     for line in settings.split_inclusive(|b| *b == b'\n') {
-        if !done && line.starts_with(FIELD) {
+        if !done && line.starts_with(field) {
             done = true;
-            out.extend_from_slice(FIELD);
+            out.extend_from_slice(field);
             out.push(b' ');
             out.extend_from_slice(name.as_bytes());
             let ending: &[u8] = if line.ends_with(b"\r\n") {
@@ -588,7 +605,7 @@ mod tests {
         assert_eq!(TapeCalibration::load_for(take.path(), 5001).unwrap(), cal);
         let text = b"[settings]\r\ncalibration file cal\\5001.cal\r\nserial number 1\r\n";
         assert_eq!(
-            naming(text, "tape-1.cal"),
+            naming(text, CALIBRATION_FIELD, "tape-1.cal"),
             b"[settings]\r\ncalibration file tape-1.cal\r\nserial number 1\r\n"
         );
     }

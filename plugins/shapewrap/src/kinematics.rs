@@ -5,6 +5,10 @@
 //! evenly into `interval` sub-steps; each sub-step first turns `B` about `U` by the twist
 //! step, then `U` about the new `B` by the bend step (`M ← M · Rx(twist) · Rz(bend)`), and
 //! then advances the position along the new `U` by the region length over `interval`.
+//!
+//! A chain is a run of [`Piece`]s: whole regions, or the sub-steps of a region up to or
+//! from the vertex where a bone ends (a link file places bones at sub-step vertices, not
+//! at region ends).
 
 use crate::calibration::RegionAngles;
 use glam::{Quat, Vec3, Vec3A};
@@ -17,25 +21,50 @@ pub struct ChainBase {
     pub position: Vec3A,
 }
 
-/// The solved shape of one chain of regions.
+/// A run of sub-steps along a chain: a whole region, or the part of one up to or from a
+/// bone's end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Piece {
+    /// The region, an index into the tape's angles and lengths.
+    pub region: u16,
+    /// Sub-steps of it, 1 to the interval.
+    pub steps: u16,
+}
+
+/// The solved shape of one chain of pieces.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChainShape {
-    /// The tape frame at the end of each region (columns U, N, B).
-    pub region_ends: Vec<Quat>,
-    /// The base position and the position at the end of every region (mm); see
+    /// The tape frame at the end of each piece (columns U, N, B).
+    pub piece_ends: Vec<Quat>,
+    /// The base position and the position at the end of every piece (mm); see
     /// [`sub_step_points`] for every interpolation point.
     pub points: Vec<Vec3>,
 }
 
-/// One chain to solve: where it starts, its regions' angles and lengths (mm).
+/// One chain to solve: where it starts, the tape's region angles and lengths (mm), the
+/// pieces of them the chain runs over and the sub-steps of a whole region.
 #[derive(Clone, Copy, Debug)]
 pub struct ChainInput<'a> {
     pub base: ChainBase,
     pub angles: &'a [RegionAngles],
     pub lengths: &'a [f32],
+    pub pieces: &'a [Piece],
+    pub interval: u32,
 }
 
-/// Solves one chain. `lengths` holds one length per region (mm); `interval` ≥ 1.
+/// Every region of a tape, whole, in order: the pieces of a chain that is a whole tape.
+pub fn whole_regions(regions: usize, interval: u32) -> Vec<Piece> {
+    let steps = interval.max(1) as u16;
+    (0..regions)
+        .map(|r| Piece {
+            region: r as u16,
+            steps,
+        })
+        .collect()
+}
+
+/// Solves one chain of whole regions. `lengths` holds one length per region (mm);
+/// `interval` ≥ 1.
 pub fn solve_chain(
     base: ChainBase,
     angles: &[RegionAngles],
@@ -43,13 +72,15 @@ pub fn solve_chain(
     interval: u32,
     shape: &mut ChainShape,
 ) {
+    let pieces = whole_regions(angles.len(), interval);
     solve_chains(
         &[ChainInput {
             base,
             angles,
             lengths,
+            pieces: &pieces,
+            interval,
         }],
-        interval,
         std::slice::from_mut(shape),
         &mut RegionScratch::default(),
     );
@@ -58,36 +89,30 @@ pub fn solve_chain(
 /// Solves several independent chains, one shape each. `scratch` keeps its buffers
 /// between calls so that a live solve allocates nothing.
 ///
-/// Within a region every sub-step turns the frame by the same `S = Rx(t/n) · Rz(b/n)`,
+/// Within a piece every sub-step turns the frame by the same `S = Rx(t/n) · Rz(b/n)`,
 /// so the frame after `k` sub-steps is `M₀ · Sᵏ`. As a quaternion `S = (c, v)`, and since
 /// every power of it turns about the same axis, `Sᵏ = (Cₖ, Wₖ · v)` with
 /// `Cₖ₊₁ = Cₖ·c − Wₖ·|v|²` and `Wₖ₊₁ = Cₖ + Wₖ·c`. The tangent after sub-step `k` is
-/// `M₀ · (X + Wₖ² · a + CₖWₖ · b)` for two vectors `a`, `b` fixed per region, so a
-/// region's advance needs only the sums of `Wₖ²` and `CₖWₖ`, and its end frame is one
+/// `M₀ · (X + Wₖ² · a + CₖWₖ · b)` for two vectors `a`, `b` fixed per piece, so a
+/// piece's advance needs only the sums of `Wₖ²` and `CₖWₖ`, and its end frame is one
 /// quaternion product: the SDK's iteration, exactly, without its chain of matrix
-/// products. That per-region work does not depend on the frame, so it runs first for
-/// every region of every chain at once (a loop the compiler turns into SIMD); only the
+/// products. That per-piece work does not depend on the frame, so it runs first for
+/// every piece of every chain at once (a loop the compiler turns into SIMD); only the
 /// products along each chain are left in order.
 #[inline(always)]
-pub fn solve_chains(
-    inputs: &[ChainInput],
-    interval: u32,
-    shapes: &mut [ChainShape],
-    scratch: &mut RegionScratch,
-) {
+pub fn solve_chains(inputs: &[ChainInput], shapes: &mut [ChainShape], scratch: &mut RegionScratch) {
     assert_eq!(inputs.len(), shapes.len());
-    let n = interval.max(1);
-    scratch.prepare(inputs, n);
+    scratch.prepare(inputs);
     // Each chain is a run of products, each waiting for the one before; two chains of
     // the same length go side by side so that the processor always has work.
-    let mut region = 0;
+    let mut piece = 0;
     let mut k = 0;
     while k < inputs.len() {
-        let count = inputs[k].lengths.len();
-        if k + 1 < inputs.len() && inputs[k + 1].lengths.len() == count {
+        let count = inputs[k].pieces.len();
+        if k + 1 < inputs.len() && inputs[k + 1].pieces.len() == count {
             let (left, right) = shapes[k..k + 2].split_at_mut(1);
-            let mut a = ChainWalk::start(&inputs[k].base, region);
-            let mut b = ChainWalk::start(&inputs[k + 1].base, region + count);
+            let mut a = ChainWalk::start(&inputs[k].base, piece);
+            let mut b = ChainWalk::start(&inputs[k + 1].base, piece + count);
             let (a_out, b_out) = (
                 a.outputs(&mut left[0], count),
                 b.outputs(&mut right[0], count),
@@ -96,58 +121,58 @@ pub fn solve_chains(
                 (*a_end, *a_point) = a.step(scratch);
                 (*b_end, *b_point) = b.step(scratch);
             }
-            region += 2 * count;
+            piece += 2 * count;
             k += 2;
         } else {
-            let mut a = ChainWalk::start(&inputs[k].base, region);
+            let mut a = ChainWalk::start(&inputs[k].base, piece);
             for (end, point) in a.outputs(&mut shapes[k], count) {
                 (*end, *point) = a.step(scratch);
             }
-            region += count;
+            piece += count;
             k += 1;
         }
     }
 }
 
-/// Walks one chain region by region with the first pass's turns and advances.
+/// Walks one chain piece by piece with the first pass's turns and advances.
 struct ChainWalk {
     q: Quat,
     p: Vec3A,
-    region: usize,
+    piece: usize,
 }
 
 impl ChainWalk {
     #[inline(always)]
-    fn start(base: &ChainBase, first_region: usize) -> Self {
+    fn start(base: &ChainBase, first_piece: usize) -> Self {
         ChainWalk {
             q: base.rotation,
             p: base.position,
-            region: first_region,
+            piece: first_piece,
         }
     }
 
-    /// Sizes the shape for `regions` and hands out its slots, one pair per region.
+    /// Sizes the shape for `pieces` and hands out its slots, one pair per piece.
     #[inline(always)]
     fn outputs<'s>(
         &self,
         shape: &'s mut ChainShape,
-        regions: usize,
+        pieces: usize,
     ) -> impl Iterator<Item = (&'s mut Quat, &'s mut Vec3)> {
-        shape.region_ends.resize(regions, Quat::IDENTITY);
-        shape.points.resize(regions + 1, Vec3::ZERO);
+        shape.piece_ends.resize(pieces, Quat::IDENTITY);
+        shape.points.resize(pieces + 1, Vec3::ZERO);
         shape.points[0] = self.p.into();
-        shape.region_ends.iter_mut().zip(&mut shape.points[1..])
+        shape.piece_ends.iter_mut().zip(&mut shape.points[1..])
     }
 
-    /// The frame at the end of the next region, and where it ends.
+    /// The frame at the end of the next piece, and where it ends.
     #[inline(always)]
     fn step(&mut self, scratch: &RegionScratch) -> (Quat, Vec3) {
-        let (batch, lane) = (&scratch.batches[self.region / BATCH], self.region % BATCH);
+        let (batch, lane) = (&scratch.batches[self.piece / BATCH], self.piece % BATCH);
         self.p += rotate(self.q, batch.tangent(lane));
         // a product of unit quaternions stays unit to within a few f32 steps over a
         // tape's length: renormalising here would only lengthen the chain of work
         self.q *= batch.turn(lane);
-        self.region += 1;
+        self.piece += 1;
         (self.q, self.p.into())
     }
 }
@@ -161,21 +186,22 @@ pub fn rotate(q: Quat, v: Vec3A) -> Vec3A {
     v + q.w * t + u.cross(t)
 }
 
-/// Per-region results of [`solve_chains`]' first pass, for every region of every chain
+/// Per-piece results of [`solve_chains`]' first pass, for every piece of every chain
 /// in batches of [`BATCH`], kept between calls so that a live solve allocates nothing.
 #[derive(Clone, Debug, Default)]
 pub struct RegionScratch {
-    /// Every region's half sub-step twist and bend, and sub-step length, padded to
-    /// whole batches.
+    /// Every piece's half sub-step twist and bend, sub-step length and sub-steps,
+    /// padded to whole batches.
     half_twist: Vec<f32>,
     half_bend: Vec<f32>,
     advance: Vec<f32>,
+    steps: Vec<u32>,
     batches: Vec<TurnBatch>,
 }
 
-/// A batch of regions' turns `Sⁿ` (a quaternion) and advances (the sum of the sub-step
-/// tangents times the sub-step length, in each region's starting frame), one lane per
-/// region: kept lane by lane, as the SIMD loops make them.
+/// A batch of pieces' turns `Sᵏ` (a quaternion) and advances (the sum of the sub-step
+/// tangents times the sub-step length, in each piece's starting frame), one lane per
+/// piece: kept lane by lane, as the SIMD loops make them.
 #[derive(Clone, Copy, Debug, Default)]
 struct TurnBatch {
     tx: [f32; BATCH],
@@ -199,49 +225,56 @@ impl TurnBatch {
     }
 }
 
-/// Regions worked on together: fixed-size arrays that the compiler turns into SIMD.
+/// Pieces worked on together: fixed-size arrays that the compiler turns into SIMD.
 const BATCH: usize = 8;
 
 impl RegionScratch {
     #[inline(always)]
-    fn prepare(&mut self, inputs: &[ChainInput], n: u32) {
-        let half_step = 0.5 / n as f32;
-        let inv_n = 1.0 / n as f32;
+    fn prepare(&mut self, inputs: &[ChainInput]) {
         self.half_twist.clear();
         self.half_bend.clear();
         self.advance.clear();
+        self.steps.clear();
         for input in inputs {
-            self.half_twist
-                .extend(input.angles.iter().map(|a| a.twist * half_step));
-            self.half_bend
-                .extend(input.angles.iter().map(|a| a.bend * half_step));
-            self.advance.extend(input.lengths.iter().map(|l| l * inv_n));
+            let n = input.interval.max(1) as f32;
+            let (half_step, inv_n) = (0.5 / n, 1.0 / n);
+            for piece in input.pieces {
+                let r = usize::from(piece.region);
+                let a = input.angles[r];
+                self.half_twist.push(a.twist * half_step);
+                self.half_bend.push(a.bend * half_step);
+                self.advance.push(input.lengths[r] * inv_n);
+                self.steps.push(u32::from(piece.steps));
+            }
         }
         let batches = self.half_twist.len().div_ceil(BATCH);
         for column in [&mut self.half_twist, &mut self.half_bend, &mut self.advance] {
             column.resize(batches * BATCH, 0.0);
         }
+        self.steps.resize(batches * BATCH, 0);
         self.batches.resize(batches, TurnBatch::default());
         let columns = self
             .half_twist
             .chunks_exact(BATCH)
             .zip(self.half_bend.chunks_exact(BATCH))
-            .zip(self.advance.chunks_exact(BATCH));
-        for (out, ((twist, bend), advance)) in self.batches.iter_mut().zip(columns) {
+            .zip(self.advance.chunks_exact(BATCH))
+            .zip(self.steps.chunks_exact(BATCH));
+        for (out, (((twist, bend), advance), steps)) in self.batches.iter_mut().zip(columns) {
             let batch = |c: &[f32]| -> [f32; BATCH] { c.try_into().expect("a whole batch") };
-            turn_batch(&batch(twist), &batch(bend), &batch(advance), n, out);
+            let steps: &[u32; BATCH] = steps.try_into().expect("a whole batch");
+            turn_batch(&batch(twist), &batch(bend), &batch(advance), steps, out);
         }
     }
 }
 
-/// `S = qx(t/2n) · qz(b/2n)` for a batch of regions, raised to the `n`th power, and the
-/// sums of their tangents.
+/// `S = qx(t/2n) · qz(b/2n)` for a batch of pieces, each raised to its own number of
+/// sub-steps, and the sums of their tangents.
 #[inline(always)]
 fn turn_batch(
     half_twist: &[f32; BATCH],
     half_bend: &[f32; BATCH],
     advance: &[f32; BATCH],
-    n: u32,
+    steps: &[u32; BATCH],
     out: &mut TurnBatch,
 ) {
     let mut c = [0.0f32; BATCH];
@@ -281,13 +314,30 @@ fn turn_batch(
     let mut wk = [0.0f32; BATCH];
     let mut sum_w2 = [0.0f32; BATCH];
     let mut sum_cw = [0.0f32; BATCH];
-    for _ in 0..n {
-        for l in 0..BATCH {
-            let (c0, w0) = (ck[l], wk[l]);
-            ck[l] = c0 * c[l] - w0 * v2[l];
-            wk[l] = c0 + w0 * c[l];
-            sum_w2[l] += wk[l] * wk[l];
-            sum_cw[l] += ck[l] * wk[l];
+    let most = steps.iter().copied().max().unwrap_or(0);
+    if steps.iter().all(|s| *s == most || *s == 0) {
+        // whole regions of one interval (a padded lane's angles are 0, so its extra
+        // sub-steps turn nothing and its advance is 0): no lane to hold back
+        for _ in 0..most {
+            for l in 0..BATCH {
+                let (c0, w0) = (ck[l], wk[l]);
+                ck[l] = c0 * c[l] - w0 * v2[l];
+                wk[l] = c0 + w0 * c[l];
+                sum_w2[l] += wk[l] * wk[l];
+                sum_cw[l] += ck[l] * wk[l];
+            }
+        }
+    } else {
+        for k in 0..most {
+            for l in 0..BATCH {
+                let on = k < steps[l];
+                let (c0, w0) = (ck[l], wk[l]);
+                let (c1, w1) = (c0 * c[l] - w0 * v2[l], c0 + w0 * c[l]);
+                ck[l] = if on { c1 } else { c0 };
+                wk[l] = if on { w1 } else { w0 };
+                sum_w2[l] += if on { w1 * w1 } else { 0.0 };
+                sum_cw[l] += if on { c1 * w1 } else { 0.0 };
+            }
         }
     }
     for l in 0..BATCH {
@@ -296,27 +346,30 @@ fn turn_batch(
         out.tz[l] = wk[l] * vz[l];
         out.tw[l] = ck[l];
         let (y, z) = (vy[l], vz[l]);
-        out.lx[l] = (n as f32 - 2.0 * (y * y + z * z) * sum_w2[l]) * advance[l];
+        out.lx[l] = (steps[l] as f32 - 2.0 * (y * y + z * z) * sum_w2[l]) * advance[l];
         out.ly[l] = 2.0 * (vx[l] * y * sum_w2[l] + z * sum_cw[l]) * advance[l];
         out.lz[l] = 2.0 * (vx[l] * z * sum_w2[l] - y * sum_cw[l]) * advance[l];
     }
 }
 
 /// Every sub-step's position along a chain (the SDK's interpolation points), for drawing
-/// the tape: the base, then `interval` points per region.
-pub fn sub_step_points(input: &ChainInput, interval: u32) -> Vec<Vec3> {
-    let n = interval.max(1);
+/// the tape: the base, then one point per sub-step of every piece.
+pub fn sub_step_points(input: &ChainInput) -> Vec<Vec3> {
+    let n = input.interval.max(1);
     let half_step = 0.5 / n as f32;
     let mut q = input.base.rotation;
     let mut p = input.base.position;
-    let mut points = Vec::with_capacity(1 + input.angles.len() * n as usize);
+    let steps: usize = input.pieces.iter().map(|p| usize::from(p.steps)).sum();
+    let mut points = Vec::with_capacity(1 + steps);
     points.push(p.into());
-    for (a, length) in input.angles.iter().zip(input.lengths) {
+    for piece in input.pieces {
+        let r = usize::from(piece.region);
+        let (a, length) = (input.angles[r], input.lengths[r]);
         let (st, ct) = sin_cos(a.twist * half_step);
         let (sb, cb) = sin_cos(a.bend * half_step);
         // qx(t/2n) · qz(b/2n)
         let step = Quat::from_xyzw(st * cb, -st * sb, ct * sb, ct * cb);
-        for _ in 0..n {
+        for _ in 0..piece.steps {
             q *= step;
             p += q * Vec3A::X * (length / n as f32);
             points.push(p.into());
@@ -389,7 +442,7 @@ mod tests {
         let shape = solve(&[RegionAngles::default(); 4], &[10.0, 20.0, 30.0, 40.0], 5);
         assert_eq!(shape.points.len(), 1 + 4);
         assert!((shape.points.last().unwrap().x - 100.0).abs() < 1e-4);
-        assert!(Mat3A::from_quat(shape.region_ends[3]).abs_diff_eq(Mat3A::IDENTITY, 1e-6));
+        assert!(Mat3A::from_quat(shape.piece_ends[3]).abs_diff_eq(Mat3A::IDENTITY, 1e-6));
     }
 
     #[test]
@@ -405,7 +458,7 @@ mod tests {
             &[r * FRAC_PI_2],
             interval,
         );
-        let end = Mat3A::from_quat(shape.region_ends[0]);
+        let end = Mat3A::from_quat(shape.piece_ends[0]);
         assert!(
             end.x_axis.abs_diff_eq(Vec3A::Y, 1e-5),
             "U now points along +N (+Y)"
@@ -425,7 +478,7 @@ mod tests {
             &[10.0],
             5,
         );
-        let end = Mat3A::from_quat(shape.region_ends[0]);
+        let end = Mat3A::from_quat(shape.piece_ends[0]);
         assert!(end.x_axis.abs_diff_eq(Vec3A::X, 1e-6));
         assert!(
             end.z_axis.abs_diff_eq(-Vec3A::Y, 1e-6),
@@ -444,7 +497,7 @@ mod tests {
             &[1.0],
             1,
         );
-        assert!(Mat3A::from_quat(shape.region_ends[0])
+        assert!(Mat3A::from_quat(shape.piece_ends[0])
             .x_axis
             .abs_diff_eq(Vec3A::Z, 1e-6));
     }
@@ -463,7 +516,7 @@ mod tests {
         ];
         let shape = solve(&angles, &[50.0, 25.0], 1);
         // one sub-step of 180°: U reversed, then a straight 25 mm back along -X
-        assert!(Mat3A::from_quat(shape.region_ends[0])
+        assert!(Mat3A::from_quat(shape.piece_ends[0])
             .x_axis
             .abs_diff_eq(-Vec3A::X, 1e-6));
         let tip = *shape.points.last().unwrap();
@@ -479,9 +532,48 @@ mod tests {
             })
             .collect();
         let shape = solve(&angles, &[40.0; 24], 5);
-        let m = Mat3A::from_quat(*shape.region_ends.last().unwrap());
+        let m = Mat3A::from_quat(*shape.piece_ends.last().unwrap());
         assert!((m.determinant() - 1.0).abs() < 1e-5);
         assert!((m.transpose() * m).abs_diff_eq(Mat3A::IDENTITY, 1e-5));
+    }
+
+    #[test]
+    fn a_region_cut_into_pieces_ends_where_the_whole_region_ends() {
+        let angles = [
+            RegionAngles {
+                bend: 0.7,
+                twist: -1.1,
+            },
+            RegionAngles {
+                bend: -0.4,
+                twist: 0.5,
+            },
+        ];
+        let lengths = [40.0, 25.0];
+        let whole = solve(&angles, &lengths, 5);
+        // region 0 cut after 2 of its 5 sub-steps, region 1 after 4
+        let cut = [(0, 2), (0, 3), (1, 4), (1, 1)].map(|(region, steps)| Piece { region, steps });
+        let mut shape = ChainShape::default();
+        let input = ChainInput {
+            base: base(),
+            angles: &angles,
+            lengths: &lengths,
+            pieces: &cut,
+            interval: 5,
+        };
+        solve_chains(
+            &[input],
+            std::slice::from_mut(&mut shape),
+            &mut RegionScratch::default(),
+        );
+        assert!(shape.piece_ends[1].abs_diff_eq(whole.piece_ends[0], 1e-6));
+        assert!(shape.piece_ends[3].abs_diff_eq(whole.piece_ends[1], 1e-6));
+        assert!((shape.points[4] - whole.points[2]).length() < 1e-4);
+        // the cut's own vertex is the dense iteration's
+        let dense = sub_step_points(&input);
+        assert_eq!(dense.len(), 1 + 10);
+        assert!((shape.points[1] - dense[2]).length() < 1e-4);
+        assert!((shape.points[3] - dense[9]).length() < 1e-4);
     }
 
     /// The SDK's iteration, written out literally: rotate B about U by the twist step,
@@ -519,12 +611,15 @@ mod tests {
         let lengths: Vec<f32> = (0..16).map(|i| 20.0 + i as f32 * 3.0).collect();
         for n in [1, 2, 5, 9] {
             let (dense, end) = literal_sdk(&angles, &lengths, n);
+            let pieces = whole_regions(angles.len(), n);
             let input = ChainInput {
                 base: base(),
                 angles: &angles,
                 lengths: &lengths,
+                pieces: &pieces,
+                interval: n,
             };
-            let points = sub_step_points(&input, n);
+            let points = sub_step_points(&input);
             assert_eq!(points.len(), dense.len());
             for (a, b) in points.iter().zip(&dense) {
                 assert!((*a - *b).length() < 1e-2, "n={n}: {a} vs {b}");
@@ -536,7 +631,7 @@ mod tests {
                     "n={n} region {r}"
                 );
             }
-            let last = Mat3A::from_quat(*shape.region_ends.last().unwrap());
+            let last = Mat3A::from_quat(*shape.piece_ends.last().unwrap());
             assert!(last.abs_diff_eq(end, 1e-4), "n={n}");
         }
     }

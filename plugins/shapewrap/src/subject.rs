@@ -40,6 +40,15 @@ pub struct Subject {
     pub toe: f32,
     /// Height of the ankle above the sole when the foot is flat.
     pub ankle_height: f32,
+    /// The arm tape lying on the back, from the small of the back to the shoulder, for
+    /// placing an arm tape's bones by the vendor's rules when it has no link file (a
+    /// ShapeRecorder subject's `armtapeonback`); default: lumbar + thoracic.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub arm_tape_on_back: Option<f32>,
+    /// Thigh tape over thigh length (`thighfactor`), for the same rules on a leg tape;
+    /// default: 1.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thigh_factor: Option<f32>,
     /// Hand geometry for ShapeHand gloves.
     pub hand_geometry: HandGeometry,
 }
@@ -98,6 +107,8 @@ impl Default for Subject {
             foot: 140.0,
             toe: 60.0,
             ankle_height: 80.0,
+            arm_tape_on_back: None,
+            thigh_factor: None,
             hand_geometry: HandGeometry::default(),
         }
     }
@@ -162,14 +173,24 @@ impl Subject {
             ("ankle_height", subject.ankle_height),
         ];
         let bones = subject.hand_geometry.bones.iter().flatten();
+        let tape = subject.arm_tape_on_back.map(|v| ("arm_tape_on_back", v));
         if let Some((field, value)) = lengths
             .iter()
             .copied()
+            .chain(tape)
             .chain(bones.map(|b| ("hand_geometry.bones", *b)))
             .find(|(_, v)| !(v.is_finite() && *v > 0.0 && *v < 3000.0))
         {
             return Some(format!(
                 "{field} is {value} mm (a length is above 0 and below 3000)"
+            ));
+        }
+        if let Some(factor) = subject
+            .thigh_factor
+            .filter(|f| !(f.is_finite() && *f > 0.0 && *f <= 5.0))
+        {
+            return Some(format!(
+                "thigh_factor is {factor} (a ratio above 0, at most 5)"
             ));
         }
         // the glove's digit bases (mm) and splay angles (degrees): a NaN or a huge value

@@ -96,13 +96,35 @@ fn every_joint_follows_the_simulated_performer() {
         assert_eq!(cal.flat(), truth, "{part}: flat capture");
         calibrations.insert(*part, cal);
     }
+    // the suit mixes what real suits have: tapes of 8, 16, 24, 32 and 48 sensors, uneven
+    // regions, bend-only gloves (one of one sensor per region)
+    let sensors: std::collections::BTreeSet<usize> =
+        calibrations.values().map(|c| c.sensors()).collect();
+    assert_eq!(sensors.into_iter().collect::<Vec<_>>(), [8, 16, 24, 32, 48]);
+    let kinds: Vec<_> = calibrations.values().map(|c| c.maths().kind()).collect();
+    use shapewrap::vendor::coefficients::TapeKind;
+    for kind in [
+        TapeKind::Paired,
+        TapeKind::BendOnlyPaired,
+        TapeKind::OneSensorPerRegion,
+    ] {
+        assert!(kinds.contains(&kind), "{kind:?}");
+    }
+    assert!(calibrations.values().all(|c| {
+        let lengths = &c.settings.settings.region_lengths;
+        lengths.iter().any(|l| (l - lengths[0]).abs() > 1.0)
+    }));
     let decode = |n: usize| -> Vec<Vec<RegionAngles>> {
         BodyPart::ALL
             .iter()
             .map(|p| calibrations[p].angles(frames[p][n].counts()).unwrap())
             .collect()
     };
+    // each tape's layout from its files (its .mst and link file), as the studio fits it
     let mut model = BodyModel::new(Subject::default(), 5);
+    for (part, cal) in &calibrations {
+        model.fit_files(*part, cal).unwrap();
+    }
     let homing = decode(FLAT + HOMING - 1);
     model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
 

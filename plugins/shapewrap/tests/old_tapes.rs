@@ -85,7 +85,8 @@ fn a_57600_baud_simulated_tape_is_captured_through_its_own_reader() {
     let sim = suit("old-tape-alone", &[part], &[part], 1000, 0.0);
     let serial = sim.performer().calibration(part).serial;
     let ports = sim.port_configs();
-    let tape = OldTape::new(32, serial).unwrap();
+    let sensors = sim.performer().calibration(part).sensors();
+    let tape = OldTape::new(sensors, serial).unwrap();
     assert_eq!(ports[0].protocol, Protocol::Old57600(tape));
     assert_eq!(ports[0].baud(), 57_600);
 
@@ -96,7 +97,7 @@ fn a_57600_baud_simulated_tape_is_captured_through_its_own_reader() {
     for (k, received) in list.iter().enumerate() {
         let frame = &received.frame;
         assert_eq!(frame.serial, serial, "frame {k}: the configured serial");
-        assert_eq!(frame.sensor_count(), 32);
+        assert_eq!(frame.sensor_count(), sensors);
         assert_eq!((frame.counter, frame.timer), (None, None));
         assert_eq!(frame.counts(), sample_counts(&sim, part, k), "frame {k}");
         assert_eq!(received.decode.frames, k as u64 + 1);
@@ -105,7 +106,7 @@ fn a_57600_baud_simulated_tape_is_captured_through_its_own_reader() {
     }
     assert!(sim.frames_sent(part) >= list.len() as u64);
     // each frame a poll per LED group, every one the byte the vendor sends for its group
-    assert!(sim.polls_answered() >= 4 * list.len() as u64);
+    assert!(sim.polls_answered() >= (sensors / 8) as u64 * list.len() as u64);
     assert_eq!(sim.unanswered_bytes(part), 0);
 }
 

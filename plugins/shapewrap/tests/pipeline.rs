@@ -3,7 +3,7 @@
 
 use bevy_app::{App, Update};
 use bevy_ecs::prelude::*;
-use shapewrap::calibration::CalibrationError;
+use shapewrap::body::FitError;
 use shapewrap::plugin::{CalibrationChange, FlatCancel, FlatSaved, TapeRefusal};
 use shapewrap::reader::{PortProblem, ReaderConfig, SuitReader};
 use shapewrap::sim::{Motion, SimConfig, SimSuit, SIM_SERIALS};
@@ -298,7 +298,7 @@ fn garbage_on_the_line_costs_only_damaged_frames() {
 }
 
 #[test]
-fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
+fn a_tape_whose_link_file_does_not_fit_is_named_and_the_other_tapes_go_on() {
     let cal_dir = temp_dir("pipeline-short-cal");
     let sim = SimSuit::start(SimConfig {
         link_dir: Some(temp_dir("pipeline-short-ports")),
@@ -307,15 +307,20 @@ fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
     })
     .unwrap();
     sim.write_calibrations(&cal_dir).unwrap();
-    // files that are valid on their own, with half the regions an arm tape's layout reads
-    let short = sim.performer().tape(BodyPart::LeftArm);
-    let mst = cal_dir.join(short.settings_name());
-    let text = short
-        .settings_text
-        .replace("num regions 16", "num regions 8")
-        .replace("number of sensors 32", "number of sensors 16");
-    std::fs::write(&mst, text).unwrap();
-    let file = cal_dir.join(short.calibration_name());
+    // a link file that is valid on its own, with one bone fewer than an arm tape has
+    let arm = sim.performer().tape(BodyPart::LeftArm);
+    let link = arm.settings.linfile.as_ref().unwrap().file_name().unwrap();
+    let link = cal_dir.join(link);
+    let text = std::fs::read_to_string(&link).unwrap();
+    let mut lines: Vec<String> = text.split("\r\n").map(str::to_owned).collect();
+    let bones = lines
+        .iter_mut()
+        .find(|l| l.starts_with("tape_bonelength_mm"))
+        .unwrap();
+    let mut tokens: Vec<&str> = bones.split(' ').collect();
+    tokens[10] = "0.000000"; // the finger (item 0 is the lead)
+    *bones = tokens.join(" ");
+    std::fs::write(&link, lines.join("\r\n")).unwrap();
     let mut app = app_on(&sim, cal_dir.clone());
     run_until(&mut app, Duration::from_secs(20), "all tapes", |app| {
         statuses(app).0.iter().all(|s| s.connected && s.frames > 20)
@@ -332,21 +337,23 @@ fn a_calibration_with_too_few_regions_is_named_and_the_other_tapes_go_on() {
             .zip(&frames)
             .all(|(s, before)| s.frames > before + 20)
     });
-    let arm = statuses(&app).get(BodyPart::LeftArm);
-    let named = match &arm.problem {
-        Some(TapeProblem::Calibration(error)) => match &**error {
-            CalibrationError::Layout {
-                path,
-                part,
-                serial,
-                regions,
-                ..
-            } => (path.clone(), *part, *serial, *regions),
-            other => panic!("{other}"),
-        },
+    let status = statuses(&app).get(BodyPart::LeftArm);
+    match &status.problem {
+        Some(TapeProblem::Layout(FitError::BoneCount {
+            part,
+            placed_by,
+            found,
+            expected,
+            ..
+        })) => {
+            assert_eq!((*part, *found, *expected), (BodyPart::LeftArm, 8, 9));
+            assert!(
+                placed_by.contains(&link.display().to_string()),
+                "{placed_by}"
+            );
+        }
         other => panic!("{other:?}"),
-    };
-    assert_eq!(named, (file, BodyPart::LeftArm, short.serial, 8));
+    }
     let pose = app.world().resource::<BodyPose>();
     assert!(!pose.is_present(BodyPart::LeftArm));
     for part in BodyPart::ALL.iter().filter(|p| **p != BodyPart::LeftArm) {

@@ -60,7 +60,7 @@ fn a_tape_whose_frames_do_not_fit_its_files_is_named_and_the_others_go_on() {
     let head = performer.calibration(BodyPart::Head).serial;
     let mut app = app_on(dir.path());
     let good = performer.counts(BodyPart::Back, Motion::Homing, 0.0);
-    // the head sends 40 sensors, its .mst says 32; a tape of a serial with no .mst
+    // the head sends 8 sensors more than its .mst says; a tape of a serial with no .mst
     let mut long = performer.counts(BodyPart::Head, Motion::Homing, 0.0);
     long.extend([32_768; 8]);
     feed(
@@ -76,7 +76,7 @@ fn a_tape_whose_frames_do_not_fit_its_files_is_named_and_the_others_go_on() {
     assert!(
         matches!(
             problem(&app, BodyPart::Head),
-            Some(CalibrationError::SensorCount { serial, sensors: 40, calibrated: 32 }) if *serial == head
+            Some(CalibrationError::SensorCount { serial, sensors: 16, calibrated: 8 }) if *serial == head
         ),
         "{:?}",
         problem(&app, BodyPart::Head)

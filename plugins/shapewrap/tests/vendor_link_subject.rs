@@ -292,3 +292,83 @@ fn files_that_are_not_there_are_errors_and_never_created() {
         VendorFileError::Invalid { .. }
     ));
 }
+
+/// The body model's layout of a studio's tape: its bones where its link file puts them
+/// (vertices inside regions included), the same as the vendor's rules put them from the
+/// subject when there is no link file; and each bone's frame is the tape's own at the
+/// vertex where the bone ends.
+#[test]
+fn a_studios_tapes_place_the_body_models_bones_where_their_link_files_do() {
+    use glam::DQuat;
+    use shapewrap::body::{angle_between, fit_tape, BodyModel, BodyPose, Segment, TapeAngles};
+    use shapewrap::calibration::RegionAngles;
+    use shapewrap::Joint;
+    let (_dir, folder) = studio(true);
+    let subject = VendorSubject::read(&folder.join("ana.sub"))
+        .unwrap()
+        .to_subject();
+    for (mst, part, start, ends) in [
+        (
+            "right-arm.mst",
+            BodyPart::RightArm,
+            5,
+            vec![
+                (Joint::RightCollar, 27),
+                (Joint::RightShoulder, 48),
+                (Joint::RightElbow, 66),
+                (Joint::RightWrist, 73),
+                (Joint::RightKnuckle, 80),
+            ],
+        ),
+        ("right-leg.mst", BodyPart::RightLeg, 5, vec![]),
+    ] {
+        let settings = SettingsFile::read(&folder.join(mst)).unwrap().settings;
+        let link = LinkFile::load_for(&settings).unwrap().unwrap();
+        let from_link = fit_tape(part, &settings, Some(&link), &subject, None).unwrap();
+        let from_rules = fit_tape(part, &settings, None, &subject, None).unwrap();
+        assert_eq!(from_link, from_rules, "{mst}");
+        let chain = &from_link.chains[0];
+        assert_eq!(chain.start, start, "{mst}: the lead measures nothing");
+        if ends.is_empty() {
+            continue;
+        }
+        let segments: Vec<Segment> = ends
+            .iter()
+            .map(|&(joint, end)| Segment {
+                joint: Some(joint),
+                end,
+            })
+            .collect();
+        assert_eq!(chain.segments, segments);
+
+        // bones ending inside a region (27 = region 5, sub-step 2 of 5) take the tape's
+        // frame there: the SDK's iteration written out, in f64
+        let mut model = BodyModel::new(subject.clone(), 5);
+        model.fit(part, settings.serial, from_link.clone());
+        let angles: Vec<RegionAngles> = (0..from_link.regions())
+            .map(|r| RegionAngles {
+                bend: 0.3 * (r as f32 * 0.7).sin(),
+                twist: 0.4 * (r as f32 * 1.3).cos(),
+            })
+            .collect();
+        let mut input: TapeAngles = Default::default();
+        input[part.index()] = Some(&angles);
+        let mut pose = BodyPose::homing(&model);
+        model.solve(&input, &mut pose);
+        let n = from_link.interval as usize;
+        let hips = model.homing_rotations()[Joint::Hips.index()].as_dquat();
+        let mut frame = hips * chain.base_rotation.as_dquat();
+        let mut vertex = start;
+        for (joint, end) in ends {
+            while vertex < end {
+                let a = angles[vertex / n];
+                let step = DQuat::from_rotation_x(f64::from(a.twist) / n as f64)
+                    * DQuat::from_rotation_z(f64::from(a.bend) / n as f64);
+                frame *= step;
+                vertex += 1;
+            }
+            let off = angle_between(pose.rotation(joint), frame.as_quat());
+            assert!(off < 1e-5, "{joint} at vertex {end}: {off} rad");
+        }
+    }
+}

@@ -130,7 +130,7 @@ impl RawRecorder {
                 .unwrap_or_default(),
             started_unix_ns: since_epoch.as_nanos() as u64,
             rate_hz,
-            interval: model.interval(),
+            interval: model.interval_override(),
             subject: model.subject().clone(),
             homing: homing
                 .0
@@ -363,7 +363,7 @@ impl RawRecorder {
         let part = frame.part;
         let (serial, sensors) = (frame.frame.serial, frame.frame.sensor_count());
         if self.expected[part.index()] == Expected::InTake {
-            if let Ok(calibration) = TapeCalibration::load_for_part(&self.dir, part, serial) {
+            if let Ok(calibration) = TapeCalibration::load_for(&self.dir, serial) {
                 self.expected[part.index()] = Expected::Tape {
                     serial,
                     sensors: calibration.sensors(),

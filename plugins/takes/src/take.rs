@@ -22,7 +22,10 @@ pub struct TakeMeta {
     /// When the take's host time stamps start, ns since the Unix epoch.
     pub started_unix_ns: u64,
     pub rate_hz: f64,
-    pub interval: u32,
+    /// The interpolation sub-steps every tape was solved in (`--interval`); none: each
+    /// tape's own, from its `.mst`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interval: Option<u32>,
     pub subject: Subject,
     /// Each tape's raw counts when homing was captured; empty if it was not.
     #[serde(default)]
@@ -52,6 +55,12 @@ pub enum TakeError {
     Rsd(#[from] RsdError),
     #[error(transparent)]
     Calibration(#[from] shapewrap::calibration::CalibrationError),
+    /// A tape's files give no layout the body can use.
+    #[error("{}: {source}", path.display())]
+    Layout {
+        path: PathBuf,
+        source: shapewrap::body::FitError,
+    },
 }
 
 /// Poll rates a take may have: what the command line's `--rate` takes.
@@ -76,10 +85,10 @@ impl TakeMeta {
                 RATE_HZ.end()
             )));
         }
-        if !INTERVAL.contains(&self.interval) {
+        if let Some(interval) = self.interval.filter(|i| !INTERVAL.contains(i)) {
             return Err(invalid(format!(
                 "interval is {} (the interpolation interval is {} to {})",
-                self.interval,
+                interval,
                 INTERVAL.start(),
                 INTERVAL.end()
             )));
@@ -218,12 +227,20 @@ impl Take {
             }
             let reader = RsdReader::open(&path)?;
             check_tape_file(&path, reader.header(), &meta, part)?;
-            // refused unless it covers the regions the tape's layout reads
-            calibrations.push(TapeCalibration::load_for_part(
-                dir,
+            // refused unless its files give the tape a layout
+            let calibration = TapeCalibration::load_for(dir, reader.header().serial)?;
+            shapewrap::body::fit_tape(
                 part,
-                reader.header().serial,
-            )?);
+                &calibration.settings.settings,
+                calibration.link.as_ref(),
+                &meta.subject,
+                meta.interval,
+            )
+            .map_err(|source| TakeError::Layout {
+                path: calibration.settings.settings.path.clone(),
+                source,
+            })?;
+            calibrations.push(calibration);
             tapes.push(reader);
         }
         if tapes.is_empty() {

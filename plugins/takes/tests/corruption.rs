@@ -24,7 +24,7 @@ fn a_thousand_damaged_files() {
         name: "damaged".into(),
         started_unix_ns: 1_765_000_000_000_000_000,
         rate_hz: 100.0,
-        interval: 5,
+        interval: None,
         subject: Subject::default(),
         homing: Vec::new(),
     };

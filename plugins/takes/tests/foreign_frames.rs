@@ -61,7 +61,8 @@ fn a_foreign_frame_is_skipped_and_the_tape_goes_on_recording() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let take = dir.join("take");
-    let part = BodyPart::LeftArm;
+    // a tape of 32 sensors
+    let part = BodyPart::LeftLeg;
     let performer = SimPerformer::new(Subject::default(), 2);
     let own = performer.calibration(part).serial;
     let sensors = 32;
@@ -128,7 +129,8 @@ fn record(
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let take = dir.join("take");
-    let part = BodyPart::LeftArm;
+    // a tape of 32 sensors
+    let part = BodyPart::LeftLeg;
     let mut app = App::new();
     app.add_plugins((ShapeWrapPlugin, TakesPlugin));
     setup(&mut app, &dir);
@@ -165,7 +167,8 @@ fn record(
 /// started): the file is the calibrated tape's all the same, and the take opens.
 #[test]
 fn a_foreign_first_frame_is_skipped_and_the_take_opens() {
-    let part = BodyPart::LeftArm;
+    // a tape of 32 sensors
+    let part = BodyPart::LeftLeg;
     let performer = SimPerformer::new(Subject::default(), 2);
     let own = performer.calibration(part).serial;
     let mut calibrations = Calibrations::default();
@@ -199,7 +202,8 @@ fn a_foreign_first_frame_is_skipped_and_the_take_opens() {
 /// again (copied into the take then), and the take opens.
 #[test]
 fn a_tape_calibrated_after_the_start_is_recorded_from_then() {
-    let part = BodyPart::LeftArm;
+    // a tape of 32 sensors
+    let part = BodyPart::LeftLeg;
     let performer = SimPerformer::new(Subject::default(), 2);
     let own = performer.calibration(part).serial;
     let calibration = performer.calibration(part).clone();

@@ -460,7 +460,7 @@ fn take_folder() -> impl Strategy<Value = TakeFolder> {
                         name: "walk-01".into(),
                         started_unix_ns: started,
                         rate_hz: rate,
-                        interval,
+                        interval: Some(interval),
                         subject: Subject::default(),
                         homing,
                     },
@@ -578,8 +578,8 @@ fn check_take(dir: &Path, written: usize) -> bool {
         meta.rate_hz
     );
     assert!(
-        (1..=64).contains(&meta.interval),
-        "interval {}",
+        meta.interval.is_none_or(|i| (1..=64).contains(&i)),
+        "interval {:?}",
         meta.interval
     );
     assert_eq!(take.tapes.len(), take.calibrations.len());
@@ -589,7 +589,16 @@ fn check_take(dir: &Path, written: usize) -> bool {
         assert_eq!(rsd_path(dir, header.part), tape.path());
         assert_eq!(header.rate_hz, meta.rate_hz);
         assert_eq!(calibration.serial, header.serial);
-        assert!(calibration.region_count() >= regions_needed(header.part));
+        // its files give the tape a layout, whose regions the calibration covers
+        let layout = shapewrap::body::fit_tape(
+            header.part,
+            &calibration.settings.settings,
+            calibration.link.as_ref(),
+            &meta.subject,
+            meta.interval,
+        )
+        .expect("an opened take's tapes fit");
+        assert!(calibration.region_count() >= layout.regions_used());
         if let Some(counts) = take.homing_counts(header.part) {
             assert_eq!(counts.len(), header.sensors as usize);
         }
@@ -620,7 +629,7 @@ fn take_toml_arbitrary(cases: u32) {
             name: "t".into(),
             started_unix_ns: 0,
             rate_hz: 100.0,
-            interval: 5,
+            interval: None,
             subject: Subject::default(),
             homing: Vec::new(),
         },

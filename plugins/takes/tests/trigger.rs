@@ -16,7 +16,8 @@ use takes::trigger::{
 };
 use takes::{SerialTrigger, Take, TakeClosed, TakeNotice, TakePlayer, Takes, TakesPlugin};
 
-const TAPES: [BodyPart; 2] = [BodyPart::LeftArm, BodyPart::Back];
+/// Two tapes of 32 sensors.
+const TAPES: [BodyPart; 2] = [BodyPart::LeftLeg, BodyPart::RightLeg];
 
 struct Rig {
     app: App,

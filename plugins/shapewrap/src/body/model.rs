@@ -8,16 +8,13 @@
 //! full-suit solve; figures in the README's "Benchmarks").
 
 use super::joints::{forward_kinematics, joint_offsets};
-use super::layout::TapeLayout;
+use super::layout::{ChainPieces, TapeLayout};
 use super::pose::{BodyPose, TapeAngles};
-use crate::calibration::RegionAngles;
-use crate::kinematics::{
-    solve_chain, solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch,
-};
+use crate::kinematics::{solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch};
 use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use crate::subject::Subject;
 use bevy_ecs::resource::Resource;
-use glam::{Mat3A, Quat, Vec3, Vec3A};
+use glam::{Quat, Vec3, Vec3A};
 
 /// The order tapes are solved in: a chain's parent bone is solved before it.
 const SOLVE_ORDER: [BodyPart; 8] = [
@@ -35,11 +32,17 @@ const SOLVE_ORDER: [BodyPart; 8] = [
 #[derive(Resource, Clone, Debug)]
 pub struct BodyModel {
     subject: Subject,
+    /// Sub-steps per region of the standard layouts.
     interval: u32,
+    /// Sub-steps per region of every tape, whatever its settings say.
+    interval_override: Option<u32>,
     layouts: Vec<TapeLayout>,
+    /// Each tape's chains cut into pieces, by [`BodyPart::index`].
+    cuts: Vec<Vec<ChainPieces>>,
+    /// The serial of the tape whose files gave each layout; `None`: the standard one.
+    fitted: [Option<u16>; BodyPart::ALL.len()],
     /// [`TapeLayout::regions_used`] of each tape.
     regions_needed: [usize; BodyPart::ALL.len()],
-    region_lengths: Vec<Vec<f32>>,
     homing: [Quat; JOINT_COUNT],
     /// `C⁻¹` per measured joint: identity until homing.
     mounts_inv: [Quat; JOINT_COUNT],
@@ -79,13 +82,14 @@ impl BodyPose {
 }
 
 impl BodyModel {
-    /// The model of `subject`, solving each region in `interval` sub-steps.
+    /// The model of `subject` on the standard layouts, solving each region in
+    /// `interval` sub-steps until a tape's own files give its layout ([`Self::fit`]).
     pub fn new(subject: Subject, interval: u32) -> Self {
+        let interval = interval.max(1);
         let layouts: Vec<TapeLayout> = BodyPart::ALL
             .iter()
-            .map(|p| TapeLayout::standard(*p, &subject))
+            .map(|p| TapeLayout::standard(*p, &subject, interval))
             .collect();
-        let region_lengths = layouts.iter().map(TapeLayout::region_lengths).collect();
         let mut homing = [Quat::IDENTITY; JOINT_COUNT];
         for joint in Joint::ALL {
             homing[joint.index()] = joint.homing_rotation();
@@ -94,8 +98,8 @@ impl BodyModel {
         for layout in layouts.iter().filter(|l| l.part.is_hand()) {
             for chain in &layout.chains {
                 let base = homing[chain.parent.index()] * chain.base_rotation;
-                for segment in &chain.segments {
-                    homing[segment.joint.index()] = base;
+                for joint in chain.segments.iter().filter_map(|s| s.joint) {
+                    homing[joint.index()] = base;
                 }
             }
         }
@@ -104,13 +108,16 @@ impl BodyModel {
         }
         let offsets = joint_offsets(&subject);
         let regions_needed = std::array::from_fn(|i| layouts[i].regions_used());
+        let cuts = layouts.iter().map(cut).collect();
         BodyModel {
             offsets,
             regions_needed,
             subject,
-            interval: interval.max(1),
+            interval,
+            interval_override: None,
             layouts,
-            region_lengths,
+            cuts,
+            fitted: [None; BodyPart::ALL.len()],
             homing,
             mounts_inv: [Quat::IDENTITY; JOINT_COUNT],
             homed: false,
@@ -124,12 +131,54 @@ impl BodyModel {
         &self.subject
     }
 
+    /// Sub-steps per region of the standard layouts.
     pub fn interval(&self) -> u32 {
         self.interval
     }
 
+    /// The sub-steps every tape is solved in, whatever its settings say (`--interval`);
+    /// `None`: each tape's own `interp interval`.
+    pub fn interval_override(&self) -> Option<u32> {
+        self.interval_override
+    }
+
+    /// Solves every tape in `interval` sub-steps per region (`None`: each tape's own);
+    /// the standard layouts take it at once, tapes fitted from files when next fitted.
+    /// The model of `subject` solving every tape in `interval` sub-steps per region
+    /// (`--interval`), or each in its own settings' (`None`; the standard layouts in
+    /// [`DEFAULT_INTERVAL`]).
+    pub fn for_subject(subject: Subject, interval: Option<u32>) -> Self {
+        let mut model = BodyModel::new(subject, interval.unwrap_or(DEFAULT_INTERVAL));
+        model.interval_override = interval.map(|i| i.max(1));
+        model
+    }
+
     pub fn layout(&self, part: BodyPart) -> &TapeLayout {
         &self.layouts[part.index()]
+    }
+
+    /// The serial number of the tape whose files gave `part`'s layout; `None` while it
+    /// is the standard one.
+    pub fn fitted(&self, part: BodyPart) -> Option<u16> {
+        self.fitted[part.index()]
+    }
+
+    /// Takes `layout` (made from the files of tape `serial`, [`super::fit::fit_tape`])
+    /// as `part`'s. Mounts found with another layout mean nothing on this one: that
+    /// tape's are forgotten, and a homed model says homing is stale.
+    pub fn fit(&mut self, part: BodyPart, serial: u16, layout: TapeLayout) {
+        let i = part.index();
+        for joint in self.layouts[i]
+            .measured_joints()
+            .chain(layout.measured_joints())
+        {
+            self.mounts_inv[joint.index()] = Quat::IDENTITY;
+        }
+        self.regions_needed[i] = layout.regions_used();
+        self.cuts[i] = cut(&layout);
+        self.layouts[i] = layout;
+        self.fitted[i] = Some(serial);
+        self.homing_stale = true;
     }
 
     /// The regions the `part` tape's layout reads: fewer angles than this and the tape
@@ -195,19 +244,34 @@ impl BodyModel {
     pub fn capture_homing(&mut self, angles: &TapeAngles) {
         let angles = &self.usable(angles);
         for part in SOLVE_ORDER {
-            let Some(regions) = angles[part.index()] else {
+            let i = part.index();
+            let Some(regions) = angles[i] else {
                 continue;
             };
-            for chain in &self.layouts[part.index()].chains {
+            let layout = &self.layouts[i];
+            for (chain, cut) in layout.chains.iter().zip(&self.cuts[i]) {
                 let base = self.homing[chain.parent.index()] * chain.base_rotation;
-                let mut r = chain.first_region;
-                let mut frame = Mat3A::from_quat(base);
-                for segment in &chain.segments {
-                    frame *= segment_rotation(&regions[r..r + segment.regions], self.interval);
-                    r += segment.regions;
-                    let f = Quat::from_mat3a(&frame).normalize();
-                    self.mounts_inv[segment.joint.index()] =
-                        (f.inverse() * self.homing[segment.joint.index()]).normalize();
+                let mut shape = ChainShape::default();
+                let input = ChainInput {
+                    base: ChainBase {
+                        rotation: base,
+                        position: Vec3A::ZERO,
+                    },
+                    angles: regions,
+                    lengths: &layout.region_lengths,
+                    pieces: &cut.pieces,
+                    interval: layout.interval,
+                };
+                solve_chains(
+                    &[input],
+                    std::slice::from_mut(&mut shape),
+                    &mut RegionScratch::default(),
+                );
+                for (segment, &end) in chain.segments.iter().zip(&cut.segment_ends) {
+                    let Some(joint) = segment.joint else { continue };
+                    let f = segment_frame(base, &shape, end).normalize();
+                    self.mounts_inv[joint.index()] =
+                        (f.inverse() * self.homing[joint.index()]).normalize();
                 }
             }
         }
@@ -298,16 +362,18 @@ impl BodyModel {
         for part in parts {
             let i = part.index();
             let Some(regions) = angles[i] else { continue };
-            for chain in &self.layouts[i].chains {
+            let layout = &self.layouts[i];
+            for (chain, cut) in layout.chains.iter().zip(&self.cuts[i]) {
                 let parent = pose.rotations[chain.parent.index()];
-                let range = chain.first_region..chain.first_region + chain.region_count();
                 inputs[count] = ChainInput {
                     base: ChainBase {
                         rotation: parent * chain.base_rotation,
                         position: Vec3A::from(parent * chain.base_offset),
                     },
-                    angles: &regions[range.clone()],
-                    lengths: &self.region_lengths[i][range],
+                    angles: regions,
+                    lengths: &layout.region_lengths,
+                    pieces: &cut.pieces,
+                    interval: layout.interval,
                 };
                 count += 1;
             }
@@ -317,20 +383,20 @@ impl BodyModel {
             self.scratch.resize_with(slot + count, ChainShape::default);
         }
         let shapes = &mut self.scratch[slot..slot + count];
-        solve_chains(inputs, self.interval, shapes, &mut self.regions_scratch);
-        let mut solved = shapes.iter_mut();
+        solve_chains(inputs, shapes, &mut self.regions_scratch);
+        let mut solved = shapes.iter_mut().zip(inputs);
         for part in parts {
             let i = part.index();
             if angles[i].is_none() {
                 continue;
             }
-            for (chain, points) in self.layouts[i].chains.iter().zip(&mut pose.tapes[i].chains) {
-                let shape = solved.next().expect("one shape per chain");
-                let mut end = 0;
-                for segment in &chain.segments {
-                    end += segment.regions;
-                    let f = shape.region_ends[end - 1];
-                    let j = segment.joint.index();
+            let chains = self.layouts[i].chains.iter().zip(&self.cuts[i]);
+            for ((chain, cut), points) in chains.zip(&mut pose.tapes[i].chains) {
+                let (shape, input) = solved.next().expect("one shape per chain");
+                for (segment, &end) in chain.segments.iter().zip(&cut.segment_ends) {
+                    let Some(joint) = segment.joint else { continue };
+                    let f = segment_frame(input.base.rotation, shape, end);
+                    let j = joint.index();
                     pose.rotations[j] = unit(f * self.mounts_inv[j]);
                 }
                 // hand the points over and keep the old buffer for next time
@@ -350,7 +416,28 @@ const EMPTY_CHAIN: ChainInput = ChainInput {
     },
     angles: &[],
     lengths: &[],
+    pieces: &[],
+    interval: 1,
 };
+
+/// Each chain of a layout cut into pieces.
+fn cut(layout: &TapeLayout) -> Vec<ChainPieces> {
+    layout
+        .chains
+        .iter()
+        .map(|c| c.pieces(layout.interval))
+        .collect()
+}
+
+/// The tape frame at the end of a segment that ends after `pieces` pieces of the chain
+/// (none: at the clamp, `base`).
+#[inline(always)]
+fn segment_frame(base: Quat, shape: &ChainShape, pieces: usize) -> Quat {
+    match pieces {
+        0 => base,
+        n => shape.piece_ends[n - 1],
+    }
+}
 
 /// Back to unit length after a few products: one Newton step, no square root.
 #[inline]
@@ -371,18 +458,6 @@ const CLAMPED_TO_HIPS: [BodyPart; 5] = [
 /// gloves to the hands.
 const CLAMPED_TO_MEASURED: [BodyPart; 3] =
     [BodyPart::Head, BodyPart::LeftHand, BodyPart::RightHand];
-
-/// The rotation a run of regions makes, as the kinematics computes it.
-fn segment_rotation(regions: &[RegionAngles], interval: u32) -> Mat3A {
-    let mut shape = ChainShape::default();
-    let lengths = vec![1.0; regions.len()];
-    let base = ChainBase {
-        rotation: Quat::IDENTITY,
-        position: Vec3A::ZERO,
-    };
-    solve_chain(base, regions, &lengths, interval, &mut shape);
-    Mat3A::from_quat(*shape.region_ends.last().expect("a segment has regions"))
-}
 
 /// End joints and their parents.
 const END_JOINTS: [(Joint, Joint); 15] = {
@@ -410,6 +485,7 @@ const END_JOINTS: [(Joint, Joint); 15] = {
 mod tests {
     use super::*;
     use crate::body::layout::REGIONS_PER_TAPE;
+    use crate::calibration::RegionAngles;
     use std::f32::consts::FRAC_PI_2;
 
     #[test]

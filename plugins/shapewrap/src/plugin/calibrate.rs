@@ -1,6 +1,7 @@
-//! Counts into angles: each tape's vendor files (its `.mst` and the calibration file it
-//! names) found in the suit folder by the serial number in its frames, checked against
-//! its frames and its layout, and run through the vendor's maths on its latest frame.
+//! Counts into angles: each tape's vendor files (its `.mst` and the calibration and link
+//! files it names) found in the suit folder by the serial number in its frames, checked
+//! against its frames, fitted into the body model as that tape's layout, and run through
+//! the vendor's maths on its latest frame.
 
 use super::receive::TapeReadings;
 use super::status::{TapeProblem, TapeStatuses};
@@ -21,7 +22,7 @@ pub struct Calibrations(pub [Option<TapeCalibration>; BodyPart::ALL.len()]);
 
 pub(super) fn apply_calibration(
     dir: Res<CalibrationDir>,
-    model: Res<BodyModel>,
+    mut model: ResMut<BodyModel>,
     mut calibrations: ResMut<Calibrations>,
     mut readings: ResMut<TapeReadings>,
     mut statuses: ResMut<TapeStatuses>,
@@ -40,7 +41,7 @@ pub(super) fn apply_calibration(
             let status = &mut statuses.0[i];
             match &dir.0 {
                 None => status.problem = Some(TapeProblem::NoCalibrationDir { serial }),
-                Some(dir) => match TapeCalibration::load_for_part(dir, part, serial) {
+                Some(dir) => match TapeCalibration::load_for(dir, serial) {
                     Ok(cal) => {
                         calibrations.0[i] = Some(cal);
                         status.problem = None;
@@ -53,6 +54,23 @@ pub(super) fn apply_calibration(
             readings.angles[i] = None;
             continue;
         };
+        // a calibration loaded here or put in place (a take's) gives the tape's layout
+        // once; one whose layout failed stays failed until another is loaded
+        if model.fitted(part) != Some(cal.serial) {
+            let status = &mut statuses.0[i];
+            if status.problem.is_some() {
+                readings.angles[i] = None;
+                continue;
+            }
+            match model.fit_files(part, cal) {
+                Ok(()) => {}
+                Err(e) => {
+                    status.problem = Some(TapeProblem::Layout(e));
+                    readings.angles[i] = None;
+                    continue;
+                }
+            }
+        }
         // one put in place without loading (a take's) is checked here: the solve must
         // never read past a calibration's regions; the other tapes go on
         let needed = model.regions_needed(part);

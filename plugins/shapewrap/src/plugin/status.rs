@@ -1,6 +1,7 @@
 //! Each tape's connection, counters and problem: what the status line and the Suit panel
 //! show.
 
+use crate::body::FitError;
 use crate::calibration::CalibrationError;
 use crate::protocol::{DecodeStats, Inputs};
 use crate::reader::{PortProblem, Raised};
@@ -21,6 +22,8 @@ pub enum TapeProblem {
     /// Its calibration cannot be loaded, does not fit its layout, or does not fit its
     /// frames.
     Calibration(Arc<CalibrationError>),
+    /// Its files give no layout the body can use (its bones cannot be placed).
+    Layout(FitError),
 }
 
 impl From<CalibrationError> for TapeProblem {
@@ -37,6 +40,7 @@ impl fmt::Display for TapeProblem {
                 write!(f, "no calibration directory for tape {serial}")
             }
             TapeProblem::Calibration(error) => error.fmt(f),
+            TapeProblem::Layout(error) => error.fmt(f),
         }
     }
 }

@@ -1,24 +1,25 @@
 //! The simulated performer and suit: the true skeleton of a motion, turned into the
 //! bend and twist each region must read, and then into the raw counts of the true
-//! (factory) calibration: each tape's vendor files ([`super::factory`]), whose maths is
-//! inverted.
+//! (factory) calibration: each tape's vendor files ([`super::factory`], built as
+//! [`super::design`] says), whose maths is inverted.
 //!
-//! A region has two degrees of freedom, so each segment (at least three regions) makes
-//! its bone's relative rotation as twist–bend–twist (`Rx(α) · Rz(β) · Rx(γ)`): its first
-//! region twists, its middle regions share the bend, its last twists. Pure twist and pure
-//! bend regions are exact under any interpolation interval, so the only error left in the
-//! closed loop is what the counts' quantisation and noise put there. Glove segments have
-//! one region each and hinge only.
+//! The body model the simulator works with is fitted from those files, as a studio's
+//! is. Each bone's whole regions make its relative rotation ([`super::synthesis`]);
+//! the lead, and tape running over bones another tape measures, lie straight.
 
+use super::design::design;
 use super::factory::SimTape;
 use super::motion::{world_rotations, Motion};
-use crate::body::{forward_kinematics, BodyModel, BodyPose, REGIONS_PER_TAPE};
+use super::synthesis::segment_angles;
+use crate::body::{fit_tape, forward_kinematics, BodyModel, BodyPose};
 use crate::calibration::{RegionAngles, TapeCalibration};
-use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
+use crate::skeleton::{BodyPart, JOINT_COUNT};
 use crate::subject::Subject;
+use crate::vendor::coefficients::TapeKind;
+use crate::vendor::container::Document;
+use crate::vendor::link_file::LinkFile;
 use glam::{DMat3, Quat};
 use rand::{Rng, SeedableRng};
-use std::f64::consts::PI;
 use std::path::Path;
 
 /// Serial numbers of the simulated tapes, by [`BodyPart::index`]. The gloves have
@@ -39,46 +40,56 @@ pub struct SimPerformer {
 impl SimPerformer {
     /// A performer whose suit fits and whose tapes are calibrated as `seed` says.
     pub fn new(subject: Subject, seed: u64) -> Self {
-        let model = BodyModel::new(subject, 5);
-        let mut rng = rand::rngs::SmallRng::seed_from_u64(seed);
-        let mut mounts = [Quat::IDENTITY; JOINT_COUNT];
-        for part in BodyPart::ALL.iter().filter(|p| !p.is_hand()) {
-            for chain in &model.layout(*part).chains {
-                for segment in &chain.segments {
-                    let axis = glam::Vec3::new(
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                        rng.random_range(-1.0..1.0),
-                    )
-                    .normalize_or(glam::Vec3::X);
-                    let angle = rng.random_range(-5f32..5.0).to_radians();
-                    mounts[segment.joint.index()] = Quat::from_axis_angle(axis, angle);
-                }
-            }
-        }
         let tapes: Vec<SimTape> = BodyPart::ALL
             .iter()
             .map(|p| {
-                let lengths: Vec<f64> = model
-                    .layout(*p)
-                    .region_lengths()
-                    .iter()
-                    .map(|l| f64::from(*l))
-                    .collect();
-                SimTape::new(*p, SIM_SERIALS[p.index()], &lengths, seed)
+                let design = design(*p, SIM_SERIALS[p.index()], &subject);
+                SimTape::from_spec(&design.spec, seed).with_link_text(design.link_text)
             })
             .collect();
-        let calibrations = tapes
+        let calibrations: Vec<TapeCalibration> = tapes
             .iter()
             .map(|tape| {
+                let link = tape.link_text.as_ref().map(|text| {
+                    let path = tape.settings.linfile.clone().unwrap_or_default();
+                    LinkFile::from_document(&path, Document::parse(text.as_bytes()))
+                        .expect("a simulated link file reads back")
+                });
                 TapeCalibration::from_texts(
                     Path::new(&tape.settings_name()),
                     tape.settings_text.as_bytes(),
                     tape.calibration_text.as_bytes(),
                 )
                 .expect("a simulated tape's files read back")
+                .with_link(link)
             })
             .collect();
+        let mut model = BodyModel::new(subject, super::super::body::DEFAULT_INTERVAL);
+        for (part, calibration) in BodyPart::ALL.iter().zip(&calibrations) {
+            let layout = fit_tape(
+                *part,
+                &calibration.settings.settings,
+                calibration.link.as_ref(),
+                model.subject(),
+                None,
+            )
+            .expect("a simulated tape's files give its layout");
+            model.fit(*part, calibration.serial, layout);
+        }
+        let mut rng = rand::rngs::SmallRng::seed_from_u64(seed);
+        let mut mounts = [Quat::IDENTITY; JOINT_COUNT];
+        for part in BodyPart::ALL.iter().filter(|p| !p.is_hand()) {
+            for joint in model.layout(*part).measured_joints() {
+                let axis = glam::Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+                .normalize_or(glam::Vec3::X);
+                let angle = rng.random_range(-5f32..5.0).to_radians();
+                mounts[joint.index()] = Quat::from_axis_angle(axis, angle);
+            }
+        }
         SimPerformer {
             model,
             mounts,
@@ -89,6 +100,12 @@ impl SimPerformer {
 
     pub fn subject(&self) -> &Subject {
         self.model.subject()
+    }
+
+    /// The body model fitted to this performer's tapes (not homed): what a studio makes
+    /// of the suit's files.
+    pub fn model(&self) -> &BodyModel {
+        &self.model
     }
 
     /// The true calibration of a tape (what its factory files hold), read as the live
@@ -129,23 +146,38 @@ impl SimPerformer {
     /// The bend and twist every region of a tape reads in this pose.
     pub fn region_angles(&self, part: BodyPart, motion: Motion, t: f32) -> Vec<RegionAngles> {
         match motion {
-            Motion::Flat => vec![RegionAngles::default(); REGIONS_PER_TAPE],
+            Motion::Flat => self.straight(part),
             _ => self.region_angles_in(part, &self.truth(motion, t)),
         }
     }
 
+    /// Every region of a tape straight.
+    fn straight(&self, part: BodyPart) -> Vec<RegionAngles> {
+        vec![RegionAngles::default(); self.model.layout(part).regions()]
+    }
+
     /// The bend and twist every region of a tape reads in a true pose.
     fn region_angles_in(&self, part: BodyPart, truth: &BodyPose) -> Vec<RegionAngles> {
-        let mut angles = vec![RegionAngles::default(); REGIONS_PER_TAPE];
-        let rotation = |j: Joint| truth.rotations[j.index()].as_dquat();
-        for chain in &self.model.layout(part).chains {
+        let layout = self.model.layout(part);
+        let n = layout.interval as usize;
+        let bend_only = self.tape(part).maths().kind() != TapeKind::Paired;
+        let mut angles = self.straight(part);
+        let rotation = |j: crate::skeleton::Joint| truth.rotations[j.index()].as_dquat();
+        for chain in &layout.chains {
             let mut frame = rotation(chain.parent) * chain.base_rotation.as_dquat();
-            let mut r = chain.first_region;
+            let mut from = chain.start;
             for segment in &chain.segments {
-                let next = rotation(segment.joint) * self.mounts[segment.joint.index()].as_dquat();
+                // the whole regions of the segment (the designs have no others)
+                let regions = from.div_ceil(n)..segment.end / n;
+                from = segment.end;
+                let Some(joint) = segment.joint else {
+                    continue; // straight: the frame goes on unturned
+                };
+                let next = rotation(joint) * self.mounts[joint.index()].as_dquat();
                 let relative = DMat3::from_quat((frame.inverse() * next).normalize());
-                segment_angles(&relative, &mut angles[r..r + segment.regions]);
-                r += segment.regions;
+                if !regions.is_empty() {
+                    segment_angles(&relative, layout.interval, bend_only, &mut angles[regions]);
+                }
                 frame = next;
             }
         }
@@ -156,7 +188,7 @@ impl SimPerformer {
     /// worked out once for all of them.
     pub fn all_region_angles(&self, motion: Motion, t: f32) -> Vec<Vec<RegionAngles>> {
         if motion == Motion::Flat {
-            return vec![vec![RegionAngles::default(); REGIONS_PER_TAPE]; BodyPart::ALL.len()];
+            return BodyPart::ALL.iter().map(|p| self.straight(*p)).collect();
         }
         let truth = self.truth(motion, t);
         BodyPart::ALL
@@ -165,9 +197,10 @@ impl SimPerformer {
             .collect()
     }
 
-    /// A body model of this performer, homed on the exact angles of the homing pose.
-    pub fn homed_model(&self, interval: u32) -> BodyModel {
-        let mut model = BodyModel::new(self.subject().clone(), interval);
+    /// A body model of this performer, fitted to its tapes' files and homed on the
+    /// exact angles of the homing pose.
+    pub fn homed_model(&self) -> BodyModel {
+        let mut model = self.model.clone();
         let homing = self.all_region_angles(Motion::Homing, 0.0);
         model.capture_homing(&std::array::from_fn(|i| Some(&homing[i][..])));
         model
@@ -190,84 +223,17 @@ impl SimPerformer {
     }
 }
 
-/// Fills a segment's regions so that they make `relative` exactly.
-fn segment_angles(relative: &DMat3, regions: &mut [RegionAngles]) {
-    let k = regions.len();
-    if k < 3 {
-        // a hinge: pure bend (glove segments)
-        let bend = relative.x_axis.y.atan2(relative.x_axis.x);
-        regions[0] = RegionAngles {
-            bend: bend as f32,
-            twist: 0.0,
-        };
-        return;
-    }
-    let (alpha, beta, gamma) = twist_bend_twist(relative);
-    regions[0] = RegionAngles {
-        bend: 0.0,
-        twist: alpha as f32,
-    };
-    for region in &mut regions[1..k - 1] {
-        *region = RegionAngles {
-            bend: (beta / (k - 2) as f64) as f32,
-            twist: 0.0,
-        };
-    }
-    regions[k - 1] = RegionAngles {
-        bend: 0.0,
-        twist: gamma as f32,
-    };
-}
-
-/// `R = Rx(α) · Rz(β) · Rx(γ)`, choosing of the two solutions the one that twists less.
-pub fn twist_bend_twist(r: &DMat3) -> (f64, f64, f64) {
-    let x = r.x_axis; // R · e_x = (cos β, cos α sin β, sin α sin β)
-    let sin_beta = x.y.hypot(x.z);
-    let beta = sin_beta.atan2(x.x);
-    let alpha = if sin_beta > 1e-9 { x.z.atan2(x.y) } else { 0.0 };
-    let residual = DMat3::from_rotation_z(-beta) * DMat3::from_rotation_x(-alpha) * *r;
-    let gamma = residual.y_axis.z.atan2(residual.y_axis.y);
-    let wrap = |a: f64| (a + PI).rem_euclid(2.0 * PI) - PI;
-    let other = (wrap(alpha + PI), -beta, wrap(gamma + PI));
-    if other.0.abs() + other.2.abs() < alpha.abs() + gamma.abs() {
-        other
-    } else {
-        (alpha, beta, gamma)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::body::TapeAngles;
-    use glam::DQuat;
-
-    #[test]
-    fn twist_bend_twist_recomposes() {
-        let mut rng = rand::rngs::SmallRng::seed_from_u64(3);
-        for _ in 0..1000 {
-            let q = DQuat::from_euler(
-                glam::EulerRot::XYZ,
-                rng.random_range(-PI..PI),
-                rng.random_range(-PI..PI),
-                rng.random_range(-PI..PI),
-            );
-            let r = DMat3::from_quat(q);
-            let (a, b, g) = twist_bend_twist(&r);
-            let back =
-                DMat3::from_rotation_x(a) * DMat3::from_rotation_z(b) * DMat3::from_rotation_x(g);
-            assert!(back.abs_diff_eq(r, 1e-9));
-        }
-        // near the identity there is nothing to twist
-        let (a, b, g) = twist_bend_twist(&DMat3::from_rotation_z(-0.3));
-        assert!(a.abs() < 1e-9 && (b + 0.3).abs() < 1e-9 && g.abs() < 1e-9);
-    }
+    use crate::body::{angle_between, TapeAngles};
+    use crate::skeleton::Joint;
 
     /// Exact angles (no counts) give back the true pose to float precision.
     #[test]
     fn exact_angles_solve_to_the_truth() {
         let performer = SimPerformer::new(Subject::default(), 1);
-        let mut model = performer.homed_model(5);
+        let mut model = performer.homed_model();
         for (j, (found, truth)) in model.mounts().iter().zip(performer.mounts()).enumerate() {
             assert!(found.angle_between(*truth) < 1e-4, "{}", Joint::ALL[j]);
         }
@@ -282,8 +248,9 @@ mod tests {
                 for joint in Joint::ALL {
                     let d = (pose.position(*joint) - truth.position(*joint)).length();
                     assert!(d < 0.05, "{motion} t={t} {joint}: {d} mm");
-                    let a = pose.rotation(*joint).angle_between(truth.rotation(*joint));
-                    assert!(a < 1e-3, "{motion} t={t} {joint}: {a} rad");
+                    // precise near zero, where `Quat::angle_between`'s acos reads 1e-3
+                    let a = angle_between(pose.rotation(*joint), truth.rotation(*joint));
+                    assert!(a < 1e-4, "{motion} t={t} {joint}: {a} rad");
                 }
             }
         }
@@ -294,7 +261,7 @@ mod tests {
     #[test]
     fn quantised_counts_stay_within_a_millimetre() {
         let performer = SimPerformer::new(Subject::default(), 2);
-        let mut model = BodyModel::new(Subject::default(), 5);
+        let mut model = performer.model().clone();
         let decode = |motion, t| -> Vec<Vec<RegionAngles>> {
             BodyPart::ALL
                 .iter()

@@ -4,7 +4,7 @@
 
 use shapewrap::protocol::TapeFrame;
 use shapewrap::sim::{Motion, SimPerformer};
-use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, Subject};
+use shapewrap::{BodyPart, BodyPose, Joint, Subject};
 use std::path::{Path, PathBuf};
 use takes::take::{create_take, rsd_path, HomingCounts, TakeMeta};
 use takes::{RsdHeader, RsdWriter};
@@ -25,7 +25,7 @@ pub fn walk_meta(performer: &SimPerformer) -> TakeMeta {
         name: "walk".into(),
         started_unix_ns: 1_765_000_000_000_000_000,
         rate_hz: 100.0,
-        interval: 5,
+        interval: None,
         subject: Subject::default(),
         homing: BodyPart::ALL
             .iter()
@@ -97,7 +97,7 @@ pub fn expected_pose(performer: &SimPerformer, k: usize) -> BodyPose {
             })
             .collect()
     };
-    let mut model = BodyModel::new(Subject::default(), 5);
+    let mut model = performer.model().clone();
     let homing = angles(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| Some(homing[i].as_slice())));
     let sample = angles(Motion::Walk, k as f32 / 100.0);
