@@ -617,3 +617,47 @@ fn time_stamps_keep_the_gaps_of_the_data_clock() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `--subject` takes a ShapeRecorder subject file as the vendor's software leaves it
+/// (CRLF, `[linklengths]`): the skeleton has its lengths (its shoulders 380 mm apart,
+/// the default's 400).
+#[test]
+fn a_shaperecorder_subject_file_gives_the_skeleton_its_lengths() {
+    let subject = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/plugins/shapewrap/tests/data/vendor/link/ana.sub"
+    );
+    let path = temp("ana.gpo.txt");
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "homing",
+        "--seconds",
+        "0.1",
+        "--subject",
+        subject,
+        "--gpo",
+        path.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line: Vec<f32> = text
+        .lines()
+        .next()
+        .unwrap()
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let at = |joint: shapewrap::Joint| {
+        let i = GpoLayout::full_suit()
+            .items()
+            .iter()
+            .position(|item| *item == GpoItem::Position(joint))
+            .unwrap();
+        glam::Vec3::new(line[3 * i], line[3 * i + 1], line[3 * i + 2])
+    };
+    use shapewrap::Joint::{LeftShoulder, RightShoulder};
+    let apart = (at(LeftShoulder) - at(RightShoulder)).length();
+    assert!((apart - 380.0).abs() < 1.0, "{apart} mm");
+    let _ = std::fs::remove_file(path);
+}

@@ -36,7 +36,7 @@ pub fn tape_lines(pose: &BodyPose, mirror: bool) -> Vec<(BodyPart, Vec<Vec3>)> {
             continue;
         }
         for chain in pose.tapes[part.index()].world_chains() {
-            let points = chain.map(|p| {
+            let points = chain.into_iter().map(|p| {
                 let p = if mirror { mirror_point(p) } else { p };
                 gltf_point(p)
             });

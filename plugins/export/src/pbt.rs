@@ -83,9 +83,10 @@ impl<W: Write> PbtWriter<W> {
         let line = self.file.line();
         for (part, chains) in &self.layout.tapes {
             let shape = &pose.tapes[part.index()];
+            let points = shape.chains();
             for (c, regions) in chains.iter().enumerate() {
                 for at in regions {
-                    let end = shape.chains.get(c).and_then(|points| points.get(at.point));
+                    let end = points.get(c).and_then(|points| points.get(at.point));
                     let angles = shape.angles.get(at.region);
                     match (end, angles) {
                         (Some(end), Some(a)) => {
@@ -144,7 +145,7 @@ mod tests {
         // the left leg's fifth region on its chain (region 5, after the lead) ends where the
         // solved tape says, bending as read
         let leg = &pose.tapes[BodyPart::LeftLeg.index()];
-        let end = leg.chains[0][5] + leg.origin;
+        let end = leg.chains()[0][5] + leg.origin;
         assert!((Vec3::from_slice(&v[20..23]) - end).length() < 1e-3);
         assert!((v[23] - sample[BodyPart::LeftLeg.index()][5].bend.to_degrees()).abs() < 1e-4);
         assert_eq!(*v.last().unwrap(), 300.0);

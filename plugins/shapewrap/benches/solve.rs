@@ -1,7 +1,8 @@
-//! The full-suit solve: six 16-region tapes at interval 5 and two ShapeHand gloves,
-//! from angles to a BodyPose, and from raw counts (calibration included); and the same
-//! solve in its AVX2 build against its portable one, the pair that justifies the AVX2
-//! build (`shapewrap::body::model`'s doc quotes it).
+//! The full-suit solve on the simulated suit's tapes as fitted from their files (arms,
+//! legs, back, head and two ShapeHand gloves of 8 to 48 sensors, uneven regions, several
+//! intervals), from angles to a BodyPose, and from raw counts (calibration included);
+//! and the same solve in its AVX2 build against its portable one, the pair that
+//! justifies the AVX2 build (`shapewrap::body::model`'s doc quotes it).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use shapewrap::body::TapeAngles;

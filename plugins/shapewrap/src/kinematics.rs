@@ -14,7 +14,7 @@ use crate::calibration::RegionAngles;
 use glam::{Quat, Vec3, Vec3A};
 
 /// Where a chain starts: its base frame and position in the body's frame (mm).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChainBase {
     /// The tape frame at the base (columns U, N, B).
     pub rotation: Quat,
@@ -31,14 +31,12 @@ pub struct Piece {
     pub steps: u16,
 }
 
-/// The solved shape of one chain of pieces.
+/// The solved frames of one chain of pieces; where the tape runs is worked out on
+/// demand ([`piece_end_points`], [`sub_step_points`]), by those who draw or write it.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChainShape {
     /// The tape frame at the end of each piece (columns U, N, B).
     pub piece_ends: Vec<Quat>,
-    /// The base position and the position at the end of every piece (mm); see
-    /// [`sub_step_points`] for every interpolation point.
-    pub points: Vec<Vec3>,
 }
 
 /// One chain to solve: where it starts, the tape's region angles and lengths (mm), the
@@ -86,19 +84,19 @@ pub fn solve_chain(
     );
 }
 
-/// Solves several independent chains, one shape each. `scratch` keeps its buffers
-/// between calls so that a live solve allocates nothing.
+/// Solves several independent chains' frames, one shape each. `scratch` keeps its
+/// buffers between calls so that a live solve allocates nothing.
 ///
 /// Within a piece every sub-step turns the frame by the same `S = Rx(t/n) · Rz(b/n)`,
 /// so the frame after `k` sub-steps is `M₀ · Sᵏ`. As a quaternion `S = (c, v)`, and since
 /// every power of it turns about the same axis, `Sᵏ = (Cₖ, Wₖ · v)` with
-/// `Cₖ₊₁ = Cₖ·c − Wₖ·|v|²` and `Wₖ₊₁ = Cₖ + Wₖ·c`. The tangent after sub-step `k` is
-/// `M₀ · (X + Wₖ² · a + CₖWₖ · b)` for two vectors `a`, `b` fixed per piece, so a
-/// piece's advance needs only the sums of `Wₖ²` and `CₖWₖ`, and its end frame is one
+/// `Cₖ₊₁ = Cₖ·c − Wₖ·|v|²` and `Wₖ₊₁ = Cₖ + Wₖ·c`, so a piece's end frame is one
 /// quaternion product: the SDK's iteration, exactly, without its chain of matrix
 /// products. That per-piece work does not depend on the frame, so it runs first for
 /// every piece of every chain at once (a loop the compiler turns into SIMD); only the
-/// products along each chain are left in order.
+/// products along each chain are left in order. Where the tape runs is left to
+/// [`piece_end_points`]: the bones need only the frames, and working the positions out
+/// here too cost a sixth of a full suit's solve.
 #[inline(always)]
 pub fn solve_chains(inputs: &[ChainInput], shapes: &mut [ChainShape], scratch: &mut RegionScratch) {
     assert_eq!(inputs.len(), shapes.len());
@@ -117,16 +115,16 @@ pub fn solve_chains(inputs: &[ChainInput], shapes: &mut [ChainShape], scratch: &
                 a.outputs(&mut left[0], count),
                 b.outputs(&mut right[0], count),
             );
-            for ((a_end, a_point), (b_end, b_point)) in a_out.zip(b_out) {
-                (*a_end, *a_point) = a.step(scratch);
-                (*b_end, *b_point) = b.step(scratch);
+            for (a_end, b_end) in a_out.zip(b_out) {
+                *a_end = a.step(scratch);
+                *b_end = b.step(scratch);
             }
             piece += 2 * count;
             k += 2;
         } else {
             let mut a = ChainWalk::start(&inputs[k].base, piece);
-            for (end, point) in a.outputs(&mut shapes[k], count) {
-                (*end, *point) = a.step(scratch);
+            for end in a.outputs(&mut shapes[k], count) {
+                *end = a.step(scratch);
             }
             piece += count;
             k += 1;
@@ -134,10 +132,9 @@ pub fn solve_chains(inputs: &[ChainInput], shapes: &mut [ChainShape], scratch: &
     }
 }
 
-/// Walks one chain piece by piece with the first pass's turns and advances.
+/// Walks one chain piece by piece with the first pass's turns.
 struct ChainWalk {
     q: Quat,
-    p: Vec3A,
     piece: usize,
 }
 
@@ -146,34 +143,30 @@ impl ChainWalk {
     fn start(base: &ChainBase, first_piece: usize) -> Self {
         ChainWalk {
             q: base.rotation,
-            p: base.position,
             piece: first_piece,
         }
     }
 
-    /// Sizes the shape for `pieces` and hands out its slots, one pair per piece.
+    /// Sizes the shape for `pieces` and hands out its slots, one per piece.
     #[inline(always)]
     fn outputs<'s>(
         &self,
         shape: &'s mut ChainShape,
         pieces: usize,
-    ) -> impl Iterator<Item = (&'s mut Quat, &'s mut Vec3)> {
+    ) -> impl Iterator<Item = &'s mut Quat> {
         shape.piece_ends.resize(pieces, Quat::IDENTITY);
-        shape.points.resize(pieces + 1, Vec3::ZERO);
-        shape.points[0] = self.p.into();
-        shape.piece_ends.iter_mut().zip(&mut shape.points[1..])
+        shape.piece_ends.iter_mut()
     }
 
-    /// The frame at the end of the next piece, and where it ends.
+    /// The frame at the end of the next piece.
     #[inline(always)]
-    fn step(&mut self, scratch: &RegionScratch) -> (Quat, Vec3) {
+    fn step(&mut self, scratch: &RegionScratch) -> Quat {
         let (batch, lane) = (&scratch.batches[self.piece / BATCH], self.piece % BATCH);
-        self.p += rotate(self.q, batch.tangent(lane));
         // a product of unit quaternions stays unit to within a few f32 steps over a
         // tape's length: renormalising here would only lengthen the chain of work
         self.q *= batch.turn(lane);
         self.piece += 1;
-        (self.q, self.p.into())
+        self.q
     }
 }
 
@@ -190,38 +183,34 @@ pub fn rotate(q: Quat, v: Vec3A) -> Vec3A {
 /// in batches of [`BATCH`], kept between calls so that a live solve allocates nothing.
 #[derive(Clone, Debug, Default)]
 pub struct RegionScratch {
-    /// Every piece's half sub-step twist and bend, sub-step length and sub-steps,
-    /// padded to whole batches.
-    half_twist: Vec<f32>,
-    half_bend: Vec<f32>,
-    advance: Vec<f32>,
-    steps: Vec<u32>,
+    /// Every piece's half sub-step twist and bend and its sub-steps, in batches, the
+    /// last padded with pieces that turn nothing.
+    pieces: Vec<PieceBatch>,
     batches: Vec<TurnBatch>,
 }
 
-/// A batch of pieces' turns `Sᵏ` (a quaternion) and advances (the sum of the sub-step
-/// tangents times the sub-step length, in each piece's starting frame), one lane per
-/// piece: kept lane by lane, as the SIMD loops make them.
+/// What [`turn_batch`] takes for a batch of pieces, lane by lane.
+#[derive(Clone, Copy, Debug, Default)]
+struct PieceBatch {
+    half_twist: [f32; BATCH],
+    half_bend: [f32; BATCH],
+    steps: [u32; BATCH],
+}
+
+/// A batch of pieces' turns `Sᵏ` (a quaternion), one lane per piece: kept lane by
+/// lane, as the SIMD loops make them.
 #[derive(Clone, Copy, Debug, Default)]
 struct TurnBatch {
     tx: [f32; BATCH],
     ty: [f32; BATCH],
     tz: [f32; BATCH],
     tw: [f32; BATCH],
-    lx: [f32; BATCH],
-    ly: [f32; BATCH],
-    lz: [f32; BATCH],
 }
 
 impl TurnBatch {
     #[inline(always)]
     fn turn(&self, lane: usize) -> Quat {
         Quat::from_xyzw(self.tx[lane], self.ty[lane], self.tz[lane], self.tw[lane])
-    }
-
-    #[inline(always)]
-    fn tangent(&self, lane: usize) -> Vec3A {
-        Vec3A::new(self.lx[lane], self.ly[lane], self.lz[lane])
     }
 }
 
@@ -231,49 +220,38 @@ const BATCH: usize = 8;
 impl RegionScratch {
     #[inline(always)]
     fn prepare(&mut self, inputs: &[ChainInput]) {
-        self.half_twist.clear();
-        self.half_bend.clear();
-        self.advance.clear();
-        self.steps.clear();
+        let total: usize = inputs.iter().map(|i| i.pieces.len()).sum();
+        let batches = total.div_ceil(BATCH);
+        // written lane by lane below: only the last batch's padding needs clearing
+        self.pieces.resize(batches, PieceBatch::default());
+        if let Some(last) = self.pieces.last_mut() {
+            *last = PieceBatch::default();
+        }
+        let mut at = 0;
         for input in inputs {
-            let n = input.interval.max(1) as f32;
-            let (half_step, inv_n) = (0.5 / n, 1.0 / n);
+            let half_step = 0.5 / input.interval.max(1) as f32;
             for piece in input.pieces {
-                let r = usize::from(piece.region);
-                let a = input.angles[r];
-                self.half_twist.push(a.twist * half_step);
-                self.half_bend.push(a.bend * half_step);
-                self.advance.push(input.lengths[r] * inv_n);
-                self.steps.push(u32::from(piece.steps));
+                let a = input.angles[usize::from(piece.region)];
+                let (batch, l) = (&mut self.pieces[at / BATCH], at % BATCH);
+                batch.half_twist[l] = a.twist * half_step;
+                batch.half_bend[l] = a.bend * half_step;
+                batch.steps[l] = u32::from(piece.steps);
+                at += 1;
             }
         }
-        let batches = self.half_twist.len().div_ceil(BATCH);
-        for column in [&mut self.half_twist, &mut self.half_bend, &mut self.advance] {
-            column.resize(batches * BATCH, 0.0);
-        }
-        self.steps.resize(batches * BATCH, 0);
         self.batches.resize(batches, TurnBatch::default());
-        let columns = self
-            .half_twist
-            .chunks_exact(BATCH)
-            .zip(self.half_bend.chunks_exact(BATCH))
-            .zip(self.advance.chunks_exact(BATCH))
-            .zip(self.steps.chunks_exact(BATCH));
-        for (out, (((twist, bend), advance), steps)) in self.batches.iter_mut().zip(columns) {
-            let batch = |c: &[f32]| -> [f32; BATCH] { c.try_into().expect("a whole batch") };
-            let steps: &[u32; BATCH] = steps.try_into().expect("a whole batch");
-            turn_batch(&batch(twist), &batch(bend), &batch(advance), steps, out);
+        for (out, p) in self.batches.iter_mut().zip(&self.pieces) {
+            turn_batch(&p.half_twist, &p.half_bend, &p.steps, out);
         }
     }
 }
 
 /// `S = qx(t/2n) · qz(b/2n)` for a batch of pieces, each raised to its own number of
-/// sub-steps, and the sums of their tangents.
+/// sub-steps.
 #[inline(always)]
 fn turn_batch(
     half_twist: &[f32; BATCH],
     half_bend: &[f32; BATCH],
-    advance: &[f32; BATCH],
     steps: &[u32; BATCH],
     out: &mut TurnBatch,
 ) {
@@ -312,19 +290,15 @@ fn turn_batch(
     }
     let mut ck = [1.0f32; BATCH];
     let mut wk = [0.0f32; BATCH];
-    let mut sum_w2 = [0.0f32; BATCH];
-    let mut sum_cw = [0.0f32; BATCH];
     let most = steps.iter().copied().max().unwrap_or(0);
     if steps.iter().all(|s| *s == most || *s == 0) {
         // whole regions of one interval (a padded lane's angles are 0, so its extra
-        // sub-steps turn nothing and its advance is 0): no lane to hold back
+        // sub-steps turn nothing): no lane to hold back
         for _ in 0..most {
             for l in 0..BATCH {
                 let (c0, w0) = (ck[l], wk[l]);
                 ck[l] = c0 * c[l] - w0 * v2[l];
                 wk[l] = c0 + w0 * c[l];
-                sum_w2[l] += wk[l] * wk[l];
-                sum_cw[l] += ck[l] * wk[l];
             }
         }
     } else {
@@ -335,8 +309,6 @@ fn turn_batch(
                 let (c1, w1) = (c0 * c[l] - w0 * v2[l], c0 + w0 * c[l]);
                 ck[l] = if on { c1 } else { c0 };
                 wk[l] = if on { w1 } else { w0 };
-                sum_w2[l] += if on { w1 * w1 } else { 0.0 };
-                sum_cw[l] += if on { c1 * w1 } else { 0.0 };
             }
         }
     }
@@ -345,23 +317,39 @@ fn turn_batch(
         out.ty[l] = wk[l] * vy[l];
         out.tz[l] = wk[l] * vz[l];
         out.tw[l] = ck[l];
-        let (y, z) = (vy[l], vz[l]);
-        out.lx[l] = (steps[l] as f32 - 2.0 * (y * y + z * z) * sum_w2[l]) * advance[l];
-        out.ly[l] = 2.0 * (vx[l] * y * sum_w2[l] + z * sum_cw[l]) * advance[l];
-        out.lz[l] = 2.0 * (vx[l] * z * sum_w2[l] - y * sum_cw[l]) * advance[l];
     }
+}
+
+/// Where a chain runs: the base, then the end of every piece (mm), stepping every
+/// sub-step as the SDK does. Worked out on demand (drawing the tape, writing Position /
+/// Bend / Twist), not by the solve, which needs only the frames.
+pub fn piece_end_points(input: &ChainInput) -> Vec<Vec3> {
+    let mut points = Vec::with_capacity(1 + input.pieces.len());
+    walk_sub_steps(input, |end, p| {
+        if end {
+            points.push(p)
+        }
+    });
+    points
 }
 
 /// Every sub-step's position along a chain (the SDK's interpolation points), for drawing
 /// the tape: the base, then one point per sub-step of every piece.
 pub fn sub_step_points(input: &ChainInput) -> Vec<Vec3> {
+    let steps: usize = input.pieces.iter().map(|p| usize::from(p.steps)).sum();
+    let mut points = Vec::with_capacity(1 + steps);
+    walk_sub_steps(input, |_, p| points.push(p));
+    points
+}
+
+/// The SDK's iteration along a chain, each point handed to `point` (the base first),
+/// with whether it ends a piece (the base counts as one).
+fn walk_sub_steps(input: &ChainInput, mut point: impl FnMut(bool, Vec3)) {
     let n = input.interval.max(1);
     let half_step = 0.5 / n as f32;
     let mut q = input.base.rotation;
     let mut p = input.base.position;
-    let steps: usize = input.pieces.iter().map(|p| usize::from(p.steps)).sum();
-    let mut points = Vec::with_capacity(1 + steps);
-    points.push(p.into());
+    point(true, p.into());
     for piece in input.pieces {
         let r = usize::from(piece.region);
         let (a, length) = (input.angles[r], input.lengths[r]);
@@ -369,13 +357,12 @@ pub fn sub_step_points(input: &ChainInput) -> Vec<Vec3> {
         let (sb, cb) = sin_cos(a.bend * half_step);
         // qx(t/2n) · qz(b/2n)
         let step = Quat::from_xyzw(st * cb, -st * sb, ct * sb, ct * cb);
-        for _ in 0..piece.steps {
+        for k in 0..piece.steps {
             q *= step;
             p += q * Vec3A::X * (length / n as f32);
-            points.push(p.into());
+            point(k + 1 == piece.steps, p.into());
         }
     }
-    points
 }
 
 /// Where [`sin_cos_series`] is exact to f32 precision. Sub-step half angles are far
@@ -419,10 +406,28 @@ mod tests {
         }
     }
 
-    fn solve(angles: &[RegionAngles], lengths: &[f32], interval: u32) -> ChainShape {
+    /// A chain's frames, as the solve makes them, and its points, as the shapes are
+    /// drawn.
+    struct Solved {
+        piece_ends: Vec<Quat>,
+        points: Vec<Vec3>,
+    }
+
+    fn solve(angles: &[RegionAngles], lengths: &[f32], interval: u32) -> Solved {
         let mut shape = ChainShape::default();
         solve_chain(base(), angles, lengths, interval, &mut shape);
-        shape
+        let pieces = whole_regions(angles.len(), interval);
+        let points = piece_end_points(&ChainInput {
+            base: base(),
+            angles,
+            lengths,
+            pieces: &pieces,
+            interval,
+        });
+        Solved {
+            piece_ends: shape.piece_ends,
+            points,
+        }
     }
 
     #[test]
@@ -568,12 +573,13 @@ mod tests {
         );
         assert!(shape.piece_ends[1].abs_diff_eq(whole.piece_ends[0], 1e-6));
         assert!(shape.piece_ends[3].abs_diff_eq(whole.piece_ends[1], 1e-6));
-        assert!((shape.points[4] - whole.points[2]).length() < 1e-4);
+        let points = piece_end_points(&input);
+        assert!((points[4] - whole.points[2]).length() < 1e-4);
         // the cut's own vertex is the dense iteration's
         let dense = sub_step_points(&input);
         assert_eq!(dense.len(), 1 + 10);
-        assert!((shape.points[1] - dense[2]).length() < 1e-4);
-        assert!((shape.points[3] - dense[9]).length() < 1e-4);
+        assert!((points[1] - dense[2]).length() < 1e-4);
+        assert!((points[3] - dense[9]).length() < 1e-4);
     }
 
     /// The SDK's iteration, written out literally: rotate B about U by the twist step,

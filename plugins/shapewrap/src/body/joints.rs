@@ -4,7 +4,7 @@
 use crate::kinematics::rotate;
 use crate::skeleton::{Digit, Joint, Side, JOINT_COUNT};
 use crate::subject::Subject;
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec3A};
 
 /// Every joint's offset in its parent bone's frame (mm).
 pub fn joint_offsets(subject: &Subject) -> [Vec3; JOINT_COUNT] {
@@ -90,24 +90,27 @@ const FOOT_JOINTS: [Joint; 6] = [
 /// Joint positions from bone orientations: hips first, each joint at its offset in its
 /// parent's bone frame; then the whole body is raised or lowered so that its lowest foot
 /// joint is `ankle_height` above the floor (y = 0).
-#[inline]
+///
+/// Inlined into the solve (and so built for AVX2 with it), and worked in `Vec3A`, whose
+/// adds need no shuffling, before the positions are written out once.
+#[inline(always)]
 pub fn forward_kinematics(
     subject: &Subject,
     offsets: &[Vec3; JOINT_COUNT],
     rotations: &[Quat; JOINT_COUNT],
     positions: &mut [Vec3; JOINT_COUNT],
 ) {
-    positions[Joint::Hips.index()] = Vec3::new(0.0, subject.standing_hip_height(), 0.0);
+    let mut world = [Vec3A::ZERO; JOINT_COUNT];
+    world[Joint::Hips.index()] = Vec3A::new(0.0, subject.standing_hip_height(), 0.0);
     for (j, parent) in PARENTS.iter().enumerate().skip(1) {
-        let step = rotate(rotations[*parent], offsets[j].into());
-        positions[j] = positions[*parent] + Vec3::from(step);
+        world[j] = world[*parent] + rotate(rotations[*parent], offsets[j].into());
     }
     let lowest = FOOT_JOINTS
         .iter()
-        .map(|j| positions[j.index()].y)
+        .map(|j| world[j.index()].y)
         .fold(f32::INFINITY, f32::min);
-    let lift = subject.ankle_height - lowest;
-    for p in positions.iter_mut() {
-        p.y += lift;
+    let lift = Vec3A::new(0.0, subject.ankle_height - lowest, 0.0);
+    for (p, w) in positions.iter_mut().zip(&world) {
+        *p = Vec3::from(*w + lift);
     }
 }

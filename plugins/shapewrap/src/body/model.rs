@@ -9,12 +9,13 @@
 
 use super::joints::{forward_kinematics, joint_offsets};
 use super::layout::{ChainPieces, TapeLayout};
-use super::pose::{BodyPose, TapeAngles};
+use super::pose::{BodyPose, TapeAngles, TapeRuns};
 use crate::kinematics::{solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch};
 use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use crate::subject::Subject;
 use bevy_ecs::resource::Resource;
 use glam::{Quat, Vec3, Vec3A};
+use std::sync::Arc;
 
 /// The order tapes are solved in: a chain's parent bone is solved before it.
 const SOLVE_ORDER: [BodyPart; 8] = [
@@ -39,6 +40,8 @@ pub struct BodyModel {
     layouts: Vec<TapeLayout>,
     /// Each tape's chains cut into pieces, by [`BodyPart::index`].
     cuts: Vec<Vec<ChainPieces>>,
+    /// The same pieces as the poses' tape shapes take them.
+    runs: Vec<Arc<TapeRuns>>,
     /// The serial of the tape whose files gave each layout; `None`: the standard one.
     fitted: [Option<u16>; BodyPart::ALL.len()],
     /// [`TapeLayout::regions_used`] of each tape.
@@ -108,7 +111,8 @@ impl BodyModel {
         }
         let offsets = joint_offsets(&subject);
         let regions_needed = std::array::from_fn(|i| layouts[i].regions_used());
-        let cuts = layouts.iter().map(cut).collect();
+        let cuts: Vec<Vec<ChainPieces>> = layouts.iter().map(cut).collect();
+        let runs = layouts.iter().zip(&cuts).map(|(l, c)| runs(l, c)).collect();
         BodyModel {
             offsets,
             regions_needed,
@@ -117,6 +121,7 @@ impl BodyModel {
             interval_override: None,
             layouts,
             cuts,
+            runs,
             fitted: [None; BodyPart::ALL.len()],
             homing,
             mounts_inv: [Quat::IDENTITY; JOINT_COUNT],
@@ -176,6 +181,7 @@ impl BodyModel {
         }
         self.regions_needed[i] = layout.regions_used();
         self.cuts[i] = cut(&layout);
+        self.runs[i] = runs(&layout, &self.cuts[i]);
         self.layouts[i] = layout;
         self.fitted[i] = Some(serial);
         self.homing_stale = true;
@@ -229,7 +235,7 @@ impl BodyModel {
         pose.rotations = self.homing;
         pose.present = [false; BodyPart::ALL.len()];
         for shape in &mut pose.tapes {
-            shape.chains.clear();
+            shape.bases.clear();
         }
         forward_kinematics(
             &self.subject,
@@ -315,16 +321,14 @@ impl BodyModel {
         for part in BodyPart::ALL {
             let i = part.index();
             pose.present[i] = angles[i].is_some();
-            let chains = if angles[i].is_some() {
-                self.layouts[i].chains.len()
-            } else {
-                0
-            };
             let shape = &mut pose.tapes[i];
-            shape.chains.resize_with(chains, Vec::new);
+            shape.bases.clear();
             shape.angles.clear();
             if let Some(regions) = angles[i] {
                 shape.angles.extend_from_slice(regions);
+                if !Arc::ptr_eq(&shape.runs, &self.runs[i]) {
+                    shape.runs = self.runs[i].clone();
+                }
             }
         }
         // chains clamped to the hips first, then those clamped to bones they measure
@@ -390,8 +394,7 @@ impl BodyModel {
             if angles[i].is_none() {
                 continue;
             }
-            let chains = self.layouts[i].chains.iter().zip(&self.cuts[i]);
-            for ((chain, cut), points) in chains.zip(&mut pose.tapes[i].chains) {
+            for (chain, cut) in self.layouts[i].chains.iter().zip(&self.cuts[i]) {
                 let (shape, input) = solved.next().expect("one shape per chain");
                 for (segment, &end) in chain.segments.iter().zip(&cut.segment_ends) {
                     let Some(joint) = segment.joint else { continue };
@@ -399,8 +402,7 @@ impl BodyModel {
                     let j = joint.index();
                     pose.rotations[j] = unit(f * self.mounts_inv[j]);
                 }
-                // hand the points over and keep the old buffer for next time
-                std::mem::swap(points, &mut shape.points);
+                pose.tapes[i].bases.push(input.base);
             }
         }
     }
@@ -427,6 +429,15 @@ fn cut(layout: &TapeLayout) -> Vec<ChainPieces> {
         .iter()
         .map(|c| c.pieces(layout.interval))
         .collect()
+}
+
+/// What a tape's shapes are made from.
+fn runs(layout: &TapeLayout, cuts: &[ChainPieces]) -> Arc<TapeRuns> {
+    Arc::new(TapeRuns {
+        interval: layout.interval,
+        region_lengths: layout.region_lengths.clone(),
+        chains: cuts.iter().map(|c| c.pieces.clone()).collect(),
+    })
 }
 
 /// The tape frame at the end of a segment that ends after `pieces` pieces of the chain
@@ -520,7 +531,7 @@ mod tests {
             let d = pose.position(*joint) - reference.position(*joint);
             assert!(d.length() < 1e-2, "{joint}: {d}");
         }
-        assert!(pose.tapes[BodyPart::LeftHand.index()].chains.len() == 5);
+        assert!(pose.tapes[BodyPart::LeftHand.index()].chain_count() == 5);
     }
 
     #[test]

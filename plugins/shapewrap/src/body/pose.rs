@@ -3,26 +3,67 @@
 //! avatar read it.
 
 use crate::calibration::RegionAngles;
+use crate::kinematics::{piece_end_points, ChainBase, ChainInput, Piece};
 use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use bevy_ecs::resource::Resource;
 use glam::{Quat, Vec3};
+use std::sync::Arc;
 
-/// The solved shape of one tape: one polyline per chain, in the body's orientation and
-/// relative to `origin`, the position of the joint the tape is clamped to (mm).
+/// How a tape's chains run over its regions: what its shape is made from, besides the
+/// angles. Shared by the model and every pose it solves.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TapeRuns {
+    pub interval: u32,
+    pub region_lengths: Vec<f32>,
+    /// Each chain's pieces, from its clamp.
+    pub chains: Vec<Vec<Piece>>,
+}
+
+/// One tape as solved: where each chain is clamped, in the body's orientation and
+/// relative to `origin`, the position of the joint the tape is clamped to (mm), and the
+/// angles it read. Its polylines are made from them on demand ([`TapeShape::chains`]):
+/// the bones need only the frames.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TapeShape {
     pub origin: Vec3,
-    pub chains: Vec<Vec<Vec3>>,
+    /// Each chain's clamp frame and position (from `origin`).
+    pub bases: Vec<ChainBase>,
     /// The bend and twist every region of the tape read (spare regions included).
     pub angles: Vec<RegionAngles>,
+    pub runs: Arc<TapeRuns>,
 }
 
 impl TapeShape {
-    /// Every chain's points in the body frame.
-    pub fn world_chains(&self) -> impl Iterator<Item = impl Iterator<Item = Vec3> + '_> + '_ {
-        self.chains
+    /// How many chains were solved (none for a tape not present).
+    pub fn chain_count(&self) -> usize {
+        self.bases.len()
+    }
+
+    /// Every chain's points from `origin`: its clamp, then the end of each piece (every
+    /// region's end, and the ends of bones inside regions).
+    pub fn chains(&self) -> Vec<Vec<Vec3>> {
+        self.bases
             .iter()
-            .map(|chain| chain.iter().map(|p| *p + self.origin))
+            .zip(&self.runs.chains)
+            .map(|(base, pieces)| {
+                piece_end_points(&ChainInput {
+                    base: *base,
+                    angles: &self.angles,
+                    lengths: &self.runs.region_lengths,
+                    pieces,
+                    interval: self.runs.interval,
+                })
+            })
+            .collect()
+    }
+
+    /// Every chain's points in the body frame.
+    pub fn world_chains(&self) -> Vec<Vec<Vec3>> {
+        let mut chains = self.chains();
+        for point in chains.iter_mut().flatten() {
+            *point += self.origin;
+        }
+        chains
     }
 }
 
