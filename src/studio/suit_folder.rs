@@ -92,6 +92,7 @@ pub fn find_suit(dir: &Path, probe: &[PathBuf]) -> Result<SuitFound> {
             tapes,
             problems,
             failed: None,
+            searching: None,
         },
         ports: found.matched.port_configs(),
     })
@@ -106,13 +107,23 @@ const HOME_AFTER: Duration = Duration::from_secs(5);
 /// found, or a capture that does not start on them: the capture keeps (or is given back)
 /// its options, and the view says why.
 pub fn open_suit_folder(capture: &mut Capture, dir: &Path, probe: &[PathBuf]) -> SuitFolderView {
+    restart_on_suit(capture, dir, find_suit(dir, probe))
+}
+
+/// Restarts `capture` on the suit folder `dir`'s tapes as [`find_suit`] found them (see
+/// [`open_suit_folder`]).
+pub fn restart_on_suit(
+    capture: &mut Capture,
+    dir: &Path,
+    found: Result<SuitFound>,
+) -> SuitFolderView {
     let in_use = suit_in_use(capture.options());
     let failed = |view: SuitFolderView, why: String| SuitFolderView {
         in_use: in_use.clone(),
         failed: Some(why),
         ..view
     };
-    let found = match find_suit(dir, probe) {
+    let found = match found {
         Ok(found) => found,
         Err(e) => return failed(SuitFolderView::default(), format!("{e:#}")),
     };
@@ -162,12 +173,21 @@ pub fn suit_in_use(live: &LiveOptions) -> Option<PathBuf> {
 #[derive(Resource, Clone)]
 pub struct RunningCapture(pub Arc<Mutex<Capture>>);
 
-/// The Open suit folder form, what it last found, and an open asked for.
+/// The Open suit folder form, what it last found, an open asked for, and the search of
+/// the ports under way.
 #[derive(Resource, Default)]
 pub struct SuitFolder {
     pub form: SuitFolderForm,
     pub view: SuitFolderView,
     pub asked: Option<SuitFolderAction>,
+    pub pending: Option<PendingOpen>,
+}
+
+/// A suit folder's tapes being looked for on the ports, on a thread of their own:
+/// polling each port takes up to a second, and the window keeps drawing meanwhile.
+pub struct PendingOpen {
+    folder: PathBuf,
+    search: std::thread::JoinHandle<Result<SuitFound>>,
 }
 
 impl SuitFolder {
@@ -188,11 +208,13 @@ impl SuitFolder {
                 ..SuitFolderView::default()
             },
             asked: None,
+            pending: None,
         }
     }
 }
 
-/// Carries out an open asked for in the panel: the capture restarted, and the studio's
+/// Carries out an open asked for in the panel: the ports searched on a thread of their
+/// own, then, once it is done, the capture restarted on what it found and the studio's
 /// link to it replaced in the same step (so that the old capture's end does not close
 /// the window).
 pub fn open_asked_suit_folder(
@@ -201,7 +223,10 @@ pub fn open_asked_suit_folder(
     dialog: Res<Dialog>,
     mut link: ResMut<StudioLink>,
 ) {
-    let Some(SuitFolderAction::Open { folder: dir, probe }) = folder.asked.take() else {
+    if let Some(SuitFolderAction::Open { folder: dir, probe }) = folder.asked.take() {
+        folder.start_search(dir, probe);
+    }
+    let Some((dir, found)) = folder.finished_search() else {
         return;
     };
     let Ok(mut capture) = running.0.lock() else {
@@ -209,6 +234,74 @@ pub fn open_asked_suit_folder(
     };
     // the new capture follows the Output Settings as they are now
     capture.options_mut().outputs = Outputs::FollowSettings(dialog.0.settings.clone());
-    folder.view = open_suit_folder(&mut capture, &dir, &probe);
+    folder.view = restart_on_suit(&mut capture, &dir, found);
     *link = capture.link();
+}
+
+impl SuitFolder {
+    /// Starts looking for the suit folder `dir`'s tapes on the ports (and `probe`) on a
+    /// thread of its own, unless a search is under way; the view says it is searching.
+    pub fn start_search(&mut self, dir: PathBuf, probe: Vec<PathBuf>) {
+        if self.pending.is_some() {
+            return;
+        }
+        let search_dir = dir.clone();
+        let search = std::thread::Builder::new()
+            .name("suit search".into())
+            .spawn(move || find_suit(&search_dir, &probe));
+        match search {
+            Ok(search) => {
+                self.view.searching = Some(dir.clone());
+                self.pending = Some(PendingOpen {
+                    folder: dir,
+                    search,
+                });
+            }
+            Err(e) => self.view.failed = Some(format!("cannot look for the suit's tapes: {e}")),
+        }
+    }
+
+    /// The search's folder and what it found, once it is done (the view no longer
+    /// searching); `None` while it goes on, or with none started.
+    pub fn finished_search(&mut self) -> Option<(PathBuf, Result<SuitFound>)> {
+        if !self.pending.as_ref()?.search.is_finished() {
+            return None;
+        }
+        let PendingOpen { folder, search } = self.pending.take()?;
+        self.view.searching = None;
+        let found = search
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("the search for the suit's tapes failed")));
+        Some((folder, found))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ports_are_searched_on_a_thread_and_one_search_at_a_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut folder = SuitFolder::default();
+        // an empty folder: the search ends with why it found nothing
+        folder.start_search(dir.path().to_path_buf(), Vec::new());
+        assert_eq!(folder.view.searching.as_deref(), Some(dir.path()));
+        folder.start_search(PathBuf::from("/elsewhere"), Vec::new());
+        let started = std::time::Instant::now();
+        let (searched, found) = loop {
+            if let Some(done) = folder.finished_search() {
+                break done;
+            }
+            assert!(
+                started.elapsed() < Duration::from_secs(30),
+                "the search never ended"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        assert_eq!(searched, dir.path(), "the second open waited for the first");
+        assert!(found.is_err());
+        assert_eq!(folder.view.searching, None);
+        assert!(folder.finished_search().is_none());
+    }
 }

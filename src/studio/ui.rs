@@ -193,7 +193,9 @@ pub fn panels(
                     ui.heading("Suit");
                     suit_section(ui, capture, &link, &mut inspector, mirrored);
                     ui.separator();
-                    let SuitFolder { form, view, asked } = &mut *suit_folder;
+                    let SuitFolder {
+                        form, view, asked, ..
+                    } = &mut *suit_folder;
                     if let Some(action) = panels::suit_folder_panel(ui, form, view) {
                         *asked = Some(action);
                     }

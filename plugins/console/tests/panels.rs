@@ -902,9 +902,21 @@ fn a_typed_suit_folder_is_opened_with_the_ports_to_probe_and_what_was_found_show
         }],
         problems: vec!["a problem".into()],
         failed: None,
+        searching: None,
     };
     harness.run();
     harness.get_by_label("suit folder in use: /studio/suit");
     harness.get_by_label("back  /dev/pts/7  tape 1234");
     harness.get_by_label("a problem");
+    // while the ports are searched the panel says so, and another open waits
+    harness.state_mut().view.searching = Some("/studio/other".into());
+    harness.run();
+    harness.get_by_label("looking for the tapes of /studio/other on this machine's ports…");
+    harness.get_by_label("Open").click();
+    harness.run();
+    assert_eq!(
+        harness.state().asked.len(),
+        1,
+        "no second open while searching"
+    );
 }

@@ -12,16 +12,14 @@
 //! ([`former`]).
 
 pub mod former;
+mod take_copy;
 
 use crate::skeleton::BodyPart;
 use crate::vendor::calibration_file::CalibrationFile;
 use crate::vendor::container::{Document, VendorFileError};
 use crate::vendor::link_file::LinkFile;
 use crate::vendor::maths::{CalibrationMismatch, VendorTape};
-use crate::vendor::suit::{
-    calibration_file_name, link_file_name, settings_file_name, Suit, SuitError, SuitTape,
-    CONVERT_COMMAND,
-};
+use crate::vendor::suit::{Suit, SuitError, SuitTape, CONVERT_COMMAND};
 use crate::vendor::tape_settings::SettingsFile;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -336,33 +334,6 @@ impl TapeCalibration {
         debug_assert_eq!(previous.file.path, self.file.path);
         Ok(self.file.path.clone())
     }
-
-    /// Writes its files into `dir` (a take's folder) as `tape-<serial>.mst`,
-    /// `tape-<serial>.cal` and, with a link file, `tape-<serial>.lin`, the `.mst` naming
-    /// them; returns the paths of the first two.
-    pub fn write_into(&self, dir: &Path) -> Result<(PathBuf, PathBuf), CalibrationError> {
-        let settings = dir.join(settings_file_name(self.serial));
-        let calibration = dir.join(calibration_file_name(self.serial));
-        let mut text = naming(
-            self.settings.document.as_bytes(),
-            CALIBRATION_FIELD,
-            &calibration_file_name(self.serial),
-        );
-        let write = |path: &Path, bytes: &[u8]| {
-            crate::durable::replace_file(path, bytes).map_err(|source| VendorFileError::Write {
-                path: path.to_path_buf(),
-                source,
-            })
-        };
-        write(&calibration, self.file.document.as_bytes())?;
-        if let Some(link) = &self.link {
-            let name = link_file_name(self.serial);
-            write(&dir.join(&name), link.document.as_bytes())?;
-            text = naming(&text, LINK_FIELD, &name);
-        }
-        write(&settings, &text)?;
-        Ok((settings, calibration))
-    }
 }
 
 fn check_coefficients(file: &CalibrationFile) -> Result<(), CalibrationError> {
@@ -389,35 +360,6 @@ fn check_coefficients(file: &CalibrationFile) -> Result<(), CalibrationError> {
         }
     }
     Ok(())
-}
-
-const CALIBRATION_FIELD: &[u8] = b"calibration file";
-const LINK_FIELD: &[u8] = b"linfile";
-
-/// A `.mst`'s text with its `field` line (`calibration file`, `linfile`) naming `name`,
-/// every other line and the line endings kept.
-fn naming(settings: &[u8], field: &[u8], name: &str) -> Vec<u8> {
-    let mut out = Vec::with_capacity(settings.len() + name.len());
-    let mut done = false;
-    for line in settings.split_inclusive(|b| *b == b'\n') {
-        if !done && line.starts_with(field) {
-            done = true;
-            out.extend_from_slice(field);
-            out.push(b' ');
-            out.extend_from_slice(name.as_bytes());
-            let ending: &[u8] = if line.ends_with(b"\r\n") {
-                b"\r\n"
-            } else if line.ends_with(b"\n") {
-                b"\n"
-            } else {
-                b""
-            };
-            out.extend_from_slice(ending);
-        } else {
-            out.extend_from_slice(line);
-        }
-    }
-    out
 }
 
 /// Averages frames taken with the tape lying flat and straight into flat offsets, and
@@ -501,6 +443,7 @@ impl FlatCapture {
 
 #[cfg(test)]
 mod tests {
+    use super::take_copy::{naming, CALIBRATION_FIELD};
     use super::*;
     use crate::sim::SimTape;
 

@@ -33,6 +33,8 @@ pub struct SuitFolderView {
     pub problems: Vec<String>,
     /// Why the last open did not restart the capture, if it did not.
     pub failed: Option<String>,
+    /// The folder whose tapes are being looked for on the ports, while they are.
+    pub searching: Option<PathBuf>,
 }
 
 /// What the panel asks for.
@@ -64,8 +66,9 @@ pub fn suit_folder_panel(
         ui.add(egui::TextEdit::singleline(&mut form.also_probe).desired_width(width))
             .labelled_by(label.id);
     });
+    let can_open = !form.folder.trim().is_empty() && view.searching.is_none();
     if ui
-        .add_enabled(!form.folder.trim().is_empty(), egui::Button::new("Open"))
+        .add_enabled(can_open, egui::Button::new("Open"))
         .clicked()
     {
         action = Some(SuitFolderAction::Open {
@@ -81,6 +84,12 @@ pub fn suit_folder_panel(
         Some(folder) => ui.label(format!("suit folder in use: {}", folder.display())),
         None => ui.label("no suit folder in use"),
     };
+    if let Some(folder) = &view.searching {
+        ui.label(format!(
+            "looking for the tapes of {} on this machine's ports…",
+            folder.display()
+        ));
+    }
     for tape in &view.tapes {
         let serial = tape.serial.map_or("–".to_string(), |s| s.to_string());
         ui.label(format!(

@@ -58,7 +58,7 @@ pub(super) fn apply_calibration(
         // once; one whose layout failed stays failed until another is loaded
         if model.fitted(part) != Some(cal.serial) {
             let status = &mut statuses.0[i];
-            if status.problem.is_some() {
+            if matches!(status.problem, Some(TapeProblem::Layout(_))) {
                 readings.angles[i] = None;
                 continue;
             }
