@@ -59,9 +59,15 @@ fn last_status(stdout: &str) -> &str {
 #[test]
 fn live_finds_the_suits_tapes_on_ports_in_any_order_and_captures() {
     let dir = tempfile::tempdir().unwrap();
-    let parts = [BodyPart::LeftArm, BodyPart::Back, BodyPart::Head];
+    let parts = [
+        BodyPart::LeftArm,
+        BodyPart::Back,
+        BodyPart::Head,
+        BodyPart::LeftHand,
+    ];
     let sim = simulate(&parts, &dir.path().join("ports"));
-    // the simulator's own vendor files: a .mst and calibration file a tape
+    // the simulator's own vendor files: a .mst and calibration file a tape (a glove's
+    // part in its `[shapestudio] part` line, the SDK having no tapetype for it)
     let suit = &sim.calibration;
     let mut probe = shuffled(sim.tapes.iter().map(|(_, p)| p.clone()).collect());
     probe.push(sim.silent.clone());
@@ -86,11 +92,11 @@ fn live_finds_the_suits_tapes_on_ports_in_any_order_and_captures() {
     }
     assert!(!stderr.contains("warning"), "{stderr}");
     assert!(
-        stdout.contains("homing captured for left-arm, back, head"),
+        stdout.contains("homing captured for left-arm, back, head, left-hand"),
         "{stdout}"
     );
     let last = last_status(&stdout);
-    assert!(last.contains("tapes 3/3"), "{last}");
+    assert!(last.contains("tapes 4/4"), "{last}");
     let samples = std::fs::read_to_string(&gpo).unwrap().lines().count();
     assert!(samples > 0, "{stdout}");
 }
@@ -189,4 +195,47 @@ fn the_suit_is_the_calibration_folder_and_probe_needs_it() {
         !out.status.success() && stderr.contains("--suit"),
         "{stderr}"
     );
+}
+
+/// A tape whose link file does not give it the vendor's bones is named with what is
+/// wrong, on standard error (the status line only counts problems); the others run.
+#[test]
+fn a_tape_whose_link_file_does_not_fit_is_named_and_the_others_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let parts = [BodyPart::LeftArm, BodyPart::Back];
+    let sim = simulate(&parts, &dir.path().join("ports"));
+    // a copy of the simulator's suit folder, the back's link file without its last bone
+    let suit = dir.path().join("suit");
+    std::fs::create_dir(&suit).unwrap();
+    for entry in std::fs::read_dir(&sim.calibration).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, suit.join(path.file_name().unwrap())).unwrap();
+    }
+    let link = suit.join(format!("tape-{}.lin", serial(BodyPart::Back)));
+    let text_of = std::fs::read_to_string(&link).unwrap();
+    let cut: String = text_of
+        .split_inclusive('\n')
+        .map(|line| {
+            if !line.starts_with("tape_bonelength_mm") {
+                return line.to_owned();
+            }
+            let mut tokens: Vec<&str> = line.split_whitespace().collect();
+            tokens[7] = "0.000000"; // its last bone, the sixth (item 0 is the lead)
+            tokens.join(" ") + "\r\n"
+        })
+        .collect();
+    std::fs::write(&link, cut).unwrap();
+    let probe: Vec<PathBuf> = sim.tapes.iter().map(|(_, p)| p.clone()).collect();
+    let out = live(&suit, &probe, &["--home-after", "1", "--seconds", "3"]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert!(out.status.success(), "{stdout}{stderr}");
+    assert!(
+        stderr.lines().any(|l| l.starts_with("back: ")
+            && l.contains(&link.display().to_string())
+            && l.contains("places 5 bones")),
+        "{stdout}{stderr}"
+    );
+    assert!(stdout.contains("homing captured for left-arm"), "{stdout}");
+    let last = last_status(&stdout);
+    assert!(last.contains("problems 1"), "{last}");
 }

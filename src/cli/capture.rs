@@ -36,7 +36,8 @@ pub struct CaptureArgs {
     /// such as the pseudo-terminals of `shapestudio simulate`.
     #[arg(long = "probe", value_name = "PATH", requires = "suit")]
     pub probe: Vec<PathBuf>,
-    /// The performer's subject file (TOML); default: a 1.75 m adult.
+    /// The performer's subject file: ours (TOML) or ShapeRecorder's; default: a 1.75 m
+    /// adult.
     #[arg(long, value_name = "FILE")]
     pub subject: Option<PathBuf>,
     /// Polls per second per tape.

@@ -47,7 +47,7 @@ pub struct ExportArgs {
     parts: Vec<BodyPart>,
     #[command(flatten)]
     files: FileArgs,
-    /// The performer's subject file (TOML).
+    /// The performer's subject file: ours (TOML) or ShapeRecorder's.
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
     /// Chooses the simulated suit's fit and calibration.

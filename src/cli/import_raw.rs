@@ -52,7 +52,8 @@ pub struct ImportRawArgs {
     /// Polls per second per tape the recording was made at.
     #[arg(long, default_value_t = ReaderConfig::default().poll_hz, value_parser = RATE, allow_negative_numbers = true)]
     rate: f64,
-    /// The performer's subject file (TOML); default: a 1.75 m adult.
+    /// The performer's subject file: ours (TOML) or ShapeRecorder's; default: a 1.75 m
+    /// adult.
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
 }

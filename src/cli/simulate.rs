@@ -42,7 +42,7 @@ pub struct SimulateArgs {
     /// Where to write the simulated tapes' calibration files (default: LINK_DIR/calibration).
     #[arg(long, value_name = "DIR")]
     calibration_dir: Option<PathBuf>,
-    /// The performer's subject file (TOML).
+    /// The performer's subject file: ours (TOML) or ShapeRecorder's.
     #[arg(long, value_name = "FILE")]
     subject: Option<PathBuf>,
     /// Chooses the simulated suit's fit and calibration.

@@ -1,13 +1,14 @@
 //! [`StatusPlugin`]: what a performer or operator reads on the terminal. Every notice
 //! (the suit's, the takes', the output server's, the joint data's and each triggered
-//! take's export) as a line, and a status line a second: tapes, rate, drops, homing,
-//! the output server's and the triggers' counters, a few joints.
+//! take's export) as a line; each tape's problem when it appears or changes, and when
+//! it is gone; and a status line a second: tapes, rate, drops, homing, the output
+//! server's and the triggers' counters, a few joints.
 
 use crate::runner::CapturePriority;
 use crate::triggered_export::{export_closed_takes, TakeExportNotice};
 use bevy::prelude::*;
 use export::{ExportNotice, ExportSystems};
-use shapewrap::{BodyModel, BodyPose, Joint, SuitNotice, TapeStatuses};
+use shapewrap::{BodyModel, BodyPart, BodyPose, Joint, SuitNotice, TapeStatuses};
 use std::time::{Duration, Instant};
 use stream::{OutputServer, OutputStream, ServerCounters, StreamNotice};
 use takes::{RemoteTakes, SerialTrigger, TakeNotice};
@@ -19,7 +20,7 @@ impl Plugin for StatusPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<StatusClock>()
             .add_message::<TakeExportNotice>()
-            .add_systems(Update, (print_notices, print_status))
+            .add_systems(Update, (print_notices, print_tape_problems, print_status))
             // the files' notices come as they are completed, at exit too
             .add_systems(
                 Last,
@@ -77,6 +78,23 @@ fn print_notices(
     }
     for notice in take_notices.read() {
         println!("{notice}");
+    }
+}
+
+/// Each tape's problem (its files, its frames, its port) on standard error as it appears
+/// or changes, and a line when it is gone: the status line only counts them.
+fn print_tape_problems(statuses: Res<TapeStatuses>, mut said: Local<Vec<Option<String>>>) {
+    said.resize(statuses.0.len(), None);
+    for ((part, status), said) in BodyPart::ALL.iter().zip(&statuses.0).zip(said.iter_mut()) {
+        let now = status.problem.as_ref().map(ToString::to_string);
+        if now == *said {
+            continue;
+        }
+        match &now {
+            Some(problem) => eprintln!("{part}: {problem}"),
+            None => println!("{part}: its problem is gone"),
+        }
+        *said = now;
     }
 }
 

@@ -57,9 +57,21 @@ fn full_suit(c: &mut Criterion) {
     });
     builds.finish();
 
-    let mut scratch: Vec<Vec<RegionAngles>> = (0..8).map(|_| Vec::with_capacity(16)).collect();
+    // a second of the walk, frame after frame, so that no branch learns one frame
+    let frames: Vec<Vec<Vec<u16>>> = (0..FRAMES)
+        .map(|k| {
+            BodyPart::ALL
+                .iter()
+                .map(|p| performer.counts(*p, Motion::Walk, k as f32 / 100.0))
+                .collect()
+        })
+        .collect();
+    let mut scratch: Vec<Vec<RegionAngles>> = (0..8).map(|_| Vec::with_capacity(24)).collect();
+    let mut next = 0;
     c.bench_function("full suit solve (counts to BodyPose)", |b| {
         b.iter(|| {
+            next = (next + 1) % FRAMES;
+            let counts = &frames[next];
             for i in 0..8 {
                 calibrations[i]
                     .angles_into(black_box(&counts[i]), &mut scratch[i])
@@ -71,6 +83,9 @@ fn full_suit(c: &mut Criterion) {
         })
     });
 }
+
+/// Frames of the walk the counts bench goes through: one second at 100 Hz.
+const FRAMES: usize = 100;
 
 /// Whether `solve` runs its AVX2 build here (it checks the same way).
 fn has_avx2() -> bool {

@@ -50,7 +50,8 @@ pub enum FitError {
     SubjectRules { part: BodyPart, source: LayoutError },
     #[error(
         "the {part} tape's {placed_by} places {found} bones; the vendor's {part} tape has \
-         {expected} ({names})"
+         {expected} ({names}); a .mst without its linfile line has its bones placed from \
+         the subject's lengths by the vendor's rules"
     )]
     BoneCount {
         part: BodyPart,
@@ -264,5 +265,192 @@ pub fn link_lengths(subject: &Subject) -> LinkLengths {
         thigh_factor: Some(f64::from(subject.thigh_factor.unwrap_or(1.0))),
         foot: mm(subject.foot + subject.toe),
         leg_separation: mm(subject.hip_width),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vendor::container::Document;
+    use crate::vendor::tape_settings::{tapetype_of, SettingsFile};
+    use std::path::Path;
+
+    /// The settings of a `part` tape of `regions` even regions of `region_mm`.
+    fn settings(part: BodyPart, regions: usize, region_mm: f64) -> TapeSettings {
+        let mut text = format!(
+            "[settings]\ncalibration file t.cal\ncom port COM1\nserial number 5001\n\
+             direct read 1\ninterp interval 5\nnum regions {regions}\nbend only 0\n\
+             length (mm) {}\nnumber of sensors {}\nbaud rate 115200\nregion length",
+            regions as f64 * region_mm,
+            2 * regions
+        );
+        for _ in 0..regions {
+            text += &format!(" {region_mm}");
+        }
+        if let Some(tapetype) = tapetype_of(part) {
+            text += &format!("\ntapetype {tapetype}");
+        }
+        text.push('\n');
+        SettingsFile::from_document(Path::new("suit/t.mst"), Document::parse(text.as_bytes()))
+            .unwrap()
+            .settings
+    }
+
+    fn link(lead: f64, bones: &[f64]) -> LinkFile {
+        let mut items = vec![lead];
+        items.extend(bones);
+        items.resize(15, 0.0);
+        let lengths: Vec<String> = items.iter().map(|v| format!("{v:.6}")).collect();
+        let text = format!(
+            "bonelabel_string null\r\ntape_bonelength_mm {}\r\norient_bonenum 2\r\n",
+            lengths.join(" ")
+        );
+        LinkFile::from_document(Path::new("suit/t.lin"), Document::parse(text.as_bytes())).unwrap()
+    }
+
+    #[test]
+    fn a_head_tape_placed_by_the_vendors_rules_runs_up_the_spine_from_the_hips() {
+        // 24 regions of 40 mm: the back (510 mm) and 300 mm of head, rounded up to
+        // whole regions, and a lead
+        let subject = Subject::default();
+        let layout = fit_tape(
+            BodyPart::Head,
+            &settings(BodyPart::Head, 24, 40.0),
+            None,
+            &subject,
+            None,
+        )
+        .unwrap();
+        let chain = &layout.chains[0];
+        assert_eq!(
+            chain.parent,
+            Joint::Hips,
+            "clamped at the small of the back"
+        );
+        let joints: Vec<Option<Joint>> = chain.segments.iter().map(|s| s.joint).collect();
+        assert_eq!(joints, [None, Some(Joint::Neck), Some(Joint::Head)]);
+        // the lead: 24 − 13 (back) − 8 (head) regions, measured by nothing
+        assert_eq!(chain.start, 3 * 5);
+        assert_eq!(chain.end(), 24 * 5);
+        assert!(chain.segments[0].end > chain.start && chain.segments[1].end < chain.end());
+
+        // a head tape whose link file gives the spine no tape starts at the neck
+        let mut bones = vec![0.0; 9];
+        bones.extend([100.0, 60.0, 60.0]);
+        let short = fit_tape(
+            BodyPart::Head,
+            &settings(BodyPart::Head, 4, 55.0),
+            Some(&link(0.0, &bones)),
+            &subject,
+            None,
+        )
+        .unwrap();
+        assert_eq!(short.chains[0].parent, Joint::Thoracic);
+        assert_eq!(short.chains[0].start, 0);
+    }
+
+    #[test]
+    fn files_that_give_no_layout_are_refused_saying_why() {
+        let subject = Subject::default();
+        let arm = settings(BodyPart::LeftArm, 24, 60.0);
+        // a bone of no tape where the skeleton needs one: the forearm
+        let mut bones = [200.0, 50.0, 100.0, 50.0, 150.0, 0.0, 50.0, 50.0, 100.0];
+        let error = fit_tape(
+            BodyPart::LeftArm,
+            &arm,
+            Some(&link(60.0, &bones)),
+            &subject,
+            None,
+        );
+        assert_eq!(
+            error,
+            Err(FitError::EmptyBone {
+                part: BodyPart::LeftArm,
+                joint: Joint::LeftElbow
+            })
+        );
+        // bones longer than the tape
+        bones[5] = 2000.0;
+        let error = fit_tape(
+            BodyPart::LeftArm,
+            &arm,
+            Some(&link(0.0, &bones)),
+            &subject,
+            None,
+        );
+        assert!(
+            matches!(
+                &error,
+                Err(FitError::LinkFile {
+                    part: BodyPart::LeftArm,
+                    source: LayoutError::BonesLongerThanTape { .. },
+                    ..
+                })
+            ),
+            "{error:?}"
+        );
+        // a tape too short for the vendor's rules from the subject
+        let short = settings(BodyPart::LeftArm, 8, 40.0);
+        let error = fit_tape(BodyPart::LeftArm, &short, None, &subject, None);
+        assert!(
+            matches!(
+                &error,
+                Err(FitError::SubjectRules {
+                    part: BodyPart::LeftArm,
+                    source: LayoutError::NotEnoughTape { .. }
+                })
+            ),
+            "{error:?}"
+        );
+        // a glove of too few regions
+        let glove = settings(BodyPart::LeftHand, 12, 30.0);
+        assert_eq!(
+            fit_tape(BodyPart::LeftHand, &glove, None, &subject, None),
+            Err(FitError::GloveTooShort {
+                part: BodyPart::LeftHand,
+                regions: 12
+            })
+        );
+        // the messages say what is wrong and where
+        let fits = [200.0, 50.0, 100.0, 50.0, 150.0, 250.0, 50.0, 50.0];
+        let message = fit_tape(
+            BodyPart::LeftArm,
+            &arm,
+            Some(&link(0.0, &fits)),
+            &subject,
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            message.contains("suit/t.lin") && message.contains("places 8 bones"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn an_interval_given_replaces_the_settings_and_moves_the_vertices() {
+        let subject = Subject::default();
+        let arm = settings(BodyPart::LeftArm, 24, 60.0);
+        let bones = [200.0, 50.0, 100.0, 50.0, 150.0, 250.0, 50.0, 50.0, 100.0];
+        let at5 = fit_tape(
+            BodyPart::LeftArm,
+            &arm,
+            Some(&link(60.0, &bones)),
+            &subject,
+            None,
+        )
+        .unwrap();
+        let at2 = fit_tape(
+            BodyPart::LeftArm,
+            &arm,
+            Some(&link(60.0, &bones)),
+            &subject,
+            Some(2),
+        )
+        .unwrap();
+        assert_eq!((at5.interval, at2.interval), (5, 2));
+        // the clamp one region in: vertex 5 at interval 5, 2 at interval 2
+        assert_eq!((at5.chains[0].start, at2.chains[0].start), (5, 2));
     }
 }

@@ -24,6 +24,11 @@ pub(super) fn capture_homing(
         match command {
             SuitCommand::CaptureHoming => {
                 let angles: TapeAngles = std::array::from_fn(|i| readings.angles[i].as_deref());
+                if angles.iter().all(Option::is_none) {
+                    // homed on nothing would say "homed" with every bone at rest
+                    notices.write(SuitNotice::HomingWithoutTapes);
+                    continue;
+                }
                 model.capture_homing(&angles);
                 homing_counts.0 = Some(std::array::from_fn(|i| {
                     angles[i].and(readings.latest[i].map(|r| r.frame.counts().to_vec()))

@@ -66,6 +66,9 @@ pub enum SuitNotice {
     RestoreWithoutFolder,
     /// Homing captured for these tapes (those with angles when it was asked for).
     HomingCaptured { parts: Vec<BodyPart> },
+    /// Homing asked for while no tape gave angles (none connected, or each with a
+    /// problem): nothing captured.
+    HomingWithoutTapes,
     /// Homing forgotten.
     HomingCleared,
 }
@@ -241,6 +244,9 @@ impl fmt::Display for SuitNotice {
             }
             SuitNotice::HomingCaptured { parts } => {
                 write!(f, "homing captured for {}", names(parts))
+            }
+            SuitNotice::HomingWithoutTapes => {
+                f.write_str("homing not captured: no tape gives angles (see each tape's problem)")
             }
             SuitNotice::HomingCleared => f.write_str("homing cleared"),
         }

@@ -65,7 +65,7 @@ use crate::vendor::maths::{BendTwist, VendorTape};
 use crate::vendor::suit::{
     calibration_file_name as calibration_name, settings_file_name as settings_name,
 };
-use crate::vendor::tape_settings::{tapetype_of, SettingsFile, TapeSettings};
+use crate::vendor::tape_settings::{tapetype_of, SettingsFile, TapeSettings, OWN_CATEGORY};
 use rand::{Rng, SeedableRng};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -303,6 +303,10 @@ fn settings_text(spec: &SimTapeSpec, lengths: &[f64]) -> String {
     }
     if let Some(linfile) = &spec.linfile {
         let _ = writeln!(text, "linfile {linfile}");
+    }
+    if tapetype_of(spec.part).is_none() {
+        // the SDK has no tapetype for the gloves: our own line says which it is
+        let _ = writeln!(text, "{OWN_CATEGORY}\npart {}", spec.part.name());
     }
     text
 }

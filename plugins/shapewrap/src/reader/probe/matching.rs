@@ -119,7 +119,8 @@ impl fmt::Display for FindProblem {
             } => write!(
                 f,
                 "{} has no tapetype: which body part the tape is on is not known \
-                 (give its port with --port PART=PATH)",
+                 (give its port with --port PART=PATH, or add the lines \
+                 `[shapestudio]` and `part left-hand` to it, naming its part)",
                 mst.display()
             ),
             FindProblem::NoBodyPart {
