@@ -661,3 +661,57 @@ fn a_shaperecorder_subject_file_gives_the_skeleton_its_lengths() {
     assert!((apart - 380.0).abs() < 1.0, "{apart} mm");
     let _ = std::fs::remove_file(path);
 }
+
+/// `export --sim … --truth FILE` writes the simulator's true joints in the layout of the
+/// Global Position and Orientation file, line for line with the solve's.
+#[test]
+fn a_simulated_export_writes_the_truth_beside_the_solve() {
+    let (solved, truth) = (temp("walk.solved.txt"), temp("walk.truth.txt"));
+    let (ok, said) = shapestudio(&[
+        "export",
+        "--sim",
+        "walk",
+        "--seconds",
+        "0.5",
+        "--gpo",
+        solved.to_str().unwrap(),
+        "--truth",
+        truth.to_str().unwrap(),
+    ]);
+    assert!(ok, "{said}");
+    assert!(said.contains("50 samples of walk's truth to"), "{said}");
+    let read = |path: &std::path::Path| -> Vec<Vec<f32>> {
+        std::fs::read_to_string(path)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (solved_lines, truth_lines) = (read(&solved), read(&truth));
+    assert_eq!(solved_lines.len(), 50);
+    assert_eq!(truth_lines.len(), 50);
+    let layout = GpoLayout::full_suit();
+    let performer = SimPerformer::new(Subject::default(), 1);
+    for (k, (s, t)) in solved_lines.iter().zip(&truth_lines).enumerate() {
+        assert_eq!(s.len(), t.len());
+        assert_eq!(s.last(), t.last(), "the same time stamps");
+        let true_pose = performer.truth(Motion::Walk, k as f32 / 100.0);
+        for (i, item) in layout.items().iter().enumerate() {
+            if let GpoItem::Position(j) = item {
+                let at =
+                    |line: &[f32]| glam::Vec3::new(line[3 * i], line[3 * i + 1], line[3 * i + 2]);
+                // the truth is the simulator's, to the file's micrometres
+                assert!((at(t) - true_pose.position(*j)).length() < 0.01, "{j}");
+                // and the solve is within the closed loop's millimetre of it
+                assert!((at(s) - at(t)).length() < 1.0, "{j} at {k}");
+            }
+        }
+    }
+    // the truth is the simulator's: without --sim there is none
+    let (ok, said) = shapestudio(&["export", "/no/take", "--gpo", "x.txt", "--truth", "t.txt"]);
+    assert!(
+        !ok && said.contains("--truth") && said.contains("[TAKE]"),
+        "{said}"
+    );
+    let _ = (std::fs::remove_file(solved), std::fs::remove_file(truth));
+}

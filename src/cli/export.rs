@@ -53,6 +53,10 @@ pub struct ExportArgs {
     /// Chooses the simulated suit's fit and calibration.
     #[arg(long, default_value_t = SimConfig::default().seed)]
     seed: u64,
+    /// With --sim: also the simulator's true joints into this file, in the Global
+    /// Position and Orientation layout, to compare the solve's with.
+    #[arg(long, value_name = "FILE", conflicts_with = "take")]
+    truth: Option<PathBuf>,
 }
 
 pub fn run(args: ExportArgs) -> Result<()> {
@@ -91,10 +95,18 @@ pub fn run(args: ExportArgs) -> Result<()> {
         subject: load_subject(args.subject.as_deref())?,
         seed: args.seed,
         files,
+        truth: args.truth,
     };
     let samples = export_simulated(&job)?;
     for path in job.files.paths() {
         println!("{samples} samples of {} to {}", job.motion, path.display());
+    }
+    if let Some(path) = &job.truth {
+        println!(
+            "{samples} samples of {}'s truth to {}",
+            job.motion,
+            path.display()
+        );
     }
     Ok(())
 }
@@ -131,7 +143,8 @@ mod tests {
         let help = Export::command().term_width(0).render_help().to_string();
         assert!(
             help.contains(
-                "a simulated motion [possible values: homing, idle, arm-wave, walk, squat, reach]"
+                "a simulated motion [possible values: homing, idle, arm-wave, walk, squat, reach, \
+                 finger-curl, deep-flexion, arms-overhead, torso-twist, touch-floor, wrist-roll]"
             ),
             "{help}"
         );

@@ -252,7 +252,8 @@ mod tests {
         assert_eq!(
             MOTION.check("dance"),
             Err(
-                "`dance` is not a motion (one of flat, homing, idle, arm-wave, walk, squat, reach)"
+                "`dance` is not a motion (one of flat, homing, idle, arm-wave, walk, squat, reach, \
+                 finger-curl, deep-flexion, arms-overhead, torso-twist, touch-floor, wrist-roll)"
                     .to_owned()
             )
         );
@@ -270,7 +271,8 @@ mod tests {
         assert_eq!(
             played.check("dance"),
             Err(
-                "`dance` is not a motion (one of homing, idle, arm-wave, walk, squat, reach)"
+                "`dance` is not a motion (one of homing, idle, arm-wave, walk, squat, reach, \
+                 finger-curl, deep-flexion, arms-overhead, torso-twist, touch-floor, wrist-roll)"
                     .to_owned()
             )
         );
@@ -278,10 +280,8 @@ mod tests {
             .unwrap()
             .map(|value| value.get_name().to_owned())
             .collect();
-        assert_eq!(
-            listed,
-            ["homing", "idle", "arm-wave", "walk", "squat", "reach"]
-        );
+        let library: Vec<&str> = Motion::LIBRARY.iter().map(|m| m.name()).collect();
+        assert_eq!(listed, library);
     }
 
     #[test]

@@ -30,6 +30,9 @@ pub struct SimExport {
     pub subject: Subject,
     pub seed: u64,
     pub files: JointFiles,
+    /// Also the simulator's true joints, in the Global Position and Orientation layout
+    /// (`--truth FILE`), for any tool to compare the solve with.
+    pub truth: Option<PathBuf>,
 }
 
 /// Writes every requested file; returns the number of samples.
@@ -57,6 +60,16 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
     let homing = decode(Motion::Homing, 0.0);
     model.capture_homing(&std::array::from_fn(|i| homing[i].as_deref()));
     let mut recording = job.files.recording(&model, &job.parts, job.rate_hz)?;
+    let mut truth = match &job.truth {
+        Some(path) => {
+            let files = JointFiles {
+                files: [(export::Format::Gpo, path.clone())].into(),
+                ..job.files.clone()
+            };
+            Some(files.open_recording(&model, &job.parts, job.rate_hz)?)
+        }
+        None => None,
+    };
 
     let samples = (job.seconds * job.rate_hz).round().max(0.0) as u64;
     let progress = ProgressBar::new(samples);
@@ -71,12 +84,21 @@ pub fn export_simulated(job: &SimExport) -> Result<u64> {
         model.solve(&std::array::from_fn(|i| sample[i].as_deref()), &mut pose);
         // a file that fails is set aside; the others are written to the end
         recording.write(&pose, t * 1000.0);
+        if let Some(truth) = &mut truth {
+            let mut true_pose = performer.truth(job.motion, t as f32);
+            // every joint is known: the tapes' presence is the solve's
+            true_pose.present = pose.present;
+            truth.write(&true_pose, t * 1000.0);
+        }
         if k % 256 == 0 {
             progress.set_position(k);
         }
     }
     progress.finish_and_clear();
     finish(&mut recording)?;
+    if let Some(truth) = &mut truth {
+        finish(truth)?;
+    }
     Ok(samples)
 }
 

@@ -25,10 +25,22 @@ pub enum Motion {
     Squat,
     /// Reaching forward and up with the right arm, fingers curling and opening.
     Reach,
+    /// Both hands curling into fists and opening, arms at the sides.
+    FingerCurl,
+    /// Elbows bending as far as they go, and each heel in turn drawn up behind.
+    DeepFlexion,
+    /// Both arms swung forward and up over the head, and down.
+    ArmsOverhead,
+    /// The torso twisting left and right over the hips, arms following.
+    TorsoTwist,
+    /// Bending forward to touch the floor, knees a little bent, and up.
+    TouchFloor,
+    /// The forearms rolling palm down to palm up (pronation), elbows bent.
+    WristRoll,
 }
 
 impl Motion {
-    pub const ALL: [Motion; 7] = [
+    pub const ALL: [Motion; 13] = [
         Motion::Flat,
         Motion::Homing,
         Motion::Idle,
@@ -36,16 +48,28 @@ impl Motion {
         Motion::Walk,
         Motion::Squat,
         Motion::Reach,
+        Motion::FingerCurl,
+        Motion::DeepFlexion,
+        Motion::ArmsOverhead,
+        Motion::TorsoTwist,
+        Motion::TouchFloor,
+        Motion::WristRoll,
     ];
 
     /// The motions a performer makes (all but lying flat).
-    pub const LIBRARY: [Motion; 6] = [
+    pub const LIBRARY: [Motion; 12] = [
         Motion::Homing,
         Motion::Idle,
         Motion::ArmWave,
         Motion::Walk,
         Motion::Squat,
         Motion::Reach,
+        Motion::FingerCurl,
+        Motion::DeepFlexion,
+        Motion::ArmsOverhead,
+        Motion::TorsoTwist,
+        Motion::TouchFloor,
+        Motion::WristRoll,
     ];
 
     pub fn name(self) -> &'static str {
@@ -57,6 +81,12 @@ impl Motion {
             Motion::Walk => "walk",
             Motion::Squat => "squat",
             Motion::Reach => "reach",
+            Motion::FingerCurl => "finger-curl",
+            Motion::DeepFlexion => "deep-flexion",
+            Motion::ArmsOverhead => "arms-overhead",
+            Motion::TorsoTwist => "torso-twist",
+            Motion::TouchFloor => "touch-floor",
+            Motion::WristRoll => "wrist-roll",
         }
     }
 
@@ -74,6 +104,12 @@ impl Motion {
             Motion::Walk => walk(&mut pose, t),
             Motion::Squat => squat(&mut pose, t),
             Motion::Reach => reach(&mut pose, t),
+            Motion::FingerCurl => finger_curl(&mut pose, t),
+            Motion::DeepFlexion => deep_flexion(&mut pose, t),
+            Motion::ArmsOverhead => arms_overhead(&mut pose, t),
+            Motion::TorsoTwist => torso_twist(&mut pose, t),
+            Motion::TouchFloor => touch_floor(&mut pose, t),
+            Motion::WristRoll => wrist_roll(&mut pose, t),
         }
         pose.0
     }
@@ -220,6 +256,106 @@ fn reach(pose: &mut Pose, t: f32) {
     curl_hand(pose, Side::Left, 1.0 - reach);
 }
 
+/// 0 → 1 → 0 over `period` seconds, smoothly.
+fn cycle(t: f32, period: f32) -> f32 {
+    (1.0 - (TAU * t / period).cos()) / 2.0
+}
+
+fn finger_curl(pose: &mut Pose, t: f32) {
+    idle(pose, t);
+    let curl = cycle(t, 2.0);
+    curl_hand(pose, Side::Left, curl);
+    curl_hand(pose, Side::Right, 1.0 - curl);
+}
+
+fn deep_flexion(pose: &mut Pose, t: f32) {
+    idle(pose, t);
+    let bend = cycle(t, 2.4);
+    for side in [Side::Left, Side::Right] {
+        let s = sign(side);
+        let [_, shoulder, elbow, wrist, _, _] = Joint::arm(side);
+        pose.set(shoulder, arm_down(side, 0.6));
+        pose.set(elbow, local(2.5 * s * bend, 0.0, 0.0));
+        pose.set(wrist, local(0.4 * s * bend, 0.0, 0.0));
+        // each heel in turn drawn up behind, the other leg standing
+        let lifted = if side == Side::Left {
+            cycle(t, 4.8).powi(2)
+        } else {
+            cycle(t + 2.4, 4.8).powi(2)
+        };
+        let [hip, knee, ankle, _, _] = Joint::leg(side);
+        pose.set(hip, local(0.3 * lifted, 0.0, 0.0));
+        pose.set(knee, local(-2.4 * lifted, 0.0, 0.0));
+        pose.set(ankle, local(0.5 * lifted, 0.0, 0.0));
+    }
+}
+
+fn arms_overhead(pose: &mut Pose, t: f32) {
+    idle(pose, t);
+    let raise = cycle(t, 3.0);
+    for side in [Side::Left, Side::Right] {
+        let s = sign(side);
+        let [collar, shoulder, elbow, wrist, _, _] = Joint::arm(side);
+        pose.set(collar, local(0.0, -0.2 * s * raise, 0.0));
+        // forward and up: straight down to just past straight up
+        pose.set(shoulder, arm_down(side, 3.0 * raise));
+        pose.set(elbow, local(0.1 * s, 0.0, 0.0));
+        pose.set(wrist, local(0.0, 0.0, 0.6 * s * raise));
+    }
+    pose.set(Joint::Thoracic, local(0.15 * raise, 0.0, 0.0));
+    pose.set(Joint::Neck, local(0.2 * raise, 0.0, 0.0));
+}
+
+fn torso_twist(pose: &mut Pose, t: f32) {
+    idle(pose, t);
+    let twist = (TAU * t / 2.8).sin();
+    pose.set(Joint::Spine, local(0.0, 0.0, 0.35 * twist));
+    pose.set(Joint::Thoracic, local(0.05, 0.0, 0.45 * twist));
+    pose.set(Joint::Neck, local(0.0, 0.0, -0.3 * twist));
+    for side in [Side::Left, Side::Right] {
+        let s = sign(side);
+        let [_, shoulder, elbow, _, _, _] = Joint::arm(side);
+        pose.set(shoulder, arm_down(side, 0.4 * s * twist));
+        pose.set(elbow, local(0.6 * s, 0.0, 0.0));
+    }
+}
+
+fn touch_floor(pose: &mut Pose, t: f32) {
+    idle(pose, t);
+    let down = cycle(t, 4.0);
+    // the hips do not turn in this model (the suit measures from them): the whole bend
+    // is the spine's
+    pose.set(Joint::Spine, local(-1.1 * down, 0.0, 0.0));
+    pose.set(Joint::Thoracic, local(-0.8 * down, 0.0, 0.0));
+    pose.set(Joint::Neck, local(0.5 * down, 0.0, 0.0));
+    pose.set(Joint::Head, local(0.3 * down, 0.0, 0.0));
+    for side in [Side::Left, Side::Right] {
+        let s = sign(side);
+        let [_, shoulder, elbow, wrist, _, _] = Joint::arm(side);
+        // the arms hang toward the floor as the back comes over
+        pose.set(shoulder, arm_down(side, 1.9 * down));
+        pose.set(elbow, local(0.1 * s, 0.0, 0.0));
+        pose.set(wrist, local(-0.3 * s * down, 0.0, 0.0));
+        let [hip, knee, ankle, _, _] = Joint::leg(side);
+        pose.set(hip, local(0.3 * down, 0.0, 0.0));
+        pose.set(knee, local(-0.6 * down, 0.0, 0.0));
+        pose.set(ankle, local(0.3 * down, 0.0, 0.0));
+    }
+}
+
+fn wrist_roll(pose: &mut Pose, t: f32) {
+    idle(pose, t);
+    let roll = (TAU * t / 1.6).sin();
+    for side in [Side::Left, Side::Right] {
+        let s = sign(side);
+        let [_, shoulder, elbow, wrist, _, _] = Joint::arm(side);
+        pose.set(shoulder, arm_down(side, 0.3));
+        // the forearm turns about its own length: palm down to palm up
+        pose.set(elbow, local(1.3 * s, 0.0, 1.4 * s * roll));
+        pose.set(wrist, local(0.2 * s * roll, 0.0, 0.0));
+    }
+}
+
 /// World bone orientations from local rotations on top of the homing pose.
 pub fn world_rotations(
     homing: &[Quat; JOINT_COUNT],
@@ -240,4 +376,60 @@ pub fn world_rotations(
         };
     }
     world
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::SimPerformer;
+    use crate::subject::Subject;
+
+    /// Each stressing motion does what its name says, at its peak.
+    #[test]
+    fn the_stressing_motions_reach_their_extremes() {
+        let performer = SimPerformer::new(Subject::default(), 1);
+        let at = |motion, t, joint| performer.truth(motion, t).position(joint);
+        // arms overhead: the wrists above the top of the head
+        let top = at(Motion::ArmsOverhead, 1.5, Joint::HeadTop).y;
+        assert!(at(Motion::ArmsOverhead, 1.5, Joint::LeftWrist).y > top);
+        assert!(at(Motion::ArmsOverhead, 1.5, Joint::RightWrist).y > top);
+        // touching the floor: the finger tips within a hand of it, the hips still up
+        let tip = at(Motion::TouchFloor, 2.0, Joint::RightFingerTip).y;
+        assert!(tip < 250.0, "{tip} mm");
+        // deep flexion: the elbows bent to 140° and more, a heel drawn up behind
+        let elbow = |t| {
+            let pose = performer.truth(Motion::DeepFlexion, t);
+            let upper = pose.position(Joint::LeftElbow) - pose.position(Joint::LeftShoulder);
+            let fore = pose.position(Joint::LeftWrist) - pose.position(Joint::LeftElbow);
+            upper.angle_between(fore).to_degrees()
+        };
+        assert!(elbow(1.2) > 140.0, "{}°", elbow(1.2));
+        let pose = performer.truth(Motion::DeepFlexion, 2.4);
+        let (left, right) = (
+            pose.position(Joint::LeftAnkle).y,
+            pose.position(Joint::RightAnkle).y,
+        );
+        assert!((left - right).abs() > 300.0, "{left} {right}");
+        // the torso twist turns the shoulders about the spine, ±20° and more
+        let shoulders = |t| {
+            let pose = performer.truth(Motion::TorsoTwist, t);
+            let d = pose.position(Joint::RightShoulder) - pose.position(Joint::LeftShoulder);
+            d.x.atan2(d.z).to_degrees()
+        };
+        assert!(shoulders(0.7) - shoulders(2.1) > 40.0);
+        // the wrist roll turns the hand about the forearm: palm down to palm up
+        let hand = |t| {
+            performer
+                .truth(Motion::WristRoll, t)
+                .rotation(Joint::LeftWrist)
+        };
+        let turned = hand(0.4).angle_between(hand(1.2)).to_degrees();
+        assert!(turned > 120.0, "{turned}°");
+        // the fingers curl into fists
+        let curl = |t| {
+            let pose = performer.truth(Motion::FingerCurl, t);
+            (pose.position(Joint::LeftIndexTip) - pose.position(Joint::LeftWrist)).length()
+        };
+        assert!(curl(1.0) < curl(0.0) - 40.0);
+    }
 }
