@@ -152,6 +152,35 @@ fn vendor_raw_data_files_become_a_take_that_checks_plays_and_exports() {
     assert!(std::fs::read_to_string(&bvh)
         .unwrap()
         .starts_with("HIERARCHY"));
+    // and the joints the two tapes measure are where the performer's were from the
+    // hips, sample by sample (line j is raw frame j + 1, the walk at (j + 1) / 100 s;
+    // without leg tapes the solve's body stands on feet that do not walk)
+    let layout = export::gpo::GpoLayout::new(&[BodyPart::RightArm, BodyPart::Back]);
+    let column = |joint| {
+        layout
+            .items()
+            .iter()
+            .position(|item| *item == export::gpo::GpoItem::Position(joint))
+            .unwrap()
+    };
+    for (j, line) in std::fs::read_to_string(&gpo).unwrap().lines().enumerate() {
+        let v: Vec<f32> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+        let truth = performer.truth(Motion::Walk, (j + 1) as f32 / 100.0);
+        let at = |joint| {
+            let i = column(joint);
+            glam::Vec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2])
+        };
+        let hips = at(shapewrap::Joint::Hips);
+        for joint in [
+            shapewrap::Joint::Thoracic,
+            shapewrap::Joint::RightElbow,
+            shapewrap::Joint::RightWrist,
+        ] {
+            let want = truth.position(joint) - truth.position(shapewrap::Joint::Hips);
+            let off = (at(joint) - hips - want).length();
+            assert!(off < 1.5, "line {j}: {joint} {off} mm off");
+        }
+    }
 
     // `play`: to the end of the take
     let out = shapestudio()
