@@ -427,22 +427,7 @@ fn a_take_whose_tape_files_give_no_layout_is_refused_naming_the_file() {
     let bones = shapewrap::vendor::link_file::LinkFile::read(&link)
         .unwrap()
         .bone_count();
-    let text = std::fs::read_to_string(&link).unwrap();
-    let text: String = text
-        .split_inclusive('\n')
-        .map(|line| {
-            if !line.starts_with("tape_bonelength_mm") {
-                return line.to_owned();
-            }
-            let mut tokens: Vec<String> = line.split_whitespace().map(str::to_owned).collect();
-            let last = tokens
-                .iter()
-                .rposition(|t| t.parse::<f64>().is_ok_and(|v| v > 0.0));
-            tokens[last.unwrap()] = "0.000000".into();
-            tokens.join(" ") + "\r\n"
-        })
-        .collect();
-    std::fs::write(&link, text).unwrap();
+    common::drop_last_bone(&link);
     let gpo = common::text(&dir.join("out.txt"));
     for args in [
         vec!["export", take_path.as_str(), "--gpo", gpo.as_str()],

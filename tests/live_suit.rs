@@ -205,6 +205,7 @@ fn a_tape_whose_link_file_does_not_fit_is_named_and_the_others_run() {
     let parts = [BodyPart::LeftArm, BodyPart::Back];
     let sim = simulate(&parts, &dir.path().join("ports"));
     // a copy of the simulator's suit folder, the back's link file without its last bone
+    // (its sixth)
     let suit = dir.path().join("suit");
     std::fs::create_dir(&suit).unwrap();
     for entry in std::fs::read_dir(&sim.calibration).unwrap() {
@@ -212,19 +213,7 @@ fn a_tape_whose_link_file_does_not_fit_is_named_and_the_others_run() {
         std::fs::copy(&path, suit.join(path.file_name().unwrap())).unwrap();
     }
     let link = suit.join(format!("tape-{}.lin", serial(BodyPart::Back)));
-    let text_of = std::fs::read_to_string(&link).unwrap();
-    let cut: String = text_of
-        .split_inclusive('\n')
-        .map(|line| {
-            if !line.starts_with("tape_bonelength_mm") {
-                return line.to_owned();
-            }
-            let mut tokens: Vec<&str> = line.split_whitespace().collect();
-            tokens[7] = "0.000000"; // its last bone, the sixth (item 0 is the lead)
-            tokens.join(" ") + "\r\n"
-        })
-        .collect();
-    std::fs::write(&link, cut).unwrap();
+    common::drop_last_bone(&link);
     let probe: Vec<PathBuf> = sim.tapes.iter().map(|(_, p)| p.clone()).collect();
     let out = live(&suit, &probe, &["--home-after", "1", "--seconds", "3"]);
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));

@@ -67,3 +67,26 @@ pub fn free_port() -> u16 {
         .unwrap()
         .port()
 }
+
+/// Rewrites the link file `link` with its last bone's tape length 0 (the line's other
+/// items and the file's other lines as they were): a valid file, with one bone fewer
+/// than the vendor's tape of its type has.
+pub fn drop_last_bone(link: &Path) {
+    let text = std::fs::read_to_string(link).unwrap();
+    let text: String = text
+        .split_inclusive('\n')
+        .map(|line| {
+            if !line.starts_with("tape_bonelength_mm") {
+                return line.to_owned();
+            }
+            let mut tokens: Vec<&str> = line.split_whitespace().collect();
+            let last = tokens
+                .iter()
+                .rposition(|t| t.parse::<f64>().is_ok_and(|v| v > 0.0))
+                .expect("a bone with tape");
+            tokens[last] = "0.000000";
+            tokens.join(" ") + "\r\n"
+        })
+        .collect();
+    std::fs::write(link, text).unwrap();
+}

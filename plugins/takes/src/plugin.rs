@@ -264,11 +264,11 @@ fn cannot_record(dir: &std::path::Path, error: crate::take::TakeError) -> TakeNo
 fn load_take(player: &TakePlayer, pipeline: &mut Pipeline) {
     let take = player.take();
     let mut model = BodyModel::for_subject(take.meta.subject.clone(), take.meta.interval);
-    // each tape's layout from the take's copy of its files, before homing finds its
-    // mounts on it (opening the take checked that they fit; one that did not would be
-    // named on its tape's status by the calibrate step, which fits it again)
-    for (tape, calibration) in take.tapes.iter().zip(&take.calibrations) {
-        let _ = model.fit_files(tape.header().part, calibration);
+    // each tape's layout, fitted from the take's copy of its files when it was opened,
+    // before homing finds its mounts on it
+    let fitted = take.tapes.iter().zip(&take.calibrations).zip(&take.layouts);
+    for ((tape, calibration), layout) in fitted {
+        model.fit(tape.header().part, calibration.serial, layout.clone());
     }
     let homing: [Option<Vec<u16>>; BodyPart::ALL.len()] =
         std::array::from_fn(|i| take.homing_counts(BodyPart::ALL[i]).map(<[u16]>::to_vec));

@@ -7,6 +7,7 @@
 
 use crate::rsd::{RsdError, RsdHeader, RsdReader};
 use serde::{Deserialize, Serialize};
+use shapewrap::body::{fit_calibration, TapeLayout};
 use shapewrap::durable;
 use shapewrap::protocol::MAX_SENSORS;
 use shapewrap::{BodyPart, Subject, TapeCalibration};
@@ -198,12 +199,15 @@ pub fn create_take(
     durable::sync_dir(parent).map_err(io(parent))
 }
 
-/// An open take: its metadata, calibrations and one reader per tape, in body-part order.
+/// An open take: its metadata, calibrations, the layouts they give and one reader per
+/// tape, in body-part order.
 pub struct Take {
     pub dir: PathBuf,
     pub meta: TakeMeta,
     pub tapes: Vec<RsdReader>,
     pub calibrations: Vec<TapeCalibration>,
+    /// Each tape's layout, fitted from its files with the take's subject and interval.
+    pub layouts: Vec<TapeLayout>,
 }
 
 impl Take {
@@ -220,6 +224,7 @@ impl Take {
         meta.validate(&meta_path)?;
         let mut tapes = Vec::new();
         let mut calibrations = Vec::new();
+        let mut layouts = Vec::new();
         for part in BodyPart::ALL {
             let path = rsd_path(dir, part);
             if !path.exists() {
@@ -229,18 +234,13 @@ impl Take {
             check_tape_file(&path, reader.header(), &meta, part)?;
             // refused unless its files give the tape a layout
             let calibration = TapeCalibration::load_for(dir, reader.header().serial)?;
-            shapewrap::body::fit_tape(
-                part,
-                &calibration.settings.settings,
-                calibration.link.as_ref(),
-                &meta.subject,
-                meta.interval,
-            )
-            .map_err(|source| TakeError::Layout {
-                path: calibration.settings.settings.path.clone(),
-                source,
-            })?;
+            let layout = fit_calibration(part, &calibration, &meta.subject, meta.interval)
+                .map_err(|source| TakeError::Layout {
+                    path: calibration.settings.settings.path.clone(),
+                    source,
+                })?;
             calibrations.push(calibration);
+            layouts.push(layout);
             tapes.push(reader);
         }
         if tapes.is_empty() {
@@ -270,6 +270,7 @@ impl Take {
             meta,
             tapes,
             calibrations,
+            layouts,
         })
     }
 

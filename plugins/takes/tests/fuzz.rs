@@ -590,10 +590,9 @@ fn check_take(dir: &Path, written: usize) -> bool {
         assert_eq!(header.rate_hz, meta.rate_hz);
         assert_eq!(calibration.serial, header.serial);
         // its files give the tape a layout, whose regions the calibration covers
-        let layout = shapewrap::body::fit_tape(
+        let layout = shapewrap::body::fit_calibration(
             header.part,
-            &calibration.settings.settings,
-            calibration.link.as_ref(),
+            calibration,
             &meta.subject,
             meta.interval,
         )

@@ -125,21 +125,31 @@ pub fn fit_tape(
     from_bones(part, &bones, subject, interval, lengths)
 }
 
+/// [`fit_tape`] on a tape's files as loaded: its settings and the link file they name.
+pub fn fit_calibration(
+    part: BodyPart,
+    calibration: &TapeCalibration,
+    subject: &Subject,
+    interval: Option<u32>,
+) -> Result<TapeLayout, FitError> {
+    fit_tape(
+        part,
+        &calibration.settings.settings,
+        calibration.link.as_ref(),
+        subject,
+        interval,
+    )
+}
+
 impl BodyModel {
-    /// Fits `part`'s layout from its tape's files ([`fit_tape`], in the model's
+    /// Fits `part`'s layout from its tape's files ([`fit_calibration`], in the model's
     /// interval override if it has one), as a studio does when the tape is found.
     pub fn fit_files(
         &mut self,
         part: BodyPart,
         calibration: &TapeCalibration,
     ) -> Result<(), FitError> {
-        let layout = fit_tape(
-            part,
-            &calibration.settings.settings,
-            calibration.link.as_ref(),
-            self.subject(),
-            self.interval_override(),
-        )?;
+        let layout = fit_calibration(part, calibration, self.subject(), self.interval_override())?;
         self.fit(part, calibration.serial, layout);
         Ok(())
     }

@@ -132,7 +132,7 @@ impl TapeLayout {
     pub fn standard(part: BodyPart, subject: &Subject, interval: u32) -> TapeLayout {
         use Joint::*;
         if part.is_hand() {
-            let lengths = glove_region_lengths(subject, part);
+            let lengths = glove_region_lengths(subject);
             return TapeLayout::glove(part, subject, interval, lengths);
         }
         // (joint, regions, length of the bone's tape)
@@ -269,7 +269,7 @@ impl TapeLayout {
 pub const GLOVE_REGIONS: usize = 15;
 
 /// The standard glove's region lengths: each digit bone's, and a spare region.
-fn glove_region_lengths(subject: &Subject, _part: BodyPart) -> Vec<f32> {
+fn glove_region_lengths(subject: &Subject) -> Vec<f32> {
     let mut lengths: Vec<f32> = subject
         .hand_geometry
         .bones

@@ -23,7 +23,7 @@ pub mod layout;
 pub mod model;
 pub mod pose;
 
-pub use fit::{fit_tape, FitError};
+pub use fit::{fit_calibration, fit_tape, FitError};
 pub use joints::{angle_between, forward_kinematics, joint_offset, joint_offsets};
 pub use layout::{regions_needed, ChainLayout, Segment, TapeLayout, REGIONS_PER_TAPE};
 pub use model::{BodyModel, DEFAULT_INTERVAL};

@@ -10,6 +10,7 @@
 use super::joints::{forward_kinematics, joint_offsets};
 use super::layout::{ChainPieces, TapeLayout};
 use super::pose::{BodyPose, TapeAngles, TapeRuns};
+use crate::calibration::RegionAngles;
 use crate::kinematics::{solve_chains, ChainBase, ChainInput, ChainShape, RegionScratch};
 use crate::skeleton::{BodyPart, Joint, JOINT_COUNT};
 use crate::subject::Subject;
@@ -33,15 +34,11 @@ const SOLVE_ORDER: [BodyPart; 8] = [
 #[derive(Resource, Clone, Debug)]
 pub struct BodyModel {
     subject: Subject,
-    /// Sub-steps per region of the standard layouts.
-    interval: u32,
     /// Sub-steps per region of every tape, whatever its settings say.
     interval_override: Option<u32>,
     layouts: Vec<TapeLayout>,
     /// Each tape's chains cut into pieces, by [`BodyPart::index`].
-    cuts: Vec<Vec<ChainPieces>>,
-    /// The same pieces as the poses' tape shapes take them.
-    runs: Vec<Arc<TapeRuns>>,
+    cuts: Vec<TapeCut>,
     /// The serial of the tape whose files gave each layout; `None`: the standard one.
     fitted: [Option<u16>; BodyPart::ALL.len()],
     /// [`TapeLayout::regions_used`] of each tape.
@@ -111,17 +108,14 @@ impl BodyModel {
         }
         let offsets = joint_offsets(&subject);
         let regions_needed = std::array::from_fn(|i| layouts[i].regions_used());
-        let cuts: Vec<Vec<ChainPieces>> = layouts.iter().map(cut).collect();
-        let runs = layouts.iter().zip(&cuts).map(|(l, c)| runs(l, c)).collect();
+        let cuts = layouts.iter().map(cut).collect();
         BodyModel {
             offsets,
             regions_needed,
             subject,
-            interval,
             interval_override: None,
             layouts,
             cuts,
-            runs,
             fitted: [None; BodyPart::ALL.len()],
             homing,
             mounts_inv: [Quat::IDENTITY; JOINT_COUNT],
@@ -136,19 +130,12 @@ impl BodyModel {
         &self.subject
     }
 
-    /// Sub-steps per region of the standard layouts.
-    pub fn interval(&self) -> u32 {
-        self.interval
-    }
-
     /// The sub-steps every tape is solved in, whatever its settings say (`--interval`);
     /// `None`: each tape's own `interp interval`.
     pub fn interval_override(&self) -> Option<u32> {
         self.interval_override
     }
 
-    /// Solves every tape in `interval` sub-steps per region (`None`: each tape's own);
-    /// the standard layouts take it at once, tapes fitted from files when next fitted.
     /// The model of `subject` solving every tape in `interval` sub-steps per region
     /// (`--interval`), or each in its own settings' (`None`; the standard layouts in
     /// [`DEFAULT_INTERVAL`]).
@@ -181,7 +168,6 @@ impl BodyModel {
         }
         self.regions_needed[i] = layout.regions_used();
         self.cuts[i] = cut(&layout);
-        self.runs[i] = runs(&layout, &self.cuts[i]);
         self.layouts[i] = layout;
         self.fitted[i] = Some(serial);
         self.homing_stale = true;
@@ -254,26 +240,24 @@ impl BodyModel {
             let Some(regions) = angles[i] else {
                 continue;
             };
-            let layout = &self.layouts[i];
-            for (chain, cut) in layout.chains.iter().zip(&self.cuts[i]) {
+            let cut = &self.cuts[i];
+            for (c, chain) in self.layouts[i].chains.iter().enumerate() {
                 let base = self.homing[chain.parent.index()] * chain.base_rotation;
                 let mut shape = ChainShape::default();
-                let input = ChainInput {
-                    base: ChainBase {
+                let input = cut.input(
+                    c,
+                    ChainBase {
                         rotation: base,
                         position: Vec3A::ZERO,
                     },
-                    angles: regions,
-                    lengths: &layout.region_lengths,
-                    pieces: &cut.pieces,
-                    interval: layout.interval,
-                };
+                    regions,
+                );
                 solve_chains(
                     &[input],
                     std::slice::from_mut(&mut shape),
                     &mut RegionScratch::default(),
                 );
-                for (segment, &end) in chain.segments.iter().zip(&cut.segment_ends) {
+                for (segment, &end) in chain.segments.iter().zip(&cut.segment_ends[c]) {
                     let Some(joint) = segment.joint else { continue };
                     let f = segment_frame(base, &shape, end).normalize();
                     self.mounts_inv[joint.index()] =
@@ -326,8 +310,8 @@ impl BodyModel {
             shape.angles.clear();
             if let Some(regions) = angles[i] {
                 shape.angles.extend_from_slice(regions);
-                if !Arc::ptr_eq(&shape.runs, &self.runs[i]) {
-                    shape.runs = self.runs[i].clone();
+                if !Arc::ptr_eq(&shape.runs, &self.cuts[i].runs) {
+                    shape.runs = self.cuts[i].runs.clone();
                 }
             }
         }
@@ -366,19 +350,13 @@ impl BodyModel {
         for part in parts {
             let i = part.index();
             let Some(regions) = angles[i] else { continue };
-            let layout = &self.layouts[i];
-            for (chain, cut) in layout.chains.iter().zip(&self.cuts[i]) {
+            for (c, chain) in self.layouts[i].chains.iter().enumerate() {
                 let parent = pose.rotations[chain.parent.index()];
-                inputs[count] = ChainInput {
-                    base: ChainBase {
-                        rotation: parent * chain.base_rotation,
-                        position: Vec3A::from(parent * chain.base_offset),
-                    },
-                    angles: regions,
-                    lengths: &layout.region_lengths,
-                    pieces: &cut.pieces,
-                    interval: layout.interval,
+                let base = ChainBase {
+                    rotation: parent * chain.base_rotation,
+                    position: Vec3A::from(parent * chain.base_offset),
                 };
+                inputs[count] = self.cuts[i].input(c, base, regions);
                 count += 1;
             }
         }
@@ -394,9 +372,10 @@ impl BodyModel {
             if angles[i].is_none() {
                 continue;
             }
-            for (chain, cut) in self.layouts[i].chains.iter().zip(&self.cuts[i]) {
+            let ends = &self.cuts[i].segment_ends;
+            for (chain, ends) in self.layouts[i].chains.iter().zip(ends) {
                 let (shape, input) = solved.next().expect("one shape per chain");
-                for (segment, &end) in chain.segments.iter().zip(&cut.segment_ends) {
+                for (segment, &end) in chain.segments.iter().zip(ends) {
                     let Some(joint) = segment.joint else { continue };
                     let f = segment_frame(input.base.rotation, shape, end);
                     let j = joint.index();
@@ -422,22 +401,55 @@ const EMPTY_CHAIN: ChainInput = ChainInput {
     interval: 1,
 };
 
-/// Each chain of a layout cut into pieces.
-fn cut(layout: &TapeLayout) -> Vec<ChainPieces> {
-    layout
-        .chains
-        .iter()
-        .map(|c| c.pieces(layout.interval))
-        .collect()
+/// A tape's layout cut for the solve: its chains' pieces, shared with the poses' tape
+/// shapes, and where each chain's segments end among them.
+#[derive(Clone, Debug)]
+struct TapeCut {
+    runs: Arc<TapeRuns>,
+    /// Per chain, per segment: how many pieces run up to its end.
+    segment_ends: Vec<Vec<usize>>,
 }
 
-/// What a tape's shapes are made from.
-fn runs(layout: &TapeLayout, cuts: &[ChainPieces]) -> Arc<TapeRuns> {
-    Arc::new(TapeRuns {
-        interval: layout.interval,
-        region_lengths: layout.region_lengths.clone(),
-        chains: cuts.iter().map(|c| c.pieces.clone()).collect(),
-    })
+impl TapeCut {
+    /// Chain `c` from `base` over the tape's region `angles`.
+    #[inline(always)]
+    fn input<'a>(
+        &'a self,
+        c: usize,
+        base: ChainBase,
+        angles: &'a [RegionAngles],
+    ) -> ChainInput<'a> {
+        ChainInput {
+            base,
+            angles,
+            lengths: &self.runs.region_lengths,
+            pieces: &self.runs.chains[c],
+            interval: self.runs.interval,
+        }
+    }
+}
+
+/// Each chain of a layout cut into pieces.
+fn cut(layout: &TapeLayout) -> TapeCut {
+    let (chains, segment_ends) = layout
+        .chains
+        .iter()
+        .map(|c| {
+            let ChainPieces {
+                pieces,
+                segment_ends,
+            } = c.pieces(layout.interval);
+            (pieces, segment_ends)
+        })
+        .unzip();
+    TapeCut {
+        runs: Arc::new(TapeRuns {
+            interval: layout.interval,
+            region_lengths: layout.region_lengths.clone(),
+            chains,
+        }),
+        segment_ends,
+    }
 }
 
 /// The tape frame at the end of a segment that ends after `pieces` pieces of the chain
@@ -496,7 +508,6 @@ const END_JOINTS: [(Joint, Joint); 15] = {
 mod tests {
     use super::*;
     use crate::body::layout::REGIONS_PER_TAPE;
-    use crate::calibration::RegionAngles;
     use std::f32::consts::FRAC_PI_2;
 
     #[test]

@@ -136,10 +136,13 @@ pub fn design(part: BodyPart, serial: u16, subject: &Subject) -> TapeDesign {
     for stretch in std::iter::once(&lead).chain(&bones) {
         lengths.extend(std::iter::repeat_n(stretch.region_mm, stretch.regions));
     }
-    let kind = TapeKind::Paired;
-    let name = link_file_name(serial);
     TapeDesign {
-        spec: spec(kind, lengths, interval, Some(name)),
+        spec: spec(
+            TapeKind::Paired,
+            lengths,
+            interval,
+            Some(link_file_name(serial)),
+        ),
         link_text: Some(link_text(part, &lead, &bones)),
     }
 }

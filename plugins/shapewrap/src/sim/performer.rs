@@ -11,7 +11,7 @@ use super::design::design;
 use super::factory::SimTape;
 use super::motion::{world_rotations, Motion};
 use super::synthesis::segment_angles;
-use crate::body::{fit_tape, forward_kinematics, BodyModel, BodyPose};
+use crate::body::{forward_kinematics, BodyModel, BodyPose, DEFAULT_INTERVAL};
 use crate::calibration::{RegionAngles, TapeCalibration};
 use crate::skeleton::{BodyPart, JOINT_COUNT};
 use crate::subject::Subject;
@@ -64,17 +64,11 @@ impl SimPerformer {
                 .with_link(link)
             })
             .collect();
-        let mut model = BodyModel::new(subject, super::super::body::DEFAULT_INTERVAL);
+        let mut model = BodyModel::new(subject, DEFAULT_INTERVAL);
         for (part, calibration) in BodyPart::ALL.iter().zip(&calibrations) {
-            let layout = fit_tape(
-                *part,
-                &calibration.settings.settings,
-                calibration.link.as_ref(),
-                model.subject(),
-                None,
-            )
-            .expect("a simulated tape's files give its layout");
-            model.fit(*part, calibration.serial, layout);
+            model
+                .fit_files(*part, calibration)
+                .expect("a simulated tape's files give its layout");
         }
         let mut rng = rand::rngs::SmallRng::seed_from_u64(seed);
         let mut mounts = [Quat::IDENTITY; JOINT_COUNT];
